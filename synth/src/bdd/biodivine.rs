@@ -1,0 +1,424 @@
+//! [`Engine`] on `biodivine-lib-bdd`: array-based BDDs, no shared unique table, canonical
+//! node order (so structural equality is functional equality).
+
+use super::{Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
+use biodivine_lib_bdd::{op_function, Bdd, BddNode, BddPointer, BddVariable, BddVariableSet};
+use std::cell::Cell;
+use std::collections::HashMap;
+
+/// The biodivine-lib-bdd engine.
+#[derive(Debug)]
+pub struct Biodivine {
+    set: BddVariableSet,
+    budget: Budget,
+    peak: Cell<usize>,
+}
+
+impl Biodivine {
+    fn bvar(v: Var) -> BddVariable {
+        BddVariable::from_index(v.index())
+    }
+
+    /// Record a result's size and enforce the budget.
+    fn track(&self, b: Bdd) -> Result<Bdd, Exhausted> {
+        let n = b.size();
+        if n > self.peak.get() {
+            self.peak.set(n);
+        }
+        if let Some(limit) = self.budget.max_nodes {
+            if n > limit {
+                return Err(Exhausted::Nodes { limit });
+            }
+        }
+        self.budget.check_time()?;
+        Ok(b)
+    }
+
+    fn bvars(vars: &[Var]) -> Vec<BddVariable> {
+        vars.iter().map(|v| Self::bvar(*v)).collect()
+    }
+
+    fn op_fn(op: Op) -> fn(Option<bool>, Option<bool>) -> Option<bool> {
+        match op {
+            Op::And => op_function::and,
+            Op::Or => op_function::or,
+            Op::Xor => op_function::xor,
+            Op::Iff => op_function::iff,
+            Op::Imp => op_function::imp,
+            Op::AndNot => op_function::and_not,
+        }
+    }
+
+    /// Vector compose by one ITE per node, bottom-up. Always correct (simultaneous semantics),
+    /// used when a substituted function mentions another substituted variable.
+    fn compose_ite(&self, a: &Bdd, subst: &HashMap<Var, Bdd>) -> Result<Bdd, Exhausted> {
+        let nodes = a.clone().to_nodes();
+        let mut res: Vec<Bdd> = Vec::with_capacity(nodes.len());
+        res.push(self.constant(false));
+        res.push(self.constant(true));
+        for n in nodes.iter().skip(2) {
+            let v = Var(n.var.to_index() as u32);
+            let f = subst
+                .get(&v)
+                .cloned()
+                .unwrap_or_else(|| self.literal(v, true));
+            let hi = &res[n.high_link.to_index()];
+            let lo = &res[n.low_link.to_index()];
+            let r = self.ite(&f, hi, lo)?;
+            res.push(r);
+        }
+        Ok(res.pop().expect("root"))
+    }
+}
+
+impl Engine for Biodivine {
+    type Bdd = Bdd;
+    const NAME: &'static str = "biodivine";
+
+    fn new(num_vars: u32, budget: Budget) -> Self {
+        let n = u16::try_from(num_vars).unwrap_or(u16::MAX - 1);
+        Biodivine {
+            set: BddVariableSet::new_anonymous(n),
+            budget,
+            peak: Cell::new(0),
+        }
+    }
+
+    fn num_vars(&self) -> u32 {
+        self.set.num_vars() as u32
+    }
+
+    fn budget(&self) -> &Budget {
+        &self.budget
+    }
+
+    fn peak_nodes(&self) -> usize {
+        self.peak.get()
+    }
+
+    fn constant(&self, value: bool) -> Bdd {
+        if value {
+            self.set.mk_true()
+        } else {
+            self.set.mk_false()
+        }
+    }
+
+    fn literal(&self, v: Var, positive: bool) -> Bdd {
+        self.set.mk_literal(Self::bvar(v), positive)
+    }
+
+    fn not(&self, a: &Bdd) -> Bdd {
+        a.not()
+    }
+
+    fn apply(&self, op: Op, a: &Bdd, b: &Bdd) -> Result<Bdd, Exhausted> {
+        let f = Self::op_fn(op);
+        let r = match self.budget.max_nodes {
+            Some(limit) => {
+                Bdd::binary_op_with_limit(limit, a, b, f).ok_or(Exhausted::Nodes { limit })?
+            }
+            None => Bdd::binary_op(a, b, f),
+        };
+        self.track(r)
+    }
+
+    fn ite(&self, c: &Bdd, t: &Bdd, e: &Bdd) -> Result<Bdd, Exhausted> {
+        if c.is_true() {
+            return Ok(t.clone());
+        }
+        if c.is_false() {
+            return Ok(e.clone());
+        }
+        self.track(Bdd::if_then_else(c, t, e))
+    }
+
+    fn exists(&self, a: &Bdd, vars: &[Var]) -> Result<Bdd, Exhausted> {
+        if vars.is_empty() {
+            return Ok(a.clone());
+        }
+        self.track(a.exists(&Self::bvars(vars)))
+    }
+
+    fn forall(&self, a: &Bdd, vars: &[Var]) -> Result<Bdd, Exhausted> {
+        if vars.is_empty() {
+            return Ok(a.clone());
+        }
+        self.track(a.for_all(&Self::bvars(vars)))
+    }
+
+    fn apply_exists(&self, op: Op, a: &Bdd, b: &Bdd, vars: &[Var]) -> Result<Bdd, Exhausted> {
+        self.budget.check_time()?;
+        let r = Bdd::binary_op_with_exists(a, b, Self::op_fn(op), &Self::bvars(vars));
+        self.track(r)
+    }
+
+    fn apply_forall(&self, op: Op, a: &Bdd, b: &Bdd, vars: &[Var]) -> Result<Bdd, Exhausted> {
+        self.budget.check_time()?;
+        let r = Bdd::binary_op_with_for_all(a, b, Self::op_fn(op), &Self::bvars(vars));
+        self.track(r)
+    }
+
+    fn restrict(&self, a: &Bdd, assignment: &[(Var, bool)]) -> Bdd {
+        let vals: Vec<(BddVariable, bool)> = assignment
+            .iter()
+            .map(|(v, b)| (Self::bvar(*v), *b))
+            .collect();
+        a.restrict(&vals)
+    }
+
+    fn compose(&self, a: &Bdd, subst: &[(Var, Bdd)]) -> Result<Bdd, Exhausted> {
+        let support = self.support(a);
+        let relevant: Vec<&(Var, Bdd)> = subst
+            .iter()
+            .filter(|(v, _)| support.binary_search(v).is_ok())
+            .collect();
+        if relevant.is_empty() {
+            return Ok(a.clone());
+        }
+        let substituted: Vec<Var> = relevant.iter().map(|(v, _)| *v).collect();
+        let clash = relevant.iter().any(|(_, f)| {
+            self.support(f)
+                .iter()
+                .any(|w| substituted.binary_search(w).is_ok() || substituted.contains(w))
+        });
+        if clash {
+            let map: HashMap<Var, Bdd> = relevant.iter().map(|(v, f)| (*v, f.clone())).collect();
+            return self.compose_ite(a, &map);
+        }
+        // Safe sequential substitution, deepest variable first: exists v. (a & (v <-> f)).
+        let mut order = relevant;
+        order.sort_by(|x, y| y.0.cmp(&x.0));
+        let mut acc = a.clone();
+        for (v, f) in order {
+            let eq = self.iff(&self.literal(*v, true), f)?;
+            acc = self.apply_exists(Op::And, &acc, &eq, &[*v])?;
+        }
+        Ok(acc)
+    }
+
+    fn is_const(&self, a: &Bdd, value: bool) -> bool {
+        if value {
+            a.is_true()
+        } else {
+            a.is_false()
+        }
+    }
+
+    fn node_count(&self, a: &Bdd) -> usize {
+        a.size().saturating_sub(2)
+    }
+
+    fn support(&self, a: &Bdd) -> Vec<Var> {
+        let mut s: Vec<Var> = a
+            .support_set()
+            .into_iter()
+            .map(|v| Var(v.to_index() as u32))
+            .collect();
+        s.sort();
+        s
+    }
+
+    fn eval(&self, a: &Bdd, assignment: &[bool]) -> bool {
+        let mut p = a.root_pointer();
+        loop {
+            if p.is_zero() {
+                return false;
+            }
+            if p.is_one() {
+                return true;
+            }
+            let v = a.var_of(p).to_index();
+            p = if assignment[v] {
+                a.high_link_of(p)
+            } else {
+                a.low_link_of(p)
+            };
+        }
+    }
+
+    fn sat_count(&self, a: &Bdd) -> f64 {
+        a.cardinality()
+    }
+
+    fn pick_cube(&self, a: &Bdd) -> Option<Vec<(Var, bool)>> {
+        a.first_clause().map(|c| {
+            c.to_values()
+                .into_iter()
+                .map(|(v, b)| (Var(v.to_index() as u32), b))
+                .collect()
+        })
+    }
+
+    fn to_dag(&self, roots: &[Bdd]) -> Dag {
+        let mut dag = Dag::default();
+        let mut unique: HashMap<DagNode, u32> = HashMap::new();
+        for b in roots {
+            let mut map: Vec<NodeRef> = vec![NodeRef::False, NodeRef::True];
+            let nodes = b.clone().to_nodes();
+            for n in nodes.iter().skip(2) {
+                let node = DagNode {
+                    var: Var(n.var.to_index() as u32),
+                    lo: map[n.low_link.to_index()],
+                    hi: map[n.high_link.to_index()],
+                };
+                let id = *unique.entry(node).or_insert_with(|| {
+                    dag.nodes.push(node);
+                    (dag.nodes.len() - 1) as u32
+                });
+                map.push(NodeRef::Node(id));
+            }
+            let root = if b.is_false() {
+                NodeRef::False
+            } else if b.is_true() {
+                NodeRef::True
+            } else {
+                *map.last().expect("root")
+            };
+            dag.roots.push(root);
+        }
+        dag
+    }
+
+    fn from_dag(&self, dag: &Dag, root: NodeRef) -> Result<Bdd, Exhausted> {
+        let start = match root {
+            NodeRef::False => return Ok(self.constant(false)),
+            NodeRef::True => return Ok(self.constant(true)),
+            NodeRef::Node(i) => i,
+        };
+        // Rebuild through the engine's own operations so the result is canonical even if
+        // the DAG was not reduced or not ordered like this engine expects.
+        let mut memo: HashMap<u32, Bdd> = HashMap::new();
+        let mut stack: Vec<u32> = vec![start];
+        while let Some(&i) = stack.last() {
+            if memo.contains_key(&i) {
+                stack.pop();
+                continue;
+            }
+            let n = dag.nodes[i as usize];
+            let mut ready = true;
+            for c in [n.hi, n.lo] {
+                if let NodeRef::Node(j) = c {
+                    if !memo.contains_key(&j) {
+                        stack.push(j);
+                        ready = false;
+                    }
+                }
+            }
+            if ready {
+                let get = |r: NodeRef| match r {
+                    NodeRef::False => self.constant(false),
+                    NodeRef::True => self.constant(true),
+                    NodeRef::Node(j) => memo[&j].clone(),
+                };
+                let (hi, lo) = (get(n.hi), get(n.lo));
+                let r = self.ite(&self.literal(n.var, true), &hi, &lo)?;
+                memo.insert(i, r);
+                stack.pop();
+            }
+        }
+        Ok(memo.remove(&start).expect("root built"))
+    }
+}
+
+// Keep the raw node types referenced so that future fast paths (direct node construction)
+// have them at hand without another import dance.
+#[allow(dead_code)]
+fn _raw_types(_: BddNode, _: BddPointer) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A random formula over `n` variables, with its truth table.
+    fn random_formula(e: &Biodivine, rng: &mut ChaCha8Rng, n: u32, depth: u32) -> (Bdd, Vec<bool>) {
+        let rows = 1usize << n;
+        if depth == 0 || rng.gen_bool(0.2) {
+            let v = rng.gen_range(0..n);
+            let pos = rng.gen_bool(0.5);
+            let table = (0..rows).map(|r| ((r >> v) & 1 == 1) == pos).collect();
+            return (e.literal(Var(v), pos), table);
+        }
+        let (a, ta) = random_formula(e, rng, n, depth - 1);
+        let (b, tb) = random_formula(e, rng, n, depth - 1);
+        let op = [Op::And, Op::Or, Op::Xor, Op::Iff, Op::Imp, Op::AndNot][rng.gen_range(0..6)];
+        let r = e.apply(op, &a, &b).unwrap();
+        let t = ta.iter().zip(&tb).map(|(x, y)| op.apply(*x, *y)).collect();
+        (r, t)
+    }
+
+    fn assignment(n: u32, row: usize) -> Vec<bool> {
+        (0..n).map(|v| (row >> v) & 1 == 1).collect()
+    }
+
+    #[test]
+    fn random_formulas_match_truth_tables_and_are_canonical() {
+        let n = 5;
+        let e = Biodivine::new(n, Budget::unlimited());
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut seen: HashMap<Vec<bool>, Bdd> = HashMap::new();
+        for _ in 0..400 {
+            let (f, t) = random_formula(&e, &mut rng, n, 5);
+            for (row, want) in t.iter().enumerate() {
+                assert_eq!(e.eval(&f, &assignment(n, row)), *want);
+            }
+            // Structural equality must coincide with functional equality.
+            if let Some(g) = seen.get(&t) {
+                assert_eq!(g, &f, "equal functions must be equal diagrams");
+            } else {
+                seen.insert(t.clone(), f.clone());
+            }
+            // DAG round trip.
+            let dag = e.to_dag(std::slice::from_ref(&f));
+            assert_eq!(e.from_dag(&dag, dag.roots[0]).unwrap(), f);
+            for (row, want) in t.iter().enumerate() {
+                assert_eq!(dag.eval(dag.roots[0], &assignment(n, row)), *want);
+            }
+        }
+    }
+
+    #[test]
+    fn compose_is_simultaneous() {
+        let n = 6;
+        let e = Biodivine::new(n, Budget::unlimited());
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..200 {
+            let (f, _) = random_formula(&e, &mut rng, n, 4);
+            // Substitute v0 and v1 by formulas that may mention v0/v1 themselves.
+            let (g0, _) = random_formula(&e, &mut rng, n, 3);
+            let (g1, _) = random_formula(&e, &mut rng, n, 3);
+            let r = e
+                .compose(&f, &[(Var(0), g0.clone()), (Var(1), g1.clone())])
+                .unwrap();
+            for row in 0..(1usize << n) {
+                let a = assignment(n, row);
+                let mut b = a.clone();
+                b[0] = e.eval(&g0, &a);
+                b[1] = e.eval(&g1, &a);
+                assert_eq!(e.eval(&r, &a), e.eval(&f, &b));
+            }
+        }
+    }
+
+    #[test]
+    fn node_limit_is_reported() {
+        let n = 16;
+        let e = Biodivine::new(n, Budget::new(Some(20), None));
+        // x0 xor x1 xor ... needs few nodes, but the "hidden weighted" style product grows.
+        let mut acc = e.ff();
+        let mut err = None;
+        for i in 0..8 {
+            let t = e.and(&e.var(Var(i)), &e.var(Var(i + 8)));
+            match t.and_then(|t| e.or(&acc, &t)) {
+                Ok(x) => acc = x,
+                Err(x) => {
+                    err = Some(x);
+                    break;
+                }
+            }
+        }
+        assert_eq!(err, Some(Exhausted::Nodes { limit: 20 }));
+    }
+}

@@ -1,0 +1,54 @@
+//! # dcs-synth: discrete controller synthesis on BDDs
+//!
+//! The pipeline, left to right:
+//!
+//! 1. A model comes in as a `.ctrln` text ([`parse_model`]) or an AIGER safety game
+//!    ([`parse_aiger`]).
+//! 2. It is bit-blasted into a symbolic [`Game`] over one [`Engine`] ([`encode`],
+//!    [`aiger_game`]).
+//! 3. [`synthesize`] computes the maximally permissive controller for safety under the
+//!    environment assumptions, then reachability, attractivity and recurrence objectives,
+//!    with deadlock-freedom.
+//! 4. [`triangulate`] turns it into deterministic functions, one per controllable bit: the
+//!    [`Controller`] IR that code generators lower.
+//! 5. [`verify`] re-checks the closed loop by forward reachability, independently of the
+//!    synthesis code.
+//!
+//! All BDD work goes through the [`Engine`] trait; [`Biodivine`] is the first engine.
+//!
+//! ```
+//! use synth::{parse_model, encode, synthesize, triangulate, verify, Biodivine, Budget, SynthOptions};
+//! let src = "!state x : int[0..3];\n!controllable up : bool;\n\
+//!            !transition x := if up then min(x + 1, 3) else max(x - 1, 0);\n\
+//!            !initial x = 0;\n!invariant x <= 2;\n";
+//! let model = parse_model("doc.ctrln", src).unwrap();
+//! let game = encode::<Biodivine>(&model, Budget::unlimited()).unwrap();
+//! let sol = synthesize(&game, &SynthOptions::default()).unwrap();
+//! assert!(sol.realizable);
+//! let ctl = triangulate(&game, &sol).unwrap();
+//! assert!(verify(&game, &ctl).unwrap().ok());
+//! ```
+
+mod aiger;
+mod bdd;
+mod encode;
+mod error;
+mod game;
+mod lang;
+mod model;
+mod solve;
+
+pub use aiger::{aiger_game, parse_aiger, Aig};
+pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
+pub use encode::encode;
+pub use error::{Error, InputError, Result, Source};
+pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
+pub use lang::parse_model;
+pub use model::{
+    Clause, Cmp, Cost, Domain, Expr, ExprId, Model, Node, Role, Rounding, Span, Table, TableId, Ty,
+    Undefined, Value, VarId, Variable, View,
+};
+pub use solve::{
+    synthesize, triangulate, verify, Controller, CounterTrace, Solution, Stats, SynthOptions,
+    Verdict, VerifyReport,
+};

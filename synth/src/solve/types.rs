@@ -1,0 +1,122 @@
+//! Result types of synthesis and verification.
+
+use crate::bdd::{Engine, Var};
+use serde::Serialize;
+
+/// Options for [`crate::synthesize`].
+#[derive(Clone, Debug)]
+pub struct SynthOptions {
+    /// Require every reachable controlled state to have an admissible input and an allowed
+    /// choice for each (on by default; off only for experiments).
+    pub deadlock_free: bool,
+    /// Called after every fixpoint iteration with (phase, iteration, nodes of the iterate).
+    pub progress: Option<fn(&str, usize, usize)>,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            deadlock_free: true,
+            progress: None,
+        }
+    }
+}
+
+/// Realizable or not.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+pub enum Verdict {
+    /// A controller exists.
+    Realizable,
+    /// The environment can force a violation from some initial state.
+    Unrealizable,
+}
+
+/// Where the time and the nodes went.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Stats {
+    /// Fixpoint iterations per phase (`safety`, `attract`, ...).
+    pub iterations: Vec<(String, usize)>,
+    /// Seconds per phase.
+    pub seconds: Vec<(String, f64)>,
+    /// Nodes of the winning region.
+    pub winning_nodes: usize,
+    /// Nodes of the permissive controller K(X, U, C).
+    pub controller_nodes: usize,
+    /// Largest diagram the engine produced.
+    pub peak_nodes: usize,
+    /// Number of winning states.
+    pub winning_states: f64,
+}
+
+/// One tick of a counter-strategy trace (values as the model writes them).
+#[derive(Clone, Debug, Serialize)]
+pub struct TraceStep {
+    /// State before the tick: (name, value).
+    pub state: Vec<(String, String)>,
+    /// The environment's inputs.
+    pub inputs: Vec<(String, String)>,
+    /// The controller's choice (the best it can do).
+    pub controls: Vec<(String, String)>,
+}
+
+/// An environment strategy from an initial state that forces a violation.
+#[derive(Clone, Debug, Serialize)]
+pub struct CounterTrace {
+    /// The ticks, first to last.
+    pub steps: Vec<TraceStep>,
+    /// What is violated at the end (an invariant label, `deadlock`, or an objective).
+    pub violated: String,
+}
+
+/// The outcome of synthesis.
+#[derive(Clone, Debug)]
+pub struct Solution<E: Engine> {
+    /// Realizable or not.
+    pub verdict: Verdict,
+    /// Same as `verdict == Realizable`.
+    pub realizable: bool,
+    /// Winning states (over current-state bits).
+    pub winning: E::Bdd,
+    /// The permissive controller K(X, U, C): the allowed choices.
+    pub permissive: E::Bdd,
+    /// Statistics.
+    pub stats: Stats,
+    /// Why not, when unrealizable.
+    pub counter: Option<CounterTrace>,
+}
+
+/// Deterministic controller functions `c_i = f_i(X, U, c_<i)` in triangulation order.
+#[derive(Clone, Debug)]
+pub struct Controller<E: Engine> {
+    /// One function per controllable bit.
+    pub funcs: Vec<(Var, E::Bdd)>,
+}
+
+/// One check of [`crate::verify`].
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    /// What was checked (`invariant vz <= 3`, `deadlock-freedom`, `attractive ...`).
+    pub name: String,
+    /// Whether it holds.
+    pub ok: bool,
+    /// A witness when it does not.
+    pub detail: Option<String>,
+}
+
+/// The result of the independent check.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct VerifyReport {
+    /// Every check.
+    pub checks: Vec<Check>,
+    /// Number of reachable closed-loop states.
+    pub reachable_states: f64,
+    /// Forward iterations until the reachable set was stable.
+    pub iterations: usize,
+}
+
+impl VerifyReport {
+    /// True when every check holds.
+    pub fn ok(&self) -> bool {
+        self.checks.iter().all(|c| c.ok)
+    }
+}
