@@ -189,22 +189,14 @@ impl<E: Engine> Game<E> {
 
     /// Rename a set over current-state variables to the same set over next-state variables.
     pub fn to_next(&self, s: &E::Bdd) -> Result<E::Bdd, Exhausted> {
-        let map: Vec<(Var, E::Bdd)> = self
-            .latches
-            .iter()
-            .map(|l| (l.cur, self.engine.var(l.next)))
-            .collect();
-        self.engine.compose(s, &map)
+        let map: Vec<(Var, Var)> = self.latches.iter().map(|l| (l.cur, l.next)).collect();
+        self.engine.rename(s, &map)
     }
 
     /// Rename a set over next-state variables back to current-state variables.
     pub fn to_cur(&self, s: &E::Bdd) -> Result<E::Bdd, Exhausted> {
-        let map: Vec<(Var, E::Bdd)> = self
-            .latches
-            .iter()
-            .map(|l| (l.next, self.engine.var(l.cur)))
-            .collect();
-        self.engine.compose(s, &map)
+        let map: Vec<(Var, Var)> = self.latches.iter().map(|l| (l.next, l.cur)).collect();
+        self.engine.rename(s, &map)
     }
 
     /// `S(f(X, U, C))`: a set over current-state variables pulled back through the

@@ -2,7 +2,7 @@
 //! node order (so structural equality is functional equality).
 
 use super::{Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
-use biodivine_lib_bdd::{op_function, Bdd, BddNode, BddPointer, BddVariable, BddVariableSet};
+use biodivine_lib_bdd::{op_function, Bdd, BddNode, BddVariable, BddVariableSet};
 use std::cell::Cell;
 use std::collections::HashMap;
 
@@ -197,6 +197,46 @@ impl Engine for Biodivine {
         Ok(acc)
     }
 
+    fn rename(&self, a: &Bdd, map: &[(Var, Var)]) -> Result<Bdd, Exhausted> {
+        // Structural relabelling is exact when the renamed support keeps its relative order
+        // (e.g. current -> next with interleaved bits); otherwise fall back to composition.
+        let lookup: HashMap<u32, u32> = map.iter().map(|(f, t)| (f.0, t.0)).collect();
+        let support = self.support(a);
+        let mapped: Vec<u32> = support
+            .iter()
+            .map(|v| *lookup.get(&v.0).unwrap_or(&v.0))
+            .collect();
+        let monotone = mapped.windows(2).all(|w| w[0] < w[1]);
+        let in_range = mapped.iter().all(|v| *v < self.num_vars());
+        if !monotone || !in_range {
+            let subst: Vec<(Var, Bdd)> = map.iter().map(|(f, t)| (*f, self.var(*t))).collect();
+            return self.compose(a, &subst);
+        }
+        let nodes: Vec<BddNode> = a
+            .clone()
+            .to_nodes()
+            .into_iter()
+            .enumerate()
+            .map(|(i, n)| {
+                if i < 2 {
+                    n
+                } else {
+                    let v = *lookup
+                        .get(&(n.var.to_index() as u32))
+                        .unwrap_or(&(n.var.to_index() as u32));
+                    BddNode::mk_node(BddVariable::from_index(v as usize), n.low_link, n.high_link)
+                }
+            })
+            .collect();
+        match Bdd::from_nodes(&nodes) {
+            Ok(b) => Ok(b),
+            Err(_) => {
+                let subst: Vec<(Var, Bdd)> = map.iter().map(|(f, t)| (*f, self.var(*t))).collect();
+                self.compose(a, &subst)
+            }
+        }
+    }
+
     fn is_const(&self, a: &Bdd, value: bool) -> bool {
         if value {
             a.is_true()
@@ -321,11 +361,6 @@ impl Engine for Biodivine {
     }
 }
 
-// Keep the raw node types referenced so that future fast paths (direct node construction)
-// have them at hand without another import dance.
-#[allow(dead_code)]
-fn _raw_types(_: BddNode, _: BddPointer) {}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -399,6 +434,25 @@ mod tests {
                 b[1] = e.eval(&g1, &a);
                 assert_eq!(e.eval(&r, &a), e.eval(&f, &b));
             }
+        }
+    }
+
+    #[test]
+    fn rename_matches_compose() {
+        let n = 6;
+        let e = Biodivine::new(n, Budget::unlimited());
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..200 {
+            // Functions over even variables, renamed to the odd neighbours (monotone), and a
+            // swap (not monotone) that must take the slow path.
+            let (f, _) = random_formula(&e, &mut rng, n, 4);
+            let f = e.exists(&f, &[Var(1), Var(3), Var(5)]).unwrap();
+            let map = [(Var(0), Var(1)), (Var(2), Var(3)), (Var(4), Var(5))];
+            let subst: Vec<(Var, Bdd)> = map.iter().map(|(a, b)| (*a, e.var(*b))).collect();
+            assert_eq!(e.rename(&f, &map).unwrap(), e.compose(&f, &subst).unwrap());
+            let swap = [(Var(0), Var(4)), (Var(4), Var(0))];
+            let subst: Vec<(Var, Bdd)> = swap.iter().map(|(a, b)| (*a, e.var(*b))).collect();
+            assert_eq!(e.rename(&f, &swap).unwrap(), e.compose(&f, &subst).unwrap());
         }
     }
 

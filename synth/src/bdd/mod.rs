@@ -182,6 +182,13 @@ pub trait Engine: Sized {
     /// function at once. Variables not listed stay as they are.
     fn compose(&self, a: &Self::Bdd, subst: &[(Var, Self::Bdd)]) -> Result<Self::Bdd, Exhausted>;
 
+    /// Rename variables (`from` → `to`). The default goes through [`Engine::compose`];
+    /// engines override it with a structural relabelling when the map preserves the order.
+    fn rename(&self, a: &Self::Bdd, map: &[(Var, Var)]) -> Result<Self::Bdd, Exhausted> {
+        let subst: Vec<(Var, Self::Bdd)> = map.iter().map(|(f, t)| (*f, self.var(*t))).collect();
+        self.compose(a, &subst)
+    }
+
     /// Is this the constant `value`?
     fn is_const(&self, a: &Self::Bdd, value: bool) -> bool;
     /// Number of internal (decision) nodes.

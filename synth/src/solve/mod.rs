@@ -1,35 +1,357 @@
 //! Synthesis algorithms: safety (greatest fixpoint of the controllable predecessor) under
-//! environment assumptions with deadlock-freedom, reachability, attractivity (attractor) and
-//! recurrence (Büchi); triangulation; counter-strategy traces; and the independent forward
-//! checker.
+//! environment assumptions with deadlock-freedom, recurrence (Büchi), attractivity
+//! (attractor) and reachability (EF); triangulation; counter-strategy traces; and the
+//! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
+mod explain;
+mod triangulate;
 mod types;
+mod verify;
 
-pub use types::{Controller, CounterTrace, Solution, Stats, SynthOptions, Verdict, VerifyReport};
+pub use triangulate::triangulate;
+pub use types::{
+    Check, Controller, CounterTrace, Solution, Stats, SynthOptions, TraceStep, Verdict,
+    VerifyReport,
+};
+pub use verify::verify;
 
-use crate::bdd::{Engine, Exhausted};
-use crate::game::Game;
+use crate::bdd::{Engine, Exhausted, Op, Var};
+use crate::game::{Game, Goal};
+use std::time::Instant;
 
-/// Compute the maximally permissive controller of a game.
+/// Shared pieces of one synthesis run.
+pub(crate) struct Ctx<'a, E: Engine> {
+    pub(crate) g: &'a Game<E>,
+    pub(crate) inputs: Vec<Var>,
+    pub(crate) controls: Vec<Var>,
+    /// `∃U. assume`: the environment can move.
+    pub(crate) adm: E::Bdd,
+    /// Valid state codes.
+    pub(crate) valid: E::Bdd,
+    opts: &'a SynthOptions,
+    stats: Stats,
+}
+
+impl<'a, E: Engine> Ctx<'a, E> {
+    pub(crate) fn new(g: &'a Game<E>, opts: &'a SynthOptions) -> Result<Self, Exhausted> {
+        let e = &g.engine;
+        let inputs = g.inputs.clone();
+        let controls = g.control_vars();
+        let adm = e.exists(&g.assume, &inputs)?;
+        let valid = valid_states(g)?;
+        Ok(Ctx {
+            g,
+            inputs,
+            controls,
+            adm,
+            valid,
+            opts,
+            stats: Stats::default(),
+        })
+    }
+
+    fn e(&self) -> &'a E {
+        &self.g.engine
+    }
+
+    /// `CPre_K(Y)` given the pulled-back `Y(f(X,U,C))`.
+    fn cpre_pulled(&self, k: &E::Bdd, pulled: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let e = self.e();
+        let m = e.apply_exists(Op::And, k, pulled, &self.controls)?;
+        let r = e.apply_forall(Op::Imp, &self.g.assume, &m, &self.inputs)?;
+        if self.opts.deadlock_free {
+            e.and(&r, &self.adm)
+        } else {
+            Ok(r)
+        }
+    }
+
+    /// `CPre_K(Y)`.
+    pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let pulled = self.g.pull_back(y)?;
+        self.cpre_pulled(k, &pulled)
+    }
+
+    fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
+        if let Some(p) = self.opts.progress {
+            p(phase, it, self.e().node_count(set));
+        }
+    }
+
+    fn record(&mut self, phase: &str, iterations: usize, started: Instant) {
+        self.stats.iterations.push((phase.to_string(), iterations));
+        self.stats
+            .seconds
+            .push((phase.to_string(), started.elapsed().as_secs_f64()));
+    }
+
+    /// `νZ. Z ∩ CPre_K(Z)` from `start`; returns the iterates (first = start).
+    fn safety(&mut self, k: &E::Bdd, start: &E::Bdd) -> Result<Vec<E::Bdd>, Exhausted> {
+        let t = Instant::now();
+        let e = self.e();
+        let mut iterates = vec![start.clone()];
+        loop {
+            e.budget().check_time()?;
+            let z = iterates.last().expect("nonempty");
+            let next = e.and(z, &self.cpre(k, z)?)?;
+            self.progress("safety", iterates.len(), &next);
+            if &next == z {
+                break;
+            }
+            iterates.push(next);
+        }
+        self.record("safety", iterates.len(), t);
+        Ok(iterates)
+    }
+
+    /// Attractor layers `A_0 = base`, `A_{k+1} = A_k ∪ (within ∩ CPre_K(A_k))`, with the
+    /// pulled-back layers (`pulled[k] = A_k(f)`), to the fixpoint.
+    fn attractor(
+        &mut self,
+        phase: &str,
+        k: &E::Bdd,
+        base: &E::Bdd,
+        within: &E::Bdd,
+    ) -> Result<Layers<E>, Exhausted> {
+        let t = Instant::now();
+        let e = self.e();
+        let mut layers = vec![base.clone()];
+        let mut pulled = Vec::new();
+        loop {
+            e.budget().check_time()?;
+            let a = layers.last().expect("nonempty");
+            let p = self.g.pull_back(a)?;
+            let step = e.and(within, &self.cpre_pulled(k, &p)?)?;
+            let next = e.or(a, &step)?;
+            pulled.push(p);
+            self.progress(phase, layers.len(), &next);
+            if &next == a {
+                break;
+            }
+            layers.push(next);
+        }
+        self.record(phase, layers.len(), t);
+        Ok(Layers { layers, pulled })
+    }
+
+    /// The rank constraint of an attractor: in layer k ≥ 1 (outside `exempt`), the next
+    /// state must be in layer k − 1.
+    fn rank_constraint(&self, l: &Layers<E>, exempt: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let e = self.e();
+        let all = l.layers.last().expect("nonempty");
+        let mut acc = e.or(exempt, &e.not(all))?;
+        for i in 1..l.layers.len() {
+            let ring = e.apply(Op::AndNot, &l.layers[i], &l.layers[i - 1])?;
+            let term = e.and(&ring, &l.pulled[i - 1])?;
+            acc = e.or(&acc, &term)?;
+        }
+        Ok(acc)
+    }
+
+    /// `W ∩ K ∩ W(f)`: restrict a move relation to a region.
+    fn confine(&self, k: &E::Bdd, w: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let e = self.e();
+        let pulled = self.g.pull_back(w)?;
+        e.and(&e.and(k, w)?, &pulled)
+    }
+}
+
+/// Attractor layers with their pull-backs.
+struct Layers<E: Engine> {
+    layers: Vec<E::Bdd>,
+    pulled: Vec<E::Bdd>,
+}
+
+/// The valid state codes of a game (codes above a signal's maximum are not states).
+pub(crate) fn valid_states<E: Engine>(g: &Game<E>) -> Result<E::Bdd, Exhausted> {
+    let e = &g.engine;
+    let mut acc = e.tt();
+    for s in g
+        .signals
+        .iter()
+        .filter(|s| s.role == crate::game::BitRole::State)
+    {
+        let limit = s.max - s.offset;
+        if s.bits.is_empty() || limit >= (1i64 << s.bits.len()) - 1 {
+            continue;
+        }
+        acc = e.and(&acc, &unsigned_le(e, &s.bits, limit as u64)?)?;
+    }
+    Ok(acc)
+}
+
+/// `unsigned(bits) <= k` (bits least significant first).
+fn unsigned_le<E: Engine>(e: &E, bits: &[Var], k: u64) -> Result<E::Bdd, Exhausted> {
+    // From the least significant bit upward: le_i means "bits[0..=i] <= k[0..=i]".
+    let mut le = e.tt();
+    for (i, v) in bits.iter().enumerate() {
+        let x = e.var(*v);
+        le = if (k >> i) & 1 == 1 {
+            // x=0 → strictly less here, whatever below; x=1 → compare below.
+            e.or(&e.not(&x), &le)?
+        } else {
+            e.and(&e.not(&x), &le)?
+        };
+    }
+    Ok(le)
+}
+
+/// Compute the maximally permissive controller of a game (docs/semantics.md).
 pub fn synthesize<E: Engine>(
     game: &Game<E>,
     opts: &SynthOptions,
 ) -> Result<Solution<E>, Exhausted> {
-    let _ = (game, opts);
-    todo!()
+    let mut cx = Ctx::new(game, opts)?;
+    let e = &game.engine;
+    let k0 = e.and(&game.assume, &game.safe_all()?)?;
+
+    // 1. Safety.
+    let safety = cx.safety(&k0, &cx.valid.clone())?;
+    let w_s = safety.last().expect("nonempty").clone();
+    let mut w = w_s.clone();
+    let mut k = cx.confine(&k0, &w)?;
+    let mut extra_ok = e.tt(); // further conditions on initial states (attractive)
+    let mut failed_goal: Option<String> = None;
+
+    let goals = |g: Goal| game.objectives.iter().filter(move |o| o.goal == g);
+
+    // 2. Recurrent (Büchi).
+    for obj in goals(Goal::Recurrent) {
+        let t = Instant::now();
+        let r = &obj.target.bdd;
+        let mut z = w.clone();
+        let mut outer = 0;
+        loop {
+            outer += 1;
+            e.budget().check_time()?;
+            let base = e.and(&e.and(r, &cx.cpre(&k, &z)?)?, &z)?;
+            let att = cx.attractor("recurrent-inner", &k, &base, &z)?;
+            let nz = e.and(att.layers.last().expect("nonempty"), &w)?;
+            if nz == z {
+                break;
+            }
+            z = nz;
+        }
+        cx.record("recurrent", outer, t);
+        let base = e.and(&e.and(r, &cx.cpre(&k, &z)?)?, &z)?;
+        let att = cx.attractor("recurrent-ranks", &k, &base, &z)?;
+        let rank = cx.rank_constraint(&att, &base)?;
+        k = e.and(&cx.confine(&k, &z)?, &rank)?;
+        w = z;
+        if !e.implies(&game.init, &w)? && failed_goal.is_none() {
+            failed_goal = Some(format!("recurrent {}", obj.target.label));
+        }
+    }
+
+    // 3. Attractive.
+    for obj in goals(Goal::Attractive) {
+        let base = e.and(&obj.target.bdd, &w)?;
+        let att = cx.attractor("attractive", &k, &base, &w)?;
+        let a = att.layers.last().expect("nonempty").clone();
+        let rank = cx.rank_constraint(&att, &obj.target.bdd)?;
+        k = e.and(&k, &rank)?;
+        if !e.implies(&game.init, &a)? && failed_goal.is_none() {
+            failed_goal = Some(format!("attractive {}", obj.target.label));
+        }
+        extra_ok = e.and(&extra_ok, &a)?;
+    }
+
+    // 4. Reachable (EF, cooperative).
+    for obj in goals(Goal::Reachable) {
+        let t = Instant::now();
+        let target = &obj.target.bdd;
+        let mut z = w.clone();
+        let mut rounds = 0;
+        let layers = loop {
+            rounds += 1;
+            e.budget().check_time()?;
+            let kz = cx.confine(&k, &z)?;
+            let layers = cooperative_layers(&cx, &kz, &e.and(target, &z)?, &z)?;
+            let reach = layers.layers.last().expect("nonempty").clone();
+            let start = e.and(&z, &reach)?;
+            let nz = cx.safety(&kz, &start)?.pop().expect("nonempty");
+            if nz == z {
+                break layers;
+            }
+            z = nz;
+        };
+        cx.record("reachable", rounds, t);
+        let kz = cx.confine(&k, &z)?;
+        // Whenever some allowed choice gets closer to the target, take one.
+        let mut rule = e.or(target, &e.not(&z))?;
+        for i in 1..layers.layers.len() {
+            let ring = e.apply(Op::AndNot, &layers.layers[i], &layers.layers[i - 1])?;
+            let closer = &layers.pulled[i - 1];
+            let can = e.apply_exists(Op::And, &kz, closer, &cx.controls)?;
+            let term = e.and(&ring, &e.or(closer, &e.not(&can))?)?;
+            rule = e.or(&rule, &term)?;
+        }
+        k = e.and(&kz, &rule)?;
+        w = z;
+        if !e.implies(&game.init, &w)? && failed_goal.is_none() {
+            failed_goal = Some(format!("reachable {}", obj.target.label));
+        }
+    }
+
+    let safe_ok = e.implies(&game.init, &w_s)?;
+    let realizable = e.implies(&game.init, &e.and(&w, &extra_ok)?)?;
+    let counter = if realizable {
+        None
+    } else if !safe_ok {
+        Some(explain::safety_trace(&cx, &k0, &safety)?)
+    } else {
+        Some(explain::liveness_note(
+            &cx,
+            &e.and(&w, &extra_ok)?,
+            failed_goal.as_deref().unwrap_or("objective"),
+        )?)
+    };
+
+    let mut stats = cx.stats;
+    stats.winning_nodes = e.node_count(&w);
+    stats.controller_nodes = e.node_count(&k);
+    stats.winning_states = game.count_states(&w);
+    stats.peak_nodes = e.peak_nodes();
+    Ok(Solution {
+        verdict: if realizable {
+            Verdict::Realizable
+        } else {
+            Verdict::Unrealizable
+        },
+        realizable,
+        winning: w,
+        permissive: k,
+        stats,
+        counter,
+    })
 }
 
-/// Turn the permissive controller into one deterministic function per controllable bit.
-pub fn triangulate<E: Engine>(
-    game: &Game<E>,
-    sol: &Solution<E>,
-) -> Result<Controller<E>, Exhausted> {
-    let _ = (game, sol);
-    todo!()
+/// Cooperative attractor: `E_0 = base`, `E_{k+1} = E_k ∪ {s ∈ within | ∃u ∃c. K ∧ next ∈ E_k}`.
+fn cooperative_layers<E: Engine>(
+    cx: &Ctx<'_, E>,
+    k: &E::Bdd,
+    base: &E::Bdd,
+    within: &E::Bdd,
+) -> Result<Layers<E>, Exhausted> {
+    let e = cx.e();
+    let mut uc = cx.inputs.clone();
+    uc.extend(cx.controls.iter().copied());
+    let mut layers = vec![base.clone()];
+    let mut pulled = Vec::new();
+    loop {
+        e.budget().check_time()?;
+        let a = layers.last().expect("nonempty");
+        let p = cx.g.pull_back(a)?;
+        let pre = e.apply_exists(Op::And, k, &p, &uc)?;
+        let next = e.or(a, &e.and(&pre, within)?)?;
+        pulled.push(p);
+        if &next == a {
+            break;
+        }
+        layers.push(next);
+    }
+    Ok(Layers { layers, pulled })
 }
 
-/// Re-check the closed loop of `game` and `ctl` by forward reachability.
-pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyReport, Exhausted> {
-    let _ = (game, ctl);
-    todo!()
-}
+#[cfg(test)]
+mod tests;
