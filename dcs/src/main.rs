@@ -1,4 +1,115 @@
-//! The `dcs` command: synthesis, verification and closed-loop runs.
-fn main() {
-    println!("dcs: under construction");
+//! `dcs`: discrete controller synthesis from the command line.
+//!
+//! Exit status (scripts depend on it): 0 realizable / holds, 20 unrealizable, 1 bad input
+//! (or, for `verify`, an objective that does not hold), 2 usage, 3 resource limit.
+
+mod input;
+mod run;
+mod synth_cmd;
+mod verify_cmd;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Exit status for an unrealizable specification.
+pub const EXIT_UNREALIZABLE: u8 = 20;
+
+#[derive(Parser, Debug)]
+#[command(name = "dcs", version, about = "Discrete controller synthesis on BDDs")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The BDD engine to build diagrams with.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EngineChoice {
+    /// biodivine-lib-bdd.
+    Biodivine,
+}
+
+/// Options shared by every command that builds BDDs.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Limits {
+    /// BDD engine.
+    #[arg(long, value_enum, default_value = "biodivine")]
+    pub engine: EngineChoice,
+    /// Largest BDD (in nodes) any single operation may build; exceeding it exits with 3.
+    #[arg(long, value_name = "N")]
+    pub max_nodes: Option<usize>,
+    /// Time budget in seconds; exceeding it exits with 3.
+    #[arg(long, value_name = "SECONDS")]
+    pub timeout: Option<f64>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Synthesize a controller for a `.ctrln` model or an AIGER safety game.
+    Synth {
+        /// Model: `.ctrln`, `.aag` or `.aig`.
+        file: PathBuf,
+        /// Print one JSON report after the verdict line.
+        #[arg(long)]
+        json: bool,
+        /// Write the controller file (JSON) here.
+        #[arg(short = 'o', long = "output", value_name = "controller.json")]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        limits: Limits,
+    },
+    /// Re-check the closed loop (model plus triangulated controller) independently.
+    Verify {
+        /// Model (`.ctrln`, `.aag`, `.aig`) or controller file (`.json`).
+        file: PathBuf,
+        /// Check this controller file against the model instead of synthesizing one.
+        #[arg(long, value_name = "controller.json")]
+        controller: Option<PathBuf>,
+        /// Print one JSON report.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        limits: Limits,
+    },
+    /// Simulate the closed loop on input values from a CSV file and print the trace.
+    Run {
+        /// Model (`.ctrln`, `.aag`, `.aig`) or controller file (`.json`).
+        file: PathBuf,
+        /// CSV: a header naming the uncontrollable inputs, then one row per tick.
+        #[arg(long, value_name = "FILE.csv")]
+        inputs: PathBuf,
+        #[command(flatten)]
+        limits: Limits,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Synth {
+            file,
+            json,
+            output,
+            limits,
+        } => synth_cmd::run(&file, json, output.as_deref(), &limits),
+        Command::Verify {
+            file,
+            controller,
+            json,
+            limits,
+        } => verify_cmd::run(&file, controller.as_deref(), json, &limits),
+        Command::Run {
+            file,
+            inputs,
+            limits,
+        } => run::run(&file, &inputs, &limits),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(err) => {
+            let code = err.exit_code() as u8;
+            eprintln!("{:?}", miette::Report::new(err));
+            ExitCode::from(code)
+        }
+    }
 }

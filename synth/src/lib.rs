@@ -33,6 +33,7 @@ mod aiger;
 mod bdd;
 mod encode;
 mod error;
+mod export;
 mod game;
 mod lang;
 mod model;
@@ -42,13 +43,16 @@ pub use aiger::{aiger_game, parse_aiger, Aig};
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
 pub use encode::encode;
 pub use error::{Error, InputError, Result, Source};
+pub use export::{
+    ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
+};
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
-pub use lang::parse_model;
+pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, Node, Role, Rounding, Span, Table, TableId, Ty,
     Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    synthesize, triangulate, verify, Controller, CounterTrace, Solution, Stats, SynthOptions,
-    Verdict, VerifyReport,
+    synthesize, triangulate, verify, Check, Controller, CounterTrace, Progress, Solution, Stats,
+    SynthOptions, TraceStep, Verdict, VerifyReport,
 };

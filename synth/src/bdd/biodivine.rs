@@ -188,7 +188,7 @@ impl Engine for Biodivine {
         }
         // Safe sequential substitution, deepest variable first: exists v. (a & (v <-> f)).
         let mut order = relevant;
-        order.sort_by(|x, y| y.0.cmp(&x.0));
+        order.sort_by_key(|x| std::cmp::Reverse(x.0));
         let mut acc = a.clone();
         for (v, f) in order {
             let eq = self.iff(&self.literal(*v, true), f)?;
@@ -320,7 +320,7 @@ impl Engine for Biodivine {
         dag
     }
 
-    fn from_dag(&self, dag: &Dag, root: NodeRef) -> Result<Bdd, Exhausted> {
+    fn import_dag(&self, dag: &Dag, root: NodeRef) -> Result<Bdd, Exhausted> {
         let start = match root {
             NodeRef::False => return Ok(self.constant(false)),
             NodeRef::True => return Ok(self.constant(true)),
@@ -407,7 +407,7 @@ mod tests {
             }
             // DAG round trip.
             let dag = e.to_dag(std::slice::from_ref(&f));
-            assert_eq!(e.from_dag(&dag, dag.roots[0]).unwrap(), f);
+            assert_eq!(e.import_dag(&dag, dag.roots[0]).unwrap(), f);
             for (row, want) in t.iter().enumerate() {
                 assert_eq!(dag.eval(dag.roots[0], &assignment(n, row)), *want);
             }

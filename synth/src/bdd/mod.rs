@@ -205,7 +205,7 @@ pub trait Engine: Sized {
     /// Export the shared DAG of several roots (shared nodes appear once).
     fn to_dag(&self, roots: &[Self::Bdd]) -> Dag;
     /// Import one root of a DAG (the inverse of [`Engine::to_dag`]).
-    fn from_dag(&self, dag: &Dag, root: NodeRef) -> Result<Self::Bdd, Exhausted>;
+    fn import_dag(&self, dag: &Dag, root: NodeRef) -> Result<Self::Bdd, Exhausted>;
 
     // ----- Derived operations -------------------------------------------------------------
 

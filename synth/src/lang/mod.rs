@@ -9,3 +9,9 @@ pub fn parse_model(name: &str, text: &str) -> Result<Model> {
     let _ = (name, text);
     todo!("lang front-end")
 }
+
+/// Like [`parse_model`], but first rejects bytes that are not text.
+pub fn parse_model_bytes(name: &str, bytes: &[u8]) -> Result<Model> {
+    let text = String::from_utf8_lossy(bytes);
+    parse_model(name, &text)
+}

@@ -10,7 +10,7 @@ mod verify;
 
 pub use triangulate::triangulate;
 pub use types::{
-    Check, Controller, CounterTrace, Solution, Stats, SynthOptions, TraceStep, Verdict,
+    Check, Controller, CounterTrace, Progress, Solution, Stats, SynthOptions, TraceStep, Verdict,
     VerifyReport,
 };
 pub use verify::verify;
@@ -73,7 +73,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
     }
 
     fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
-        if let Some(p) = self.opts.progress {
+        if let Some(p) = &self.opts.progress {
             p(phase, it, self.e().node_count(set));
         }
     }

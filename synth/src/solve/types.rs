@@ -3,14 +3,17 @@
 use crate::bdd::{Engine, Var};
 use serde::Serialize;
 
+/// A progress callback: (phase, iteration, nodes of the iterate).
+pub type Progress = std::sync::Arc<dyn Fn(&str, usize, usize) + Send + Sync>;
+
 /// Options for [`crate::synthesize`].
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct SynthOptions {
     /// Require every reachable controlled state to have an admissible input and an allowed
     /// choice for each (on by default; off only for experiments).
     pub deadlock_free: bool,
     /// Called after every fixpoint iteration with (phase, iteration, nodes of the iterate).
-    pub progress: Option<fn(&str, usize, usize)>,
+    pub progress: Option<Progress>,
 }
 
 impl Default for SynthOptions {
@@ -19,6 +22,15 @@ impl Default for SynthOptions {
             deadlock_free: true,
             progress: None,
         }
+    }
+}
+
+impl std::fmt::Debug for SynthOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SynthOptions")
+            .field("deadlock_free", &self.deadlock_free)
+            .field("progress", &self.progress.is_some())
+            .finish()
     }
 }
 

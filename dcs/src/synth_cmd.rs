@@ -1,0 +1,189 @@
+//! `dcs synth`.
+
+use crate::input::{self, Loaded};
+use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use synth::{
+    synthesize, triangulate, Biodivine, BitRole, ControllerFile, CounterTrace, Engine, Error,
+    Progress, SynthOptions,
+};
+
+/// A spinner on stderr when stderr is a terminal.
+pub fn progress() -> (Option<Progress>, Option<ProgressBar>) {
+    if !std::io::stderr().is_terminal() {
+        return (None, None);
+    }
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(120));
+    let b = bar.clone();
+    let cb: Progress = Arc::new(move |phase: &str, it: usize, nodes: usize| {
+        b.set_message(format!("{phase}: iteration {it}, {nodes} nodes"));
+    });
+    (Some(cb), Some(bar))
+}
+
+/// Run `dcs synth`.
+pub fn run(file: &Path, json: bool, output: Option<&Path>, limits: &Limits) -> synth::Result<u8> {
+    match limits.engine {
+        EngineChoice::Biodivine => go::<Biodivine>(file, json, output, limits),
+    }
+}
+
+fn count(loaded_game: &synth::Game<impl Engine>, role: BitRole) -> usize {
+    loaded_game.bits.iter().filter(|b| b.role == role).count()
+}
+
+/// Print a counter-strategy trace for people.
+pub fn print_trace(t: &CounterTrace) {
+    let fmt = |vals: &[(String, String)]| {
+        vals.iter()
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    println!("counter-strategy from an initial state (the environment wins):");
+    for (i, s) in t.steps.iter().enumerate() {
+        print!("  tick {i}: state {}", fmt(&s.state));
+        if !s.inputs.is_empty() {
+            print!(" | environment {}", fmt(&s.inputs));
+        }
+        if !s.controls.is_empty() {
+            print!(" | controller's best {}", fmt(&s.controls));
+        }
+        println!();
+    }
+    println!("  violated: {}", t.violated);
+}
+
+fn go<E: Engine>(
+    file: &Path,
+    json: bool,
+    output: Option<&Path>,
+    limits: &Limits,
+) -> synth::Result<u8> {
+    let total = Instant::now();
+    let Loaded {
+        game,
+        parse_s,
+        encode_s,
+        ..
+    } = input::load::<E>(file, input::budget(limits))?;
+    let (cb, bar) = progress();
+    let opts = SynthOptions {
+        progress: cb,
+        ..SynthOptions::default()
+    };
+    let t = Instant::now();
+    let sol = synthesize(&game, &opts);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let sol = sol?;
+    let synth_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let ctl = if sol.realizable {
+        Some(triangulate(&game, &sol)?)
+    } else {
+        None
+    };
+    let tri_s = t.elapsed().as_secs_f64();
+    let e = &game.engine;
+    let ctl_nodes = ctl.as_ref().map(|c| {
+        let roots: Vec<E::Bdd> = c.funcs.iter().map(|(_, f)| f.clone()).collect();
+        e.to_dag(&roots).len()
+    });
+    if let (Some(path), Some(c)) = (output, &ctl) {
+        let file = ControllerFile::new(&game, &sol, c);
+        let text = serde_json::to_string(&file).unwrap_or_default();
+        std::fs::write(path, text).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
+    let total_s = total.elapsed().as_secs_f64();
+    println!(
+        "{}",
+        if sol.realizable {
+            "REALIZABLE"
+        } else {
+            "UNREALIZABLE"
+        }
+    );
+    let st = &sol.stats;
+    if json {
+        let report = json!({
+            "verdict": if sol.realizable { "realizable" } else { "unrealizable" },
+            "model": game.name,
+            "file": file.display().to_string(),
+            "engine": E::NAME,
+            "seconds": {
+                "parse": parse_s, "encode": encode_s, "synthesis": synth_s,
+                "triangulation": tri_s, "total": total_s,
+            },
+            "bits": {
+                "state": game.latches.len(), "inputs": game.inputs.len(),
+                "controls": game.controls.len(),
+            },
+            "bdd": {
+                "winning_nodes": st.winning_nodes,
+                "permissive_nodes": st.controller_nodes,
+                "controller_nodes": ctl_nodes,
+                "peak_nodes": st.peak_nodes,
+            },
+            "winning_states": st.winning_states,
+            "iterations": st.iterations,
+            "phase_seconds": st.seconds,
+            "counter_trace": sol.counter,
+        });
+        println!("{report}");
+    } else {
+        println!("model: {} ({})", game.name, file.display());
+        println!(
+            "bits: {} state, {} uncontrollable, {} controllable",
+            game.latches.len(),
+            count(&game, BitRole::Input),
+            count(&game, BitRole::Control)
+        );
+        println!("winning states: {}", st.winning_states);
+        println!(
+            "BDD nodes: winning region {}, permissive controller {}, triangulated controller {}, peak {}",
+            st.winning_nodes,
+            st.controller_nodes,
+            ctl_nodes.map(|n| n.to_string()).unwrap_or_else(|| "-".into()),
+            st.peak_nodes
+        );
+        let its: Vec<String> = st
+            .iterations
+            .iter()
+            .map(|(p, n)| format!("{p} {n}"))
+            .collect();
+        println!("fixpoint iterations: {}", its.join(", "));
+        println!(
+            "time: parse {:.3} s, encode {:.3} s, synthesis {:.3} s, triangulation {:.3} s, total {:.3} s",
+            parse_s, encode_s, synth_s, tri_s, total_s
+        );
+        if let Some(t) = &sol.counter {
+            print_trace(t);
+        }
+        if let (Some(path), true) = (output, ctl.is_some()) {
+            println!("controller written to {}", path.display());
+        }
+    }
+    if sol.realizable {
+        Ok(0)
+    } else {
+        if output.is_some() {
+            eprintln!("no controller written: the specification is unrealizable");
+        }
+        Ok(EXIT_UNREALIZABLE)
+    }
+}
