@@ -23,7 +23,7 @@ pub struct Loaded<E: Engine> {
 /// The budget the limits describe, clock starting now.
 pub fn budget(limits: &Limits) -> Budget {
     Budget::new(
-        limits.max_nodes,
+        Some(limits.max_nodes),
         limits.timeout.map(Duration::from_secs_f64),
     )
 }

@@ -3,6 +3,8 @@
 //! Exit status (scripts depend on it): 0 realizable / holds, 20 unrealizable, 1 bad input
 //! (or, for `verify`, an objective that does not hold), 2 usage, 3 resource limit.
 
+#![forbid(unsafe_code)]
+
 mod input;
 mod run;
 mod synth_cmd;
@@ -36,8 +38,9 @@ pub struct Limits {
     #[arg(long, value_enum, default_value = "biodivine")]
     pub engine: EngineChoice,
     /// Largest BDD (in nodes) any single operation may build; exceeding it exits with 3.
-    #[arg(long, value_name = "N")]
-    pub max_nodes: Option<usize>,
+    /// The default keeps a run well inside the machine's memory.
+    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
+    pub max_nodes: usize,
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,

@@ -29,6 +29,9 @@
 //! assert!(verify(&game, &ctl).unwrap().ok());
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 mod aiger;
 mod bdd;
 mod encode;

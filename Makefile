@@ -1,0 +1,47 @@
+# dcsflow: a thin Makefile over cargo. `make demo` and `make test` are the two entry points.
+CARGO ?= cargo
+DCS   := target/release/dcs
+SHARED ?= ../shared/benchmarks
+MODELS := $(wildcard models/*.ctrln)
+JOBS  ?= 2
+
+.PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+build: deps
+	$(CARGO) build --release --workspace
+
+## demo: synthesize and verify every UAV model, printing their reports.
+demo: build
+	@for m in models/uav_*.ctrln; do \
+	  echo "=== dcs synth $$m"; $(DCS) synth $$m || exit 1; \
+	  echo "=== dcs verify $$m"; $(DCS) verify $$m || exit 1; \
+	done
+
+## test: formatting, lints and every test (what CI runs).
+test: deps fmt-check clippy unit
+
+fmt-check:
+	$(CARGO) fmt --all -- --check
+
+clippy:
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+unit:
+	$(CARGO) test --workspace
+
+## snapshots: regenerate the error-message snapshots after a deliberate change.
+snapshots:
+	UPDATE_SNAPSHOTS=1 $(CARGO) test --workspace snapshot
+
+## bench: criterion benchmarks (timings live here and in the README, never in tests).
+bench:
+	$(CARGO) bench --workspace
+
+## bench-syntcomp: every shared SYNTCOMP game, verdict checked against INDEX.tsv.
+bench-syntcomp: build
+	python3 scripts/bench_syntcomp.py --dir $(SHARED)/syntcomp --jobs $(JOBS) --out out/bench-syntcomp.md
