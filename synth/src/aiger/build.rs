@@ -1,0 +1,336 @@
+//! From an [`Aig`] to a safety [`Game`]: variable order, AND-gate diagrams, game fields.
+
+use super::{Aig, AigOrder, Def, LatchReset, Literal};
+use crate::bdd::{Budget, Engine, Var};
+use crate::error::Result;
+use crate::game::{Bit, BitRole, Control, Game, Guard, Latch, Signal};
+use crate::model::View;
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// An input or a latch, by file index.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+enum Leaf {
+    Input(u32),
+    Latch(u32),
+}
+
+/// Inputs and latches in structural order (see the module documentation of `aiger`).
+fn structural_order(aig: &Aig, error: Literal) -> Vec<Leaf> {
+    let mut seen: HashSet<u32> = HashSet::new();
+    let mut order: Vec<Leaf> = Vec::new();
+    let mut latch_queue: VecDeque<u32> = VecDeque::new();
+    let dfs = |root: Literal,
+                   seen: &mut HashSet<u32>,
+                   order: &mut Vec<Leaf>,
+                   queue: &mut VecDeque<u32>| {
+        let mut stack = vec![root / 2];
+        while let Some(var) = stack.pop() {
+            if var == 0 || !seen.insert(var) {
+                continue;
+            }
+            match aig.def(var) {
+                Some(Def::Input(i)) => order.push(Leaf::Input(i)),
+                Some(Def::Latch(l)) => {
+                    order.push(Leaf::Latch(l));
+                    queue.push_back(l);
+                }
+                Some(Def::And(k)) => {
+                    if let Some(g) = aig.ands.get(k as usize) {
+                        // Pushed second, popped first: the first fan-in is explored first.
+                        stack.push(g.rhs1 / 2);
+                        stack.push(g.rhs0 / 2);
+                    }
+                }
+                None => {}
+            }
+        }
+    };
+    dfs(error, &mut seen, &mut order, &mut latch_queue);
+    for c in &aig.constraints {
+        dfs(c.lit, &mut seen, &mut order, &mut latch_queue);
+    }
+    while let Some(l) = latch_queue.pop_front() {
+        if let Some(latch) = aig.latches.get(l as usize) {
+            dfs(latch.next, &mut seen, &mut order, &mut latch_queue);
+        }
+    }
+    for (i, x) in aig.inputs.iter().enumerate() {
+        if !seen.contains(&(x.lit / 2)) {
+            order.push(Leaf::Input(i as u32));
+        }
+    }
+    for (l, x) in aig.latches.iter().enumerate() {
+        if !seen.contains(&(x.lit / 2)) {
+            order.push(Leaf::Latch(l as u32));
+        }
+    }
+    order
+}
+
+fn file_order(aig: &Aig) -> Vec<Leaf> {
+    (0..aig.inputs.len() as u32)
+        .map(Leaf::Input)
+        .chain((0..aig.latches.len() as u32).map(Leaf::Latch))
+        .collect()
+}
+
+/// The AND gates in the cone of `roots`, in topological order (fan-ins first), each with the
+/// number of references to it from gates of the cone and from the roots.
+fn cone(aig: &Aig, roots: &[Literal]) -> (Vec<u32>, HashMap<u32, usize>) {
+    let gate_of = |lit: Literal| match aig.def(lit / 2) {
+        Some(Def::And(k)) => Some(k),
+        _ => None,
+    };
+    let mut done: HashSet<u32> = HashSet::new();
+    let mut topo = Vec::new();
+    let mut refs: HashMap<u32, usize> = HashMap::new();
+    for &r in roots {
+        let Some(g0) = gate_of(r) else { continue };
+        *refs.entry(g0).or_insert(0) += 1;
+        if done.contains(&g0) {
+            continue;
+        }
+        // Post-order: (gate, expanded?).
+        let mut stack = vec![(g0, false)];
+        while let Some((g, expanded)) = stack.pop() {
+            if expanded {
+                if done.insert(g) {
+                    topo.push(g);
+                }
+                continue;
+            }
+            if done.contains(&g) {
+                continue;
+            }
+            stack.push((g, true));
+            if let Some(gate) = aig.ands.get(g as usize) {
+                for lit in [gate.rhs1, gate.rhs0] {
+                    if let Some(c) = gate_of(lit) {
+                        if !done.contains(&c) {
+                            stack.push((c, false));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Fan-in references, counted once per gate of the cone.
+    for &g in &topo {
+        if let Some(gate) = aig.ands.get(g as usize) {
+            for lit in [gate.rhs0, gate.rhs1] {
+                if let Some(c) = gate_of(lit) {
+                    *refs.entry(c).or_insert(0) += 1;
+                }
+            }
+        }
+    }
+    (topo, refs)
+}
+
+pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Result<Game<E>> {
+    let (error, error_name) = aig.error_literal()?;
+
+    let leaves = match order {
+        AigOrder::Structural => structural_order(aig, error),
+        AigOrder::File => file_order(aig),
+    };
+
+    // Variables: one per input, two adjacent (cur, next) per latch.
+    let mut input_var: Vec<Var> = vec![Var(0); aig.inputs.len()];
+    let mut latch_var: Vec<(Var, Var)> = vec![(Var(0), Var(0)); aig.latches.len()];
+    let mut bits: Vec<Bit> = Vec::new();
+    for leaf in &leaves {
+        let v = Var(bits.len() as u32);
+        match *leaf {
+            Leaf::Input(i) => {
+                let role = if aig.is_controllable(i as usize) {
+                    BitRole::Control
+                } else {
+                    BitRole::Input
+                };
+                if let Some(slot) = input_var.get_mut(i as usize) {
+                    *slot = v;
+                }
+                bits.push(Bit {
+                    name: aig.input_name(i as usize),
+                    role,
+                });
+            }
+            Leaf::Latch(l) => {
+                if let Some(slot) = latch_var.get_mut(l as usize) {
+                    *slot = (v, Var(v.0 + 1));
+                }
+                let name = aig.latch_name(l as usize);
+                let next_name = format!("{name}'");
+                bits.push(Bit {
+                    name,
+                    role: BitRole::State,
+                });
+                bits.push(Bit {
+                    name: next_name,
+                    role: BitRole::Next,
+                });
+            }
+        }
+    }
+    let num_vars = bits.len() as u32;
+    let engine = E::new(num_vars, budget);
+    if engine.num_vars() < num_vars {
+        return Err(aig.header_error(
+            1,
+            format!(
+                "the game needs {num_vars} BDD variables (inputs plus two per latch), more than \
+                 the {} engine supports ({})",
+                E::NAME,
+                engine.num_vars()
+            ),
+            "too many variables",
+        ));
+    }
+
+    // AND-gate diagrams in topological order, freed after their last use.
+    let mut roots: Vec<Literal> = vec![error];
+    roots.extend(aig.constraints.iter().map(|c| c.lit));
+    roots.extend(aig.latches.iter().map(|l| l.next));
+    let (topo, mut refs) = cone(aig, &roots);
+    let mut gates: HashMap<u32, E::Bdd> = HashMap::new();
+    let lit_bdd = |gates: &HashMap<u32, E::Bdd>, lit: Literal| -> E::Bdd {
+        let var = lit / 2;
+        let pos = match aig.def(var) {
+            Some(Def::Input(i)) => input_var
+                .get(i as usize)
+                .map(|v| engine.var(*v))
+                .unwrap_or_else(|| engine.ff()),
+            Some(Def::Latch(l)) => latch_var
+                .get(l as usize)
+                .map(|v| engine.var(v.0))
+                .unwrap_or_else(|| engine.ff()),
+            Some(Def::And(k)) => gates.get(&k).cloned().unwrap_or_else(|| engine.ff()),
+            None => engine.ff(),
+        };
+        if lit % 2 == 1 {
+            engine.not(&pos)
+        } else {
+            pos
+        }
+    };
+    for &g in &topo {
+        let Some(gate) = aig.ands.get(g as usize) else {
+            continue;
+        };
+        let a = lit_bdd(&gates, gate.rhs0);
+        let b = lit_bdd(&gates, gate.rhs1);
+        let r = engine.and(&a, &b)?;
+        gates.insert(g, r);
+        for lit in [gate.rhs0, gate.rhs1] {
+            if let Some(Def::And(c)) = aig.def(lit / 2) {
+                if let Some(n) = refs.get_mut(&c) {
+                    *n = n.saturating_sub(1);
+                    if *n == 0 {
+                        gates.remove(&c);
+                    }
+                }
+            }
+        }
+    }
+
+    let error_bdd = lit_bdd(&gates, error);
+    let mut latches = Vec::with_capacity(aig.latches.len());
+    for (l, x) in aig.latches.iter().enumerate() {
+        let (cur, next) = latch_var.get(l).copied().unwrap_or((Var(0), Var(0)));
+        latches.push(Latch {
+            cur,
+            next,
+            func: lit_bdd(&gates, x.next),
+        });
+    }
+    let constraint_bdds: Vec<E::Bdd> = aig
+        .constraints
+        .iter()
+        .map(|c| lit_bdd(&gates, c.lit))
+        .collect();
+    drop(gates);
+
+    let assume = engine.and_all(&constraint_bdds)?;
+    if let Some(v) = engine
+        .support(&assume)
+        .into_iter()
+        .find(|v| bits.get(v.index()).is_some_and(|b| b.role == BitRole::Control))
+    {
+        let name = bits.get(v.index()).map_or("?", |b| b.name.as_str());
+        return Err(aig.header_error(
+            7,
+            format!(
+                "the invariant constraints depend on the controllable input `{name}`; they are \
+                 treated as environment assumptions and may only mention latches and \
+                 uncontrollable inputs"
+            ),
+            "constraints",
+        ));
+    }
+
+    let mut init_lits: Vec<(Var, bool)> = Vec::new();
+    for (l, x) in aig.latches.iter().enumerate() {
+        let cur = latch_var.get(l).map_or(Var(0), |v| v.0);
+        match x.reset {
+            LatchReset::Zero => init_lits.push((cur, false)),
+            LatchReset::One => init_lits.push((cur, true)),
+            LatchReset::Uninitialized => {}
+        }
+    }
+    let init = engine.cube(&init_lits)?;
+
+    let mut inputs = Vec::new();
+    let mut controls = Vec::new();
+    let mut signals = Vec::new();
+    for (i, v) in input_var.iter().enumerate() {
+        let role = if aig.is_controllable(i) {
+            controls.push(Control {
+                var: *v,
+                prefer: false,
+            });
+            BitRole::Control
+        } else {
+            inputs.push(*v);
+            BitRole::Input
+        };
+        signals.push(bool_signal(aig.input_name(i), role, *v));
+    }
+    for (l, v) in latch_var.iter().enumerate() {
+        signals.push(bool_signal(aig.latch_name(l), BitRole::State, v.0));
+    }
+
+    let name = std::path::Path::new(aig.name())
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| aig.name().to_string());
+    let safe = vec![Guard {
+        label: format!("AIGER error output {error_name} stays 0"),
+        span: None,
+        bdd: engine.not(&error_bdd),
+    }];
+    Ok(Game {
+        engine,
+        name,
+        bits,
+        latches,
+        inputs,
+        controls,
+        signals,
+        init,
+        assume,
+        safe,
+        objectives: Vec::new(),
+    })
+}
+
+fn bool_signal(name: String, role: BitRole, var: Var) -> Signal {
+    Signal {
+        name,
+        role,
+        bits: vec![var],
+        offset: 0,
+        max: 1,
+        view: View::Bool,
+    }
+}
