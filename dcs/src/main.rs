@@ -86,8 +86,26 @@ enum Command {
     },
 }
 
+/// A BDD operation cannot be interrupted from inside, so the time budget is also enforced
+/// from outside: a watchdog ends the process with status 3 shortly after the deadline.
+fn watchdog(limits: &Limits) {
+    if let Some(secs) = limits.timeout {
+        let grace = std::time::Duration::from_secs_f64(secs + 0.5);
+        std::thread::spawn(move || {
+            std::thread::sleep(grace);
+            eprintln!("resource limit reached: time budget of {secs:.1} s exceeded");
+            std::process::exit(3);
+        });
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    match &cli.command {
+        Command::Synth { limits, .. }
+        | Command::Verify { limits, .. }
+        | Command::Run { limits, .. } => watchdog(limits),
+    }
     let result = match cli.command {
         Command::Synth {
             file,

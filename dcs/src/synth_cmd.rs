@@ -51,8 +51,20 @@ pub fn print_trace(t: &CounterTrace) {
             .join(" ")
     };
     println!("counter-strategy from an initial state (the environment wins):");
+    let mut prev: Vec<(String, String)> = Vec::new();
     for (i, s) in t.steps.iter().enumerate() {
-        print!("  tick {i}: state {}", fmt(&s.state));
+        // After the first tick, show only the state variables that changed.
+        let changed: Vec<(String, String)> = if i == 0 {
+            s.state.clone()
+        } else {
+            s.state
+                .iter()
+                .filter(|kv| !prev.contains(kv))
+                .cloned()
+                .collect()
+        };
+        let label = if i == 0 { "state" } else { "changes" };
+        print!("  tick {i}: {label} {}", fmt(&changed));
         if !s.inputs.is_empty() {
             print!(" | environment {}", fmt(&s.inputs));
         }
@@ -60,6 +72,7 @@ pub fn print_trace(t: &CounterTrace) {
             print!(" | controller's best {}", fmt(&s.controls));
         }
         println!();
+        prev = s.state.clone();
     }
     println!("  violated: {}", t.violated);
 }

@@ -13,7 +13,11 @@ fn models() -> Vec<(String, String)> {
             let p = e.path();
             if p.extension().and_then(|x| x.to_str()) == Some("ctrln") {
                 if let Ok(text) = std::fs::read_to_string(&p) {
-                    let name = p.file_stem().unwrap_or_default().to_string_lossy().into_owned();
+                    let name = p
+                        .file_stem()
+                        .unwrap_or_default()
+                        .to_string_lossy()
+                        .into_owned();
                     out.push((name, text));
                 }
             }

@@ -1,0 +1,160 @@
+//! The command-line contract of `dcs` (scripts depend on it): first line of `synth`, exit
+//! statuses, JSON report, controller file round trip, errors with `file:line:col`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn dcs(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dcs"))
+        .args(args)
+        .output()
+        .expect("run dcs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A scratch file with the given name and contents.
+fn scratch(name: &str, contents: &[u8]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dcs-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let p = dir.join(name);
+    std::fs::write(&p, contents).expect("write scratch");
+    p
+}
+
+/// `x' = controllable_c AND u`, error = x: the controller keeps x low.
+const GOOD_AAG: &str =
+    "aag 4 2 1 1 1\n2\n4\n6 8\n6\n8 2 4\ni0 u\ni1 controllable_c\nl0 x\no0 err\n";
+/// `x' = u`, error = x: the environment raises x.
+const BAD_AAG: &str = "aag 3 2 1 1 0\n2\n4\n6 2\n6\ni0 u\ni1 controllable_c\nl0 x\no0 err\n";
+
+#[test]
+fn synth_first_line_and_exit_status() {
+    let good = scratch("good.aag", GOOD_AAG.as_bytes());
+    let o = dcs(&["synth", good.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().next(), Some("REALIZABLE"));
+
+    let bad = scratch("bad.aag", BAD_AAG.as_bytes());
+    let o = dcs(&["synth", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(20));
+    let out = stdout(&o);
+    assert_eq!(out.lines().next(), Some("UNREALIZABLE"));
+    assert!(out.contains("counter-strategy"), "{out}");
+}
+
+#[test]
+fn synth_json_report() {
+    let good = scratch("good2.aag", GOOD_AAG.as_bytes());
+    let o = dcs(&["synth", good.to_str().unwrap(), "--json"]);
+    let out = stdout(&o);
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some("REALIZABLE"));
+    let v: serde_json::Value = serde_json::from_str(lines.next().unwrap()).expect("json");
+    assert_eq!(v["verdict"], "realizable");
+    assert_eq!(v["winning_states"], 1.0);
+    assert!(v["seconds"]["total"].as_f64().is_some());
+    assert!(v["bdd"]["peak_nodes"].as_u64().is_some());
+}
+
+#[test]
+fn controller_file_round_trip_verify_and_run() {
+    let good = scratch("good3.aag", GOOD_AAG.as_bytes());
+    let json = scratch("good3.json", b"");
+    let o = dcs(&[
+        "synth",
+        good.to_str().unwrap(),
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = dcs(&["verify", json.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let o = dcs(&[
+        "verify",
+        good.to_str().unwrap(),
+        "--controller",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    // A controller made for another model is refused with a location.
+    let bad = scratch("bad3.aag", BAD_AAG.as_bytes());
+    let o = dcs(&[
+        "verify",
+        bad.to_str().unwrap(),
+        "--controller",
+        json.to_str().unwrap(),
+    ]);
+    assert_ne!(o.status.code(), Some(0));
+    // Run: three ticks of inputs.
+    let csv = scratch("in.csv", b"u\n1\n0\n1\n");
+    let o = dcs(&[
+        "run",
+        good.to_str().unwrap(),
+        "--inputs",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows: Vec<&str> = out.lines().collect();
+    assert_eq!(rows[0], "tick,x,u,controllable_c,safe");
+    assert_eq!(rows.len(), 4);
+    assert!(rows[1..].iter().all(|r| r.ends_with(",true")), "{out}");
+}
+
+#[test]
+fn verify_fails_on_a_corrupted_controller() {
+    let good = scratch("good4.aag", GOOD_AAG.as_bytes());
+    let json = scratch("good4.json", b"");
+    dcs(&[
+        "synth",
+        good.to_str().unwrap(),
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    // Replace the controller function by the constant true: c = 1 lets u raise x.
+    let text = std::fs::read_to_string(&json).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["controls"][0]["func"] = serde_json::json!("True");
+    let mutant = scratch("mutant4.json", v.to_string().as_bytes());
+    let o = dcs(&["verify", mutant.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(stdout(&o).contains("violated: invariant"), "{}", stdout(&o));
+}
+
+#[test]
+fn bad_input_has_location_and_exit_1() {
+    let trunc = scratch("trunc.aag", b"aag 4 2 1 1 1\n2\n4\n");
+    let o = dcs(&["synth", trunc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("trunc.aag:"), "{err}");
+    let csv = scratch("bad.csv", b"u\n7\n");
+    let good = scratch("good5.aag", GOOD_AAG.as_bytes());
+    let o = dcs(&[
+        "run",
+        good.to_str().unwrap(),
+        "--inputs",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("bad.csv:2:1"), "{}", stderr(&o));
+    let o = dcs(&["synth", "/nonexistent/x.aag"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn usage_errors_exit_2_and_limits_exit_3() {
+    let o = dcs(&["synth"]);
+    assert_eq!(o.status.code(), Some(2));
+    let good = scratch("good6.aag", GOOD_AAG.as_bytes());
+    let o = dcs(&["synth", good.to_str().unwrap(), "--max-nodes", "1"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("node limit"), "{}", stderr(&o));
+}
