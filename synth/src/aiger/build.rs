@@ -20,9 +20,9 @@ fn structural_order(aig: &Aig, error: Literal) -> Vec<Leaf> {
     let mut order: Vec<Leaf> = Vec::new();
     let mut latch_queue: VecDeque<u32> = VecDeque::new();
     let dfs = |root: Literal,
-                   seen: &mut HashSet<u32>,
-                   order: &mut Vec<Leaf>,
-                   queue: &mut VecDeque<u32>| {
+               seen: &mut HashSet<u32>,
+               order: &mut Vec<Leaf>,
+               queue: &mut VecDeque<u32>| {
         let mut stack = vec![root / 2];
         while let Some(var) = stack.pop() {
             if var == 0 || !seen.insert(var) {
@@ -252,11 +252,10 @@ pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Res
     drop(gates);
 
     let assume = engine.and_all(&constraint_bdds)?;
-    if let Some(v) = engine
-        .support(&assume)
-        .into_iter()
-        .find(|v| bits.get(v.index()).is_some_and(|b| b.role == BitRole::Control))
-    {
+    if let Some(v) = engine.support(&assume).into_iter().find(|v| {
+        bits.get(v.index())
+            .is_some_and(|b| b.role == BitRole::Control)
+    }) {
         let name = bits.get(v.index()).map_or("?", |b| b.name.as_str());
         return Err(aig.header_error(
             7,

@@ -271,17 +271,15 @@ impl Aig {
                 .with_help("SYNTCOMP safety games have one error output and no J/F sections"));
         }
         match (self.outputs.as_slice(), self.bad.as_slice()) {
-            ([o], []) => Ok((
-                o.lit,
-                o.name.clone().unwrap_or_else(|| "o0".to_string()),
-            )),
-            ([], [b]) => Ok((
-                b.lit,
-                b.name.clone().unwrap_or_else(|| "b0".to_string()),
-            )),
+            ([o], []) => Ok((o.lit, o.name.clone().unwrap_or_else(|| "o0".to_string()))),
+            ([], [b]) => Ok((b.lit, b.name.clone().unwrap_or_else(|| "b0".to_string()))),
             _ => Err(src
                 .error(
-                    field(if self.outputs.is_empty() { 6 } else { 4 }),
+                    field(if self.outputs.is_empty() && self.header_spans.len() > 6 {
+                        6
+                    } else {
+                        4
+                    }),
                     format!(
                         "not a safety game: expected exactly one error output (or no output \
                          and one bad-state property), found {} outputs and {} bad-state \

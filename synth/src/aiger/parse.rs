@@ -310,7 +310,10 @@ impl<'a> Parser<'a> {
             return Err(perr(
                 n.start,
                 n.len,
-                format!("{what} must be an even (positive) literal, found {}", n.value),
+                format!(
+                    "{what} must be an even (positive) literal, found {}",
+                    n.value
+                ),
                 "odd literal",
             ));
         }
@@ -495,7 +498,10 @@ fn parse_header(cur: &mut Cursor) -> PResult<(bool, Header, Vec<Span>, String)> 
         return Err(perr(
             s.start,
             s.len,
-            format!("too many inputs ({}; at most {MAX_IMPLICIT_INPUTS} supported)", h.i),
+            format!(
+                "too many inputs ({}; at most {MAX_IMPLICIT_INPUTS} supported)",
+                h.i
+            ),
             "too many",
         ));
     }
@@ -602,9 +608,7 @@ fn parse_inner(name: &str, bytes: &[u8]) -> PResult<Aig> {
                 return Err(perr(
                     s0,
                     p.cur.pos - s0,
-                    format!(
-                        "binary AND gate {lhs}: first delta {d0} must be between 1 and {lhs}"
-                    ),
+                    format!("binary AND gate {lhs}: first delta {d0} must be between 1 and {lhs}"),
                     "bad delta",
                 ));
             }

@@ -46,12 +46,7 @@ pub(super) fn write_aag(aig: &Aig) -> String {
             }
         }
     }
-    for o in aig
-        .outputs
-        .iter()
-        .chain(&aig.bad)
-        .chain(&aig.constraints)
-    {
+    for o in aig.outputs.iter().chain(&aig.bad).chain(&aig.constraints) {
         let _ = writeln!(s, "{}", o.lit);
     }
     for j in &aig.justice {
