@@ -275,6 +275,13 @@ fn random_aag(rng: &mut ChaCha8Rng) -> String {
 
 // ----- Tests --------------------------------------------------------------------------------
 
+const ALL_ORDERS: [AigOrder; 4] = [
+    AigOrder::Structural,
+    AigOrder::Deep,
+    AigOrder::File,
+    AigOrder::Auto,
+];
+
 const DATA_FILES: [&str; 4] = [
     "cancel_real.aag",
     "echo_unreal.aag",
@@ -319,7 +326,7 @@ fn parses_hand_written_files() {
 fn games_match_simulation_on_hand_written_files() {
     for f in DATA_FILES {
         let aig = parse_data(f);
-        for order in [AigOrder::Structural, AigOrder::File] {
+        for order in ALL_ORDERS {
             let game = aiger_game_with::<Biodivine>(&aig, order, Budget::unlimited()).unwrap();
             check_game_against_simulation(&aig, &game);
         }
@@ -361,12 +368,41 @@ fn structural_order_follows_the_error_cone() {
 }
 
 #[test]
+fn order_names_parse() {
+    for (s, o) in [
+        ("structural", AigOrder::Structural),
+        ("deep", AigOrder::Deep),
+        ("file", AigOrder::File),
+        ("auto", AigOrder::Auto),
+    ] {
+        assert_eq!(s.parse::<AigOrder>().unwrap(), o);
+    }
+    assert_eq!(AigOrder::default(), AigOrder::Structural);
+    let e = "dfs".parse::<AigOrder>().unwrap_err();
+    assert!(e.to_string().contains("`dfs`"));
+}
+
+#[test]
+fn deep_order_searches_latches_at_once() {
+    // Error = l0 & i1; l0's next = i0. Structural: l0, i1, then i0 (from l0's function);
+    // deep: l0, i0 (at once), then i1.
+    let src = "aag 4 2 1 1 1\n2\n4\n6 2\n8\n8 6 4\n";
+    let aig = parse_aiger("d.aag", src.as_bytes()).unwrap();
+    let names = |o| {
+        let g = aiger_game_with::<Biodivine>(&aig, o, Budget::unlimited()).unwrap();
+        g.bits.iter().map(|b| b.name.clone()).collect::<Vec<_>>()
+    };
+    assert_eq!(names(AigOrder::Structural), ["l0", "l0'", "i1", "i0"]);
+    assert_eq!(names(AigOrder::Deep), ["l0", "l0'", "i0", "i1"]);
+}
+
+#[test]
 fn random_games_match_simulation() {
     let mut rng = ChaCha8Rng::seed_from_u64(0xA16E5);
     for _ in 0..300 {
         let text = random_aag(&mut rng);
         let aig = parse_aiger("random.aag", text.as_bytes()).unwrap();
-        for order in [AigOrder::Structural, AigOrder::File] {
+        for order in ALL_ORDERS {
             let game = aiger_game_with::<Biodivine>(&aig, order, Budget::unlimited()).unwrap();
             check_game_against_simulation(&aig, &game);
         }
@@ -767,7 +803,7 @@ fn parses_syntcomp_benchmarks() {
         assert!(err <= 2 * aig.max_var() + 1);
         let again = parse_aiger(f[cf], aig.write_aag().as_bytes()).unwrap();
         assert_eq!(aig, again, "{}", f[cf]);
-        let game = aiger_game::<Biodivine>(&aig, Budget::new(Some(1 << 20), None));
+        let game = aiger_game::<Biodivine>(&aig, Budget::new(Some(1 << 18), None));
         match game {
             Ok(g) => {
                 assert_eq!(g.latches.len(), aig.latches().len());

@@ -14,8 +14,9 @@ enum Leaf {
     Latch(u32),
 }
 
-/// Inputs and latches in structural order (see the module documentation of `aiger`).
-fn structural_order(aig: &Aig, error: Literal) -> Vec<Leaf> {
+/// Inputs and latches in structural order (see the module documentation of `aiger`). With
+/// `deep`, a latch's next-state function is searched as soon as the latch is reached.
+fn structural_order(aig: &Aig, error: Literal, deep: bool) -> Vec<Leaf> {
     let mut seen: HashSet<u32> = HashSet::new();
     let mut order: Vec<Leaf> = Vec::new();
     let mut latch_queue: VecDeque<u32> = VecDeque::new();
@@ -33,6 +34,11 @@ fn structural_order(aig: &Aig, error: Literal) -> Vec<Leaf> {
                 Some(Def::Latch(l)) => {
                     order.push(Leaf::Latch(l));
                     queue.push_back(l);
+                    if deep {
+                        if let Some(x) = aig.latches.get(l as usize) {
+                            stack.push(x.next / 2);
+                        }
+                    }
                 }
                 Some(Def::And(k)) => {
                     if let Some(g) = aig.ands.get(k as usize) {
@@ -127,19 +133,75 @@ fn cone(aig: &Aig, roots: &[Literal]) -> (Vec<u32>, HashMap<u32, usize>) {
     (topo, refs)
 }
 
-pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Result<Game<E>> {
-    let (error, error_name) = aig.error_literal()?;
+/// Total size of the diagrams a game is made of (next-state functions, safety, assumption).
+fn game_size<E: Engine>(g: &Game<E>) -> usize {
+    g.latches
+        .iter()
+        .map(|l| g.engine.node_count(&l.func))
+        .chain(g.safe.iter().map(|s| g.engine.node_count(&s.bdd)))
+        .sum::<usize>()
+        + g.engine.node_count(&g.assume)
+}
 
-    let leaves = match order {
-        AigOrder::Structural => structural_order(aig, error),
-        AigOrder::File => file_order(aig),
+pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Result<Game<E>> {
+    let (error, _) = aig.error_literal()?;
+    match order {
+        AigOrder::Structural => build(aig, &structural_order(aig, error, false), budget),
+        AigOrder::Deep => build(aig, &structural_order(aig, error, true), budget),
+        AigOrder::File => build(aig, &file_order(aig), budget),
+        AigOrder::Auto => auto(aig, error, budget),
+    }
+}
+
+/// [`AigOrder::Auto`]: build both structural orders under a node limit that grows by 4x,
+/// so that the cost is close to that of the cheaper one; once one fits, the other must fit
+/// in the first one's peak; keep the smaller game and rebuild it under the caller's budget.
+fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>> {
+    use crate::bdd::Exhausted;
+    use crate::error::Error;
+    let candidates = [
+        structural_order(aig, error, false),
+        structural_order(aig, error, true),
+    ];
+    let capped = |limit: usize| Budget {
+        max_nodes: Some(budget.max_nodes.map_or(limit, |m| m.min(limit))),
+        ..budget
     };
+    let mut limit: usize = 1 << 16;
+    loop {
+        let probe = capped(limit);
+        for (k, leaves) in candidates.iter().enumerate() {
+            let first = match build::<E>(aig, leaves, probe) {
+                Ok(g) => g,
+                Err(Error::Exhausted(Exhausted::Nodes { .. })) => continue,
+                Err(e) => return Err(e),
+            };
+            let other = &candidates[1 - k];
+            let mut best = leaves;
+            match build::<E>(aig, other, capped(first.engine.peak_nodes().max(1))) {
+                Ok(second) if game_size(&second) < game_size(&first) => best = other,
+                Ok(_) | Err(Error::Exhausted(Exhausted::Nodes { .. })) => {}
+                Err(e) => return Err(e),
+            }
+            drop(first);
+            return build(aig, best, budget);
+        }
+        match budget.max_nodes {
+            Some(m) if m <= limit => return Err(Error::Exhausted(Exhausted::Nodes { limit: m })),
+            _ => limit = limit.saturating_mul(4),
+        }
+    }
+}
+
+/// Build the game with inputs and latches placed in `leaves` order.
+fn build<E: Engine>(aig: &Aig, leaves: &[Leaf], budget: Budget) -> Result<Game<E>> {
+    let (error, error_name) = aig.error_literal()?;
 
     // Variables: one per input, two adjacent (cur, next) per latch.
     let mut input_var: Vec<Var> = vec![Var(0); aig.inputs.len()];
     let mut latch_var: Vec<(Var, Var)> = vec![(Var(0), Var(0)); aig.latches.len()];
     let mut bits: Vec<Bit> = Vec::new();
-    for leaf in &leaves {
+    for leaf in leaves {
         let v = Var(bits.len() as u32);
         match *leaf {
             Leaf::Input(i) => {

@@ -23,8 +23,14 @@
 //! the order the latches were reached, until no new latch appears), and finally every input or
 //! latch that none of these reaches, in file order. Within an AND gate the first fan-in is
 //! explored before the second. Signals that feed the same gates thus end up close together.
-//! [`AigOrder::File`] is the plain alternative: all inputs in file order, then all latches in
-//! file order.
+//! [`AigOrder::Deep`] differs in one point: a latch's next-state function is searched as soon
+//! as the latch is reached (one depth-first search through gates and latches). Neither
+//! dominates: on the SYNTCOMP set, `Deep` makes the transition functions of the
+//! `moving_obstacle` games up to 10 times smaller and those of `genbuf`/`amba` up to 100 times
+//! larger. [`AigOrder::Auto`] builds both under a node limit that grows 4x at a time (so it
+//! costs about as much as the cheaper one), the second under the first one's peak, and keeps
+//! the game whose diagrams are smaller in total. [`AigOrder::File`] is the plain alternative: all inputs in file
+//! order, then all latches in file order.
 
 mod build;
 mod parse;
@@ -321,8 +327,14 @@ pub enum AigOrder {
     /// next-state functions.
     #[default]
     Structural,
+    /// Like [`AigOrder::Structural`], but a latch's next-state function is searched as soon
+    /// as the latch is reached (one depth-first search through gates and latches).
+    Deep,
     /// Inputs in file order, then latches in file order.
     File,
+    /// Build with both [`AigOrder::Structural`] and [`AigOrder::Deep`] (under growing node
+    /// limits) and keep the one whose diagrams are smaller in total.
+    Auto,
 }
 
 impl std::str::FromStr for AigOrder {
@@ -330,7 +342,9 @@ impl std::str::FromStr for AigOrder {
     fn from_str(s: &str) -> std::result::Result<Self, UnknownOrder> {
         match s {
             "structural" => Ok(AigOrder::Structural),
+            "deep" => Ok(AigOrder::Deep),
             "file" => Ok(AigOrder::File),
+            "auto" => Ok(AigOrder::Auto),
             _ => Err(UnknownOrder(s.to_string())),
         }
     }
@@ -338,7 +352,7 @@ impl std::str::FromStr for AigOrder {
 
 /// An unknown [`AigOrder`] name.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown AIGER variable order `{0}` (expected `structural` or `file`)")]
+#[error("unknown AIGER variable order `{0}` (expected `structural`, `deep`, `file` or `auto`)")]
 pub struct UnknownOrder(pub String);
 
 /// Parse an AIGER file (ASCII or binary, detected from the header).
