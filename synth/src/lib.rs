@@ -43,7 +43,7 @@ pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, V
 pub use encode::encode;
 pub use error::{Error, InputError, Result, Source};
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
-pub use lang::parse_model;
+pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, Node, Role, Rounding, Span, Table, TableId, Ty,
     Undefined, Value, VarId, Variable, View,
