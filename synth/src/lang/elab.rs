@@ -181,9 +181,7 @@ pub(crate) fn elaborate(src: &Source, name: &str, sections: &[Section]) -> Resul
             | SectionKind::Invariant
             | SectionKind::Reachable
             | SectionKind::Attractive
-            | SectionKind::Recurrent => {
-                el.walk(&sec.stmts, &mut |el, st| el.formula(kind, st))?
-            }
+            | SectionKind::Recurrent => el.walk(&sec.stmts, &mut |el, st| el.formula(kind, st))?,
             SectionKind::Minimize => {
                 for st in &sec.stmts {
                     el.minimize(st)?;
@@ -506,7 +504,8 @@ impl<'a> El<'a> {
 
     /// Bounds of `i in lo..hi` (hi exclusive), checked.
     fn range(&mut self, b: &Binder) -> Result<(i64, i64)> {
-        if self.globals.contains_key(&b.var.name) || self.scope.iter().any(|(n, _)| *n == b.var.name)
+        if self.globals.contains_key(&b.var.name)
+            || self.scope.iter().any(|(n, _)| *n == b.var.name)
         {
             return Err(self.err(
                 b.var.span,
@@ -857,7 +856,10 @@ impl<'a> El<'a> {
                 return Err(el
                     .err(
                         lhs.span,
-                        format!("only state variables can be assigned; `{}` is {what}", var.name),
+                        format!(
+                            "only state variables can be assigned; `{}` is {what}",
+                            var.name
+                        ),
                         "not a state variable",
                     )
                     .with_help("declare it in `!state` to give it a transition"));
@@ -1115,11 +1117,9 @@ impl<'a> El<'a> {
     fn const_val(&mut self, e: &Expr) -> Result<Val> {
         match self.expr(e)? {
             Ev::Const(v) => Ok(v),
-            Ev::Dyn { .. } => Err(self.err(
-                e.span,
-                "not a constant expression",
-                "depends on a variable",
-            )),
+            Ev::Dyn { .. } => {
+                Err(self.err(e.span, "not a constant expression", "depends on a variable"))
+            }
         }
     }
 
@@ -1281,11 +1281,9 @@ impl<'a> El<'a> {
                 self.boolean(x, a, "`not`")?;
                 match x {
                     Ev::Const(Val::Bool(b)) => Ok(Ev::Const(Val::Bool(!b))),
-                    Ev::Dyn { id, .. } => Ok(Self::dyn_bool(self.push(
-                        MExpr::Not(id),
-                        Ty::Bool,
-                        span,
-                    )?)),
+                    Ev::Dyn { id, .. } => {
+                        Ok(Self::dyn_bool(self.push(MExpr::Not(id), Ty::Bool, span)?))
+                    }
                     Ev::Const(_) => Err(self.err(span, "internal: not", "")),
                 }
             }
@@ -1469,7 +1467,11 @@ impl<'a> El<'a> {
             R::Var(None, n) | R::Def(None, n) => Err(missing(self, n)),
             R::Var(Some(v), _) => {
                 let (kind, scale) = self.vkind[v];
-                let ty = if kind == Kind::Bool { Ty::Bool } else { Ty::Int };
+                let ty = if kind == Kind::Bool {
+                    Ty::Bool
+                } else {
+                    Ty::Int
+                };
                 let n = self.push(MExpr::Var(VarId(v as u32)), ty, span)?;
                 Ok(Ev::Dyn { id: n, kind, scale })
             }
@@ -1709,7 +1711,14 @@ impl<'a> El<'a> {
                     | (Ev::Dyn { id, scale, .. }, Ev::Const(Val::Num(c))) => {
                         self.scale_by(id, scale, c, span)
                     }
-                    (Ev::Dyn { id: p, scale: s, .. }, Ev::Dyn { id: q, scale: t, .. }) => {
+                    (
+                        Ev::Dyn {
+                            id: p, scale: s, ..
+                        },
+                        Ev::Dyn {
+                            id: q, scale: t, ..
+                        },
+                    ) => {
                         let g = s.mul(t).ok_or_else(|| self.overflow(span))?;
                         Ok(Self::dyn_num(
                             self.push(MExpr::Mul(p, q), Ty::Int, span)?,

@@ -143,8 +143,8 @@ pub(crate) fn lex(src: &Source) -> Result<Vec<Token>> {
                 i += 1;
             }
             let int_end = i;
-            let is_dec = bytes.get(i) == Some(&b'.')
-                && bytes.get(i + 1).is_some_and(|b| b.is_ascii_digit());
+            let is_dec =
+                bytes.get(i) == Some(&b'.') && bytes.get(i + 1).is_some_and(|b| b.is_ascii_digit());
             if is_dec {
                 i += 1;
                 while i < bytes.len() && bytes[i].is_ascii_digit() {

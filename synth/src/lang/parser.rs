@@ -170,10 +170,16 @@ impl<'a> Parser<'a> {
             }
             if let Some((name, span)) = self.section_header() {
                 let Some(kind) = SectionKind::from_name(&name) else {
-                    let names: Vec<String> =
-                        SectionKind::ALL.iter().map(|(n, _)| format!("!{n}")).collect();
+                    let names: Vec<String> = SectionKind::ALL
+                        .iter()
+                        .map(|(n, _)| format!("!{n}"))
+                        .collect();
                     return Err(self
-                        .err(span, format!("unknown section `!{name}`"), "unknown section")
+                        .err(
+                            span,
+                            format!("unknown section `!{name}`"),
+                            "unknown section",
+                        )
                         .with_help(format!(
                             "sections are {}; to negate a formula write `not {name}` or `! {name}`",
                             names.join(", ")
@@ -452,7 +458,9 @@ impl<'a> Parser<'a> {
         }
         match self.peek() {
             Tok::Ident(s) if !is_kw(s) => Ok(TypeAst::Named(self.ident("a type")?)),
-            _ => Err(self.unexpected("a type (`bool`, `int[lo..hi]`, `real[lo..hi] step r` or an enumeration name)")),
+            _ => Err(self.unexpected(
+                "a type (`bool`, `int[lo..hi]`, `real[lo..hi] step r` or an enumeration name)",
+            )),
         }
     }
 

@@ -163,7 +163,10 @@ mod tests {
         let h = Rat::new(1, 2).unwrap();
         let q = Rat::new(1, 4).unwrap();
         assert_eq!(h.gcd(q), Some(q));
-        assert_eq!(Rat::new(2, 3).unwrap().gcd(Rat::new(1, 2).unwrap()), Rat::new(1, 6));
+        assert_eq!(
+            Rat::new(2, 3).unwrap().gcd(Rat::new(1, 2).unwrap()),
+            Rat::new(1, 6)
+        );
         assert_eq!(h.add(q).unwrap().to_string(), "0.75");
         assert_eq!(Rat::new(-5, 4).unwrap().to_string(), "-1.25");
         assert_eq!(Rat::new(1, 3).unwrap().to_string(), "1/3");
