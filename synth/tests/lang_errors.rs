@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 fn render(e: &synth::Error) -> String {
     let mut out = String::new();
-    let handler = miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-        .with_width(100);
+    let handler =
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(100);
     if let Err(err) = handler.render_report(&mut out, e) {
         out = format!("<render failed: {err}>");
     }

@@ -172,7 +172,7 @@ impl<'a> Parser<'a> {
                 let Some(kind) = SectionKind::from_name(&name) else {
                     let names: Vec<String> = SectionKind::ALL
                         .iter()
-                        .map(|(n, _)| format!("!{n}"))
+                        .map(|(n, _)| format!("`!{n}`"))
                         .collect();
                     return Err(self
                         .err(
