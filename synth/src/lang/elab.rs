@@ -1908,7 +1908,7 @@ impl<'a> El<'a> {
         for (l, h, s) in &elems {
             let lo = l.div(g).ok_or_else(|| self.overflow(*s))?.n;
             let hi = h.div(g).ok_or_else(|| self.overflow(*s))?.n;
-            if hi - lo < MAX_SET_RANGE {
+            if hi.checked_sub(lo).is_some_and(|w| w < MAX_SET_RANGE) {
                 singles.extend(lo..=hi);
             } else {
                 wide.push((lo, hi, *s));

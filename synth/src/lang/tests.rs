@@ -702,3 +702,31 @@ fn random_round_trip() {
     }
     assert!(checked >= 8000);
 }
+
+#[test]
+fn wide_and_extreme_sets() {
+    let m = parse(
+        "!state x : int[-1000..1000];\n!invariant x in {-900..900, 1000}; x in {-4611686018427387904..4611686018427387904};",
+    );
+    for x in [-1000, -901, -900, 0, 900, 901, 999, 1000] {
+        let v = eval_with(&m, m.invariants[0].expr, &[("x", x)]);
+        assert_eq!(
+            v,
+            Value::Bool((-900..=900).contains(&x) || x == 1000),
+            "{x}"
+        );
+        let v = eval_with(&m, m.invariants[1].expr, &[("x", x)]);
+        assert_eq!(v, Value::Bool(true));
+    }
+}
+
+#[test]
+fn lib_doc_example_parses() {
+    let m = parse(
+        "!state x : int[0..3];\n!controllable up : bool;\n\
+         !transition x := if up then min(x + 1, 3) else max(x - 1, 0);\n\
+         !initial x = 0;\n!invariant x <= 2;\n",
+    );
+    assert_eq!(m.vars.len(), 2);
+    assert_eq!(m.invariants[0].label, "x <= 2");
+}
