@@ -386,3 +386,4 @@ fn random_models_oracle_is_self_consistent() {
     );
     assert!(real >= 250 && unreal >= 250, "verdict split too lopsided");
 }
+

@@ -178,17 +178,33 @@ impl Gen {
 
         // Environment assumption.
         if self.rng.gen_bool(0.3) {
-            let e = self.bool_expr(2, &su);
+            let e = if self.rng.gen_bool(0.6) {
+                // when <state condition>, the inputs satisfy <input condition>
+                let a = self.bool_expr(1, &st);
+                let b = self.bool_expr(2, &[Role::Input]);
+                self.push(Expr::Implies(a, b), Ty::Bool)
+            } else {
+                self.bool_expr(2, &su)
+            };
             self.clause(Section::Assertion, e);
         }
 
         // Invariants.
-        for _ in 0..self.rng.gen_range(1..=2) {
-            let e = if self.rng.gen_bool(0.4) {
-                self.bound()
-            } else {
-                let d = self.rng.gen_range(1..=3);
-                self.bool_expr(d, &all)
+        let n_inv = if self.rng.gen_bool(0.8) { 1 } else { 2 };
+        for _ in 0..n_inv {
+            let e = match self.rng.gen_range(0..10) {
+                0..=3 => self.bound(),
+                4..=7 => {
+                    // a random formula the controller can often satisfy
+                    let d = self.rng.gen_range(1..=3);
+                    let a = self.bool_expr(d, &all);
+                    let c = self.control_bool();
+                    self.push(Expr::Or(vec![a, c]), Ty::Bool)
+                }
+                _ => {
+                    let d = self.rng.gen_range(1..=3);
+                    self.bool_expr(d, &all)
+                }
             };
             self.clause(Section::Invariant, e);
         }
@@ -275,8 +291,18 @@ impl Gen {
                 }
             }
             Domain::Int { lo, hi } => {
-                let op = *CMPS.choose(&mut self.rng).unwrap_or(&Cmp::Le);
-                let k = self.rng.gen_range(lo..=hi);
+                let op = *[Cmp::Le, Cmp::Ge, Cmp::Ne, Cmp::Lt, Cmp::Gt, Cmp::Le, Cmp::Eq]
+                    .choose(&mut self.rng)
+                    .unwrap_or(&Cmp::Le);
+                // mostly loose bounds, so that both verdicts are common
+                let mid = (lo + hi) / 2;
+                let k = match op {
+                    Cmp::Le => self.rng.gen_range(mid..=hi),
+                    Cmp::Ge => self.rng.gen_range(lo..=mid),
+                    Cmp::Lt => self.rng.gen_range(mid + 1..=hi),
+                    Cmp::Gt => self.rng.gen_range(lo..mid.max(lo + 1)),
+                    _ => self.rng.gen_range(lo..=hi),
+                };
                 let v = self.var(x);
                 let c = self.int(k);
                 self.push(Expr::Cmp(op, v, c), Ty::Bool)
@@ -327,7 +353,7 @@ impl Gen {
                     };
                     self.push(Expr::Ite(c, up, down), Ty::Int)
                 }
-                4..=5 => {
+                4..=6 => {
                     // clamp(e, lo, hi)
                     let d = self.rng.gen_range(1..=3);
                     let e = self.int_expr(d, roles);
@@ -336,18 +362,32 @@ impl Gen {
                     let e = self.push(Expr::Max(e, l), Ty::Int);
                     self.push(Expr::Min(e, h), Ty::Int)
                 }
-                6..=7 => {
+                7..=8 => {
                     // x + control-ish
                     let cs = self.vars_of(&[Role::Controllable], Ty::Int);
-                    let c = match cs.choose(&mut self.rng).copied() {
-                        Some(c) => self.var(c),
-                        None => self.int_expr(1, roles),
-                    };
-                    self.push(Expr::Add(v, c), Ty::Int)
+                    match cs.choose(&mut self.rng).copied() {
+                        Some(c) => {
+                            let c = self.var(c);
+                            self.push(Expr::Add(v, c), Ty::Int)
+                        }
+                        None => {
+                            let c = self.control_bool();
+                            let e = self.int_expr(2, roles);
+                            self.push(Expr::Ite(c, e, v), Ty::Int)
+                        }
+                    }
                 }
                 _ => {
+                    // a raw expression: often out of range; sometimes the controller can
+                    // avoid it
                     let d = self.rng.gen_range(1..=3);
-                    self.int_expr(d, roles)
+                    let e = self.int_expr(d, roles);
+                    if self.rng.gen_bool(0.5) {
+                        let c = self.control_bool();
+                        self.push(Expr::Ite(c, e, v), Ty::Int)
+                    } else {
+                        e
+                    }
                 }
             },
         }
