@@ -9,8 +9,7 @@ use oracle::Oracle;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use synth::{
-    Clause, Cmp, Domain, Expr, ExprId, Model, Role, Span, Table, TableId, Ty, VarId, Variable,
-    View,
+    Clause, Cmp, Domain, Expr, ExprId, Model, Role, Span, Table, TableId, Ty, VarId, Variable, View,
 };
 
 /// A tiny hand-written model builder.
@@ -225,7 +224,11 @@ fn liveness_kinds_differ() {
     b.m.recurrent.push(B::clause(xv));
     let o = Oracle::new(&b.m);
     let sol = o.solve();
-    assert_eq!(sol.region, vec![false, false], "Büchi: the environment avoids x");
+    assert_eq!(
+        sol.region,
+        vec![false, false],
+        "Büchi: the environment avoids x"
+    );
     assert!(!sol.realizable);
     assert!(!o.closed_loop(&any).is_empty());
 
@@ -234,7 +237,11 @@ fn liveness_kinds_differ() {
     b.m.reachable.push(B::clause(xv));
     let o = Oracle::new(&b.m);
     let sol = o.solve();
-    assert_eq!(sol.region, vec![true, true], "EF: the environment may cooperate");
+    assert_eq!(
+        sol.region,
+        vec![true, true],
+        "EF: the environment may cooperate"
+    );
     assert!(sol.realizable);
     assert_eq!(sol.k, o.k0());
     assert!(o.closed_loop(&any).is_empty());
@@ -363,9 +370,8 @@ fn random_models_oracle_is_self_consistent() {
         }
         real += 1;
         // First allowed choice, and a random allowed choice: both must be correct.
-        let first = |s: usize, u: usize| {
-            Some((0..o.nc()).find(|c| sol.k[o.idx(s, u, *c)]).unwrap_or(0))
-        };
+        let first =
+            |s: usize, u: usize| Some((0..o.nc()).find(|c| sol.k[o.idx(s, u, *c)]).unwrap_or(0));
         let f = o.closed_loop(&first);
         assert!(f.is_empty(), "seed {seed}: {f:?}\n{}", gen::dump(&m));
         let picks: Vec<usize> = (0..o.ns() * o.nu()).map(|_| rng.gen()).collect();
@@ -386,4 +392,3 @@ fn random_models_oracle_is_self_consistent() {
     );
     assert!(real >= 250 && unreal >= 250, "verdict split too lopsided");
 }
-

@@ -128,7 +128,9 @@ impl Gen {
         }
         let nc = self.rng.gen_range(1..=2);
         for i in 0..nc {
-            let d = *CONTROL_DOMAINS.choose(&mut self.rng).unwrap_or(&Domain::Bool);
+            let d = *CONTROL_DOMAINS
+                .choose(&mut self.rng)
+                .unwrap_or(&Domain::Bool);
             self.add_var(format!("c{i}"), Role::Controllable, d);
         }
         for t in 0..self.rng.gen_range(1..=2) {
@@ -291,9 +293,17 @@ impl Gen {
                 }
             }
             Domain::Int { lo, hi } => {
-                let op = *[Cmp::Le, Cmp::Ge, Cmp::Ne, Cmp::Lt, Cmp::Gt, Cmp::Le, Cmp::Eq]
-                    .choose(&mut self.rng)
-                    .unwrap_or(&Cmp::Le);
+                let op = *[
+                    Cmp::Le,
+                    Cmp::Ge,
+                    Cmp::Ne,
+                    Cmp::Lt,
+                    Cmp::Gt,
+                    Cmp::Le,
+                    Cmp::Eq,
+                ]
+                .choose(&mut self.rng)
+                .unwrap_or(&Cmp::Le);
                 // mostly loose bounds, so that both verdicts are common
                 let mid = (lo + hi) / 2;
                 let k = match op {
@@ -595,7 +605,10 @@ pub fn show(m: &Model, e: ExprId) -> String {
         Expr::In(a, set) => format!(
             "({} in {{{}}})",
             s(a),
-            set.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+            set.iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         Expr::Table(t, i) => {
             let name = m
@@ -611,12 +624,7 @@ pub fn show(m: &Model, e: ExprId) -> String {
 pub fn dump(m: &Model) -> String {
     let mut out = format!("// model {}\n", m.name);
     for t in &m.tables {
-        out += &format!(
-            "!table {}[{}..] = {:?};\n",
-            t.name,
-            t.lo,
-            t.values
-        );
+        out += &format!("!table {}[{}..] = {:?};\n", t.name, t.lo, t.values);
     }
     for v in &m.vars {
         let kw = match v.role {

@@ -104,7 +104,10 @@ impl<'m> Oracle<'m> {
         let controls = product(m, &cvars);
         assert!(states.len() <= MAX_STATES, "too many states for the oracle");
         assert!(inputs.len() <= MAX_INPUTS, "too many inputs for the oracle");
-        assert!(controls.len() <= MAX_CONTROLS, "too many controls for the oracle");
+        assert!(
+            controls.len() <= MAX_CONTROLS,
+            "too many controls for the oracle"
+        );
         let (ns, nu, nc) = (states.len(), inputs.len(), controls.len());
         let mut env = vec![0i64; m.vars.len()];
         let put = |env: &mut Vec<i64>, vars: &[VarId], vals: &[i64]| {
@@ -247,11 +250,7 @@ impl<'m> Oracle<'m> {
     }
 
     /// `K ∧ keep(s, u, c, next)`.
-    fn restrict(
-        &self,
-        k: &[bool],
-        keep: &dyn Fn(usize, usize, usize, usize) -> bool,
-    ) -> Vec<bool> {
+    fn restrict(&self, k: &[bool], keep: &dyn Fn(usize, usize, usize, usize) -> bool) -> Vec<bool> {
         let mut r = vec![false; k.len()];
         for s in 0..self.ns() {
             for u in 0..self.nu() {
@@ -597,4 +596,102 @@ fn has_cycle(nodes: &[bool], succ: &[Vec<usize>]) -> bool {
         }
     }
     removed < nodes.iter().filter(|b| **b).count()
+}
+
+// ----- Bridge to the symbolic game (value encoding only; no BDD operations) ---------------
+
+/// Where each model variable lives in a [`synth::Game`]: its [`synth::Signal`].
+pub struct Layout {
+    /// Number of BDD variables of the game.
+    pub nvars: usize,
+    /// For each model variable (by index), its signal in `game.signals`.
+    pub sig: Vec<usize>,
+}
+
+impl Layout {
+    /// Match every model variable with the signal of the same name and role.
+    pub fn new<E: synth::Engine>(m: &Model, game: &synth::Game<E>) -> Result<Self, String> {
+        let mut sig = vec![];
+        for v in &m.vars {
+            let role = match v.role {
+                Role::State => synth::BitRole::State,
+                Role::Input => synth::BitRole::Input,
+                Role::Controllable => synth::BitRole::Control,
+            };
+            let i = game
+                .signals
+                .iter()
+                .position(|s| s.name == v.name && s.role == role)
+                .ok_or_else(|| format!("no signal for variable {} ({:?})", v.name, role))?;
+            let s = &game.signals[i];
+            let (lo, hi) = match v.domain {
+                Domain::Bool => (0, 1),
+                Domain::Int { lo, hi } => (lo, hi),
+            };
+            let top = s.offset + (1i64 << s.bits.len()) - 1;
+            if s.offset > lo || s.max < hi || top < hi {
+                return Err(format!(
+                    "signal {} (offset {}, max {}, {} bits) cannot hold {lo}..{hi}",
+                    s.name,
+                    s.offset,
+                    s.max,
+                    s.bits.len()
+                ));
+            }
+            sig.push(i);
+        }
+        Ok(Layout {
+            nvars: game.engine.num_vars() as usize,
+            sig,
+        })
+    }
+
+    /// Write the values of `vars` into an assignment.
+    pub fn write<E: synth::Engine>(
+        &self,
+        game: &synth::Game<E>,
+        vars: &[VarId],
+        vals: &[i64],
+        a: &mut [bool],
+    ) {
+        for (v, x) in vars.iter().zip(vals) {
+            game.signals[self.sig[v.0 as usize]].encode(*x, a);
+        }
+    }
+
+    /// A full assignment for state `s`, input `u` and control `c` (absent parts and every
+    /// other bit false).
+    pub fn assignment<E: synth::Engine>(
+        &self,
+        game: &synth::Game<E>,
+        o: &Oracle,
+        s: usize,
+        u: Option<usize>,
+        c: Option<usize>,
+    ) -> Vec<bool> {
+        let mut a = vec![false; self.nvars];
+        self.write(game, &o.svars, &o.states[s], &mut a);
+        if let Some(u) = u {
+            self.write(game, &o.ivars, &o.inputs[u], &mut a);
+        }
+        if let Some(c) = c {
+            self.write(game, &o.cvars, &o.controls[c], &mut a);
+        }
+        a
+    }
+
+    /// Decode the controls of an assignment; `None` when some value is outside its domain.
+    pub fn read_controls<E: synth::Engine>(
+        &self,
+        game: &synth::Game<E>,
+        o: &Oracle,
+        a: &[bool],
+    ) -> Option<usize> {
+        let vals: Vec<i64> = o
+            .cvars
+            .iter()
+            .map(|v| game.signals[self.sig[v.0 as usize]].decode(a))
+            .collect();
+        o.control_index(&vals)
+    }
 }

@@ -1,0 +1,151 @@
+//! Differential test: the BDD synthesis against the explicit-state oracle on 1000 seeded random
+//! models. Verdict, winning region (state by state) and the permissive controller (move by
+//! move) must agree exactly with `docs/semantics.md` as the oracle implements it.
+
+mod gen;
+mod oracle;
+
+use oracle::{Layout, Oracle};
+use synth::{encode, synthesize, Biodivine, Budget, Engine, Game, Model, SynthOptions, Verdict};
+
+/// Compare one model; `Err` describes the first disagreements.
+fn compare(m: &Model) -> Result<bool, String> {
+    let o = Oracle::new(m);
+    let want = o.solve();
+    let game: Game<Biodivine> =
+        encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
+    let sol = synthesize(&game, &SynthOptions::default())
+        .map_err(|e| format!("synthesize failed: {e}"))?;
+    let lay = Layout::new(m, &game)?;
+    let eng = &game.engine;
+    let mut errs: Vec<String> = vec![];
+    let mut note = |e: String| {
+        if errs.len() < 8 {
+            errs.push(e);
+        }
+    };
+
+    if sol.realizable != want.realizable {
+        note(format!(
+            "verdict: synthesis says realizable={}, oracle says {}",
+            sol.realizable, want.realizable
+        ));
+    }
+    let verdict = if sol.realizable {
+        Verdict::Realizable
+    } else {
+        Verdict::Unrealizable
+    };
+    if sol.verdict != verdict {
+        note(format!(
+            "verdict field {:?} disagrees with realizable={}",
+            sol.verdict, sol.realizable
+        ));
+    }
+
+    for s in 0..o.ns() {
+        let a = lay.assignment(&game, &o, s, None, None);
+        let got = eng.eval(&sol.winning, &a);
+        if got != want.region[s] {
+            note(format!(
+                "region: state {} is {} by synthesis, {} by the oracle",
+                o.show_state(s),
+                got,
+                want.region[s]
+            ));
+        }
+    }
+
+    // The permissive controller on every valid (s, u, c).
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            for c in 0..o.nc() {
+                let a = lay.assignment(&game, &o, s, Some(u), Some(c));
+                let got = eng.eval(&sol.permissive, &a);
+                let exp = want.k[o.idx(s, u, c)];
+                if got != exp {
+                    let adm = o.assume[s * o.nu() + u];
+                    note(format!(
+                        "K({} / {} / {}) is {} by synthesis, {} by the oracle \
+                         (state in region: {}, input admissible: {adm})",
+                        o.show_state(s),
+                        o.show_input(u),
+                        o.show_control(c),
+                        got,
+                        exp,
+                        want.region[s]
+                    ));
+                }
+            }
+        }
+    }
+
+    // Invalid control codes must never be allowed.
+    let cbits: Vec<synth::Var> = game.controls.iter().map(|c| c.var).collect();
+    if cbits.len() <= 12 {
+        for s in (0..o.ns()).filter(|s| want.region[*s]) {
+            for u in (0..o.nu()).filter(|u| o.assume[s * o.nu() + *u]) {
+                let mut a = lay.assignment(&game, &o, s, Some(u), None);
+                for code in 0u32..(1 << cbits.len()) {
+                    for (i, v) in cbits.iter().enumerate() {
+                        a[v.index()] = (code >> i) & 1 == 1;
+                    }
+                    if lay.read_controls(&game, &o, &a).is_none() && eng.eval(&sol.permissive, &a) {
+                        note(format!(
+                            "K allows an invalid control code {code:#b} in {} / {}",
+                            o.show_state(s),
+                            o.show_input(u)
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    if errs.is_empty() {
+        Ok(want.realizable)
+    } else {
+        Err(errs.join("\n"))
+    }
+}
+
+#[test]
+fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
+    let (mut real, mut unreal) = (0, 0);
+    let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
+    let mut failures: Vec<(u64, String)> = vec![];
+    for seed in 0..1000u64 {
+        let m = gen::model(seed);
+        let sections = [&m.reachable, &m.attractive, &m.recurrent]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .count();
+        kinds[sections] += 1;
+        match compare(&m) {
+            Ok(true) => real += 1,
+            Ok(false) => unreal += 1,
+            Err(e) => failures.push((seed, e)),
+        }
+    }
+    println!(
+        "differential: {real} realizable, {unreal} unrealizable, {} mismatches; \
+         sections: {} safety only, {} one liveness, {} two",
+        failures.len(),
+        kinds[0],
+        kinds[1],
+        kinds[2] + kinds[3]
+    );
+    for (seed, e) in failures.iter().take(3) {
+        eprintln!(
+            "---- seed {seed} ----\n{e}\n{}",
+            gen::dump(&gen::model(*seed))
+        );
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of 1000 models disagree with the oracle; seeds: {:?}",
+        failures.len(),
+        failures.iter().map(|f| f.0).collect::<Vec<_>>()
+    );
+    assert!(real >= 200 && unreal >= 200, "verdict split too lopsided");
+}

@@ -1,0 +1,270 @@
+//! Triangulation and verification against the explicit-state oracle on at least 300 random
+//! realizable models:
+//!
+//! * the deterministic controller only makes choices the oracle's permissive relation allows,
+//!   follows the preferred-value rule of `docs/semantics.md` bit by bit, and is total
+//!   (preferred values outside the winning region and for inadmissible inputs);
+//! * the oracle's explicit closed-loop check accepts it, and so does `verify`;
+//! * mutants (one controller function negated) that the oracle rejects are rejected by
+//!   `verify` too, and vice versa.
+
+mod gen;
+mod oracle;
+
+use oracle::{Layout, Oracle, OracleSolution};
+use synth::{
+    encode, synthesize, triangulate, verify, Biodivine, BitRole, Budget, Controller, Engine, Game,
+    Model, Role, SynthOptions, Var,
+};
+
+/// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
+/// (`None` when outside the control domains) and the raw control bits in triangulation order.
+fn choices(
+    game: &Game<Biodivine>,
+    lay: &Layout,
+    o: &Oracle,
+    ctl: &Controller<Biodivine>,
+) -> Vec<(Option<usize>, Vec<bool>)> {
+    let mut out = Vec::with_capacity(o.ns() * o.nu());
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            let mut a = lay.assignment(game, o, s, Some(u), None);
+            for (v, f) in &ctl.funcs {
+                a[v.index()] = game.engine.eval(f, &a);
+            }
+            let bits = game.controls.iter().map(|c| a[c.var.index()]).collect();
+            out.push((lay.read_controls(game, o, &a), bits));
+        }
+    }
+    out
+}
+
+/// The bits (in triangulation order) of control valuation `c`.
+fn control_bits(game: &Game<Biodivine>, lay: &Layout, o: &Oracle, c: usize) -> Vec<bool> {
+    let mut a = vec![false; lay.nvars];
+    lay.write(game, &o.cvars, &o.controls[c], &mut a);
+    game.controls.iter().map(|x| a[x.var.index()]).collect()
+}
+
+/// The greedy choice of `docs/semantics.md` among the allowed bit vectors.
+fn greedy(allowed: &[Vec<bool>], prefer: &[bool]) -> Vec<bool> {
+    let mut chosen: Vec<bool> = vec![];
+    for (i, p) in prefer.iter().enumerate() {
+        let fits = |b: bool| allowed.iter().any(|v| v[..i] == chosen[..] && v[i] == b);
+        let bit = if fits(*p) {
+            *p
+        } else if fits(!*p) {
+            !*p
+        } else {
+            *p
+        };
+        chosen.push(bit);
+    }
+    chosen
+}
+
+/// Static facts about the control bits: triangulation order and preferred values.
+fn check_control_order(m: &Model, game: &Game<Biodivine>, lay: &Layout) -> Result<(), String> {
+    let mut expected: Vec<(Var, Option<bool>)> = vec![];
+    for (i, v) in m.vars.iter().enumerate() {
+        if v.role != Role::Controllable {
+            continue;
+        }
+        let sig = &game.signals[lay.sig[i]];
+        if sig.role != BitRole::Control {
+            return Err(format!("signal {} is not a control", sig.name));
+        }
+        let code = v.preferred.map(|p| p - sig.offset);
+        for (k, b) in sig.bits.iter().enumerate().rev() {
+            expected.push((*b, code.map(|c| (c >> k) & 1 == 1)));
+        }
+    }
+    let got: Vec<Var> = game.controls.iter().map(|c| c.var).collect();
+    let want: Vec<Var> = expected.iter().map(|e| e.0).collect();
+    if got != want {
+        return Err(format!(
+            "control bits are {got:?}, expected declaration order, MSB first: {want:?}"
+        ));
+    }
+    for (c, (v, p)) in game.controls.iter().zip(&expected) {
+        if let Some(p) = p {
+            if c.prefer != *p {
+                return Err(format!(
+                    "control bit {} prefers {}, the model's preferred value needs {p}",
+                    game.bit_name(*v),
+                    c.prefer
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Default)]
+struct Tally {
+    models: usize,
+    mutants: usize,
+    oracle_rejects: usize,
+    verify_rejects: usize,
+}
+
+fn check_model(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> Result<(), String> {
+    let game: Game<Biodivine> =
+        encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
+    let sol = synthesize(&game, &SynthOptions::default())
+        .map_err(|e| format!("synthesize failed: {e}"))?;
+    if !sol.realizable {
+        return Err("synthesis says unrealizable, the oracle says realizable".into());
+    }
+    let lay = Layout::new(m, &game)?;
+    check_control_order(m, &game, &lay)?;
+    let ctl = triangulate(&game, &sol).map_err(|e| format!("triangulate failed: {e}"))?;
+    let order: Vec<Var> = game.controls.iter().map(|c| c.var).collect();
+    let fvars: Vec<Var> = ctl.funcs.iter().map(|f| f.0).collect();
+    if fvars != order {
+        return Err(format!(
+            "controller functions are for {fvars:?}, not the control bits {order:?}"
+        ));
+    }
+    let prefer: Vec<bool> = game.controls.iter().map(|c| c.prefer).collect();
+    let bits_of: Vec<Vec<bool>> = (0..o.nc())
+        .map(|c| control_bits(&game, &lay, o, c))
+        .collect();
+
+    let ch = choices(&game, &lay, o, &ctl);
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            let (c, bits) = &ch[s * o.nu() + u];
+            let at = || format!("{} / {}", o.show_state(s), o.show_input(u));
+            if want.region[s] && o.assume[s * o.nu() + u] {
+                let Some(c) = c else {
+                    return Err(format!("controller picks an invalid control in {}", at()));
+                };
+                if !want.k[o.idx(s, u, *c)] {
+                    return Err(format!(
+                        "controller picks {} in {}, which K forbids",
+                        o.show_control(*c),
+                        at()
+                    ));
+                }
+                let allowed: Vec<Vec<bool>> = (0..o.nc())
+                    .filter(|c| want.k[o.idx(s, u, *c)])
+                    .map(|c| bits_of[c].clone())
+                    .collect();
+                let g = greedy(&allowed, &prefer);
+                if *bits != g {
+                    return Err(format!(
+                        "controller bits {bits:?} in {} differ from the preferred-value rule {g:?}",
+                        at()
+                    ));
+                }
+            } else if *bits != prefer {
+                return Err(format!(
+                    "outside the region or for an inadmissible input ({}), bits are {bits:?}, \
+                     not the preferred {prefer:?}",
+                    at()
+                ));
+            }
+        }
+    }
+
+    let f = o.closed_loop(&|s, u| ch[s * o.nu() + u].0);
+    if !f.is_empty() {
+        return Err(format!("oracle rejects the closed loop: {f:?}"));
+    }
+    let rep = verify(&game, &ctl).map_err(|e| format!("verify failed: {e}"))?;
+    if !rep.ok() {
+        return Err(format!(
+            "verify rejects a correct controller: {:?}",
+            rep.checks
+        ));
+    }
+
+    // Mutants: negate one function at a time.
+    for i in 0..ctl.funcs.len() {
+        // (`Controller` is not `Clone` for engines that are not, so rebuild it.)
+        let mu = Controller::<Biodivine> {
+            funcs: ctl
+                .funcs
+                .iter()
+                .enumerate()
+                .map(|(j, (v, f))| {
+                    (
+                        *v,
+                        if j == i {
+                            game.engine.not(f)
+                        } else {
+                            f.clone()
+                        },
+                    )
+                })
+                .collect(),
+        };
+        let ch = choices(&game, &lay, o, &mu);
+        let oracle_ok = o.closed_loop(&|s, u| ch[s * o.nu() + u].0).is_empty();
+        let rep = verify(&game, &mu).map_err(|e| format!("verify failed: {e}"))?;
+        t.mutants += 1;
+        t.oracle_rejects += usize::from(!oracle_ok);
+        t.verify_rejects += usize::from(!rep.ok());
+        if !oracle_ok && rep.ok() {
+            return Err(format!(
+                "mutant {i} (function of {} negated) is wrong, but verify accepts it",
+                game.bit_name(mu.funcs[i].0)
+            ));
+        }
+        if oracle_ok && !rep.ok() {
+            return Err(format!(
+                "mutant {i} (function of {} negated) is correct, but verify rejects it: {:?}",
+                game.bit_name(mu.funcs[i].0),
+                rep.checks
+            ));
+        }
+    }
+    t.models += 1;
+    Ok(())
+}
+
+#[test]
+fn triangulated_controllers_follow_the_oracle_on_300_realizable_models() {
+    let mut t = Tally::default();
+    let mut failures: Vec<(u64, String)> = vec![];
+    let mut seed = 0u64;
+    while t.models + failures.len() < 300 && seed < 5000 {
+        let m = gen::model(seed);
+        let o = Oracle::new(&m);
+        let want = o.solve();
+        if want.realizable {
+            if let Err(e) = check_model(&m, &want, &o, &mut t) {
+                failures.push((seed, e));
+            }
+        }
+        seed += 1;
+    }
+    println!(
+        "triangulation: {} realizable models checked (seeds 0..{seed}), {} failures; \
+         {} mutants, {} rejected by the oracle, {} rejected by verify",
+        t.models,
+        failures.len(),
+        t.mutants,
+        t.oracle_rejects,
+        t.verify_rejects
+    );
+    for (seed, e) in failures.iter().take(3) {
+        eprintln!(
+            "---- seed {seed} ----\n{e}\n{}",
+            gen::dump(&gen::model(*seed))
+        );
+    }
+    assert!(
+        failures.is_empty(),
+        "{} models fail; seeds: {:?}",
+        failures.len(),
+        failures.iter().map(|f| f.0).collect::<Vec<_>>()
+    );
+    assert!(t.models >= 300, "only {} realizable models", t.models);
+    assert!(
+        t.oracle_rejects >= 50,
+        "too few failing mutants ({}) to exercise verify",
+        t.oracle_rejects
+    );
+}
