@@ -102,11 +102,104 @@ fn compare(m: &Model) -> Result<bool, String> {
         }
     }
 
+    // A safety counter-trace must be a real play that ends in a forced violation.
+    if (0..o.ns()).any(|s| o.init[s] && !want.safety[s]) {
+        match &sol.counter {
+            None => note("unrealizable for safety, but no counter-trace".into()),
+            Some(t) => {
+                if let Err(e) = check_safety_trace(m, &o, &want, t) {
+                    note(format!("bad counter-trace ({e}): {t:?}"));
+                }
+            }
+        }
+    } else if !sol.realizable && sol.counter.is_none() {
+        note("unrealizable, but no explanation".into());
+    }
+
     if errs.is_empty() {
         Ok(want.realizable)
     } else {
         Err(errs.join("\n"))
     }
+}
+
+/// Parse a value as the model writes it (`true`/`false` or an integer).
+fn parse_value(text: &str) -> Option<i64> {
+    match text {
+        "true" => Some(1),
+        "false" => Some(0),
+        t => t.parse().ok(),
+    }
+}
+
+/// The valuation of `vars` named in `named` (every variable must be there).
+fn valuation(m: &Model, vars: &[synth::VarId], named: &[(String, String)]) -> Option<Vec<i64>> {
+    vars.iter()
+        .map(|v| {
+            let name = &m.var(*v).name;
+            named
+                .iter()
+                .find(|(n, _)| n == name)
+                .and_then(|(_, x)| parse_value(x))
+        })
+        .collect()
+}
+
+/// A safety counter-trace: starts in a losing initial state, every tick but the last is a
+/// safe move with an admissible input into the next listed state, and the last tick is a
+/// deadlock or an admissible input for which no control is safe.
+fn check_safety_trace(
+    m: &Model,
+    o: &Oracle,
+    want: &oracle::OracleSolution,
+    t: &synth::CounterTrace,
+) -> Result<(), String> {
+    let n = t.steps.len();
+    if n == 0 {
+        return Err("no steps".into());
+    }
+    let mut prev: Option<usize> = None;
+    for (i, step) in t.steps.iter().enumerate() {
+        let s = valuation(m, &o.svars, &step.state)
+            .and_then(|v| o.state_index(&v))
+            .ok_or_else(|| format!("step {i}: unreadable state"))?;
+        if i == 0 && !(o.init[s] && !want.safety[s]) {
+            return Err("does not start in a losing initial state".into());
+        }
+        if let Some(p) = prev {
+            if p != s {
+                return Err(format!(
+                    "step {i}: state does not follow from step {}",
+                    i - 1
+                ));
+            }
+        }
+        if i + 1 == n && !o.has_admissible(s) {
+            return Ok(()); // deadlock
+        }
+        let u = valuation(m, &o.ivars, &step.inputs)
+            .and_then(|v| o.inputs.iter().position(|x| *x == v))
+            .ok_or_else(|| format!("step {i}: unreadable inputs"))?;
+        if !o.assume[s * o.nu() + u] {
+            return Err(format!("step {i}: inadmissible input"));
+        }
+        if i + 1 == n {
+            return if (0..o.nc()).any(|c| o.safe[o.idx(s, u, c)]) {
+                Err("the last tick has a safe choice".into())
+            } else {
+                Ok(())
+            };
+        }
+        let c = valuation(m, &o.cvars, &step.controls)
+            .and_then(|v| o.control_index(&v))
+            .ok_or_else(|| format!("step {i}: unreadable controls"))?;
+        let i2 = o.idx(s, u, c);
+        if !o.safe[i2] {
+            return Err(format!("step {i}: an unsafe move before the end"));
+        }
+        prev = o.next[i2];
+    }
+    Ok(())
 }
 
 #[test]

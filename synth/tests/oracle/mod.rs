@@ -80,6 +80,8 @@ pub struct OracleSolution {
     pub region: Vec<bool>,
     /// The maximally permissive controller K(s, u, c).
     pub k: Vec<bool>,
+    /// The safety region `W_s` (before any liveness section).
+    pub safety: Vec<bool>,
     /// The attractor of the attractive section, when there is one.
     pub attractor: Option<Vec<bool>>,
     /// Realizability.
@@ -317,6 +319,7 @@ impl<'m> Oracle<'m> {
             w = z;
         }
         let mut k = self.restrict(&k0, &|s, _, _, n| w[s] && w[n]);
+        let safety = w.clone();
         let mut attractor = None;
 
         for (goal, t) in &self.sections {
@@ -403,6 +406,7 @@ impl<'m> Oracle<'m> {
         OracleSolution {
             region: w,
             k,
+            safety,
             attractor,
             realizable,
         }
