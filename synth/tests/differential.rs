@@ -8,8 +8,9 @@ mod oracle;
 use oracle::{Layout, Oracle};
 use synth::{encode, synthesize, Biodivine, Budget, Engine, Game, Model, SynthOptions, Verdict};
 
-/// Compare one model; `Err` describes the first disagreements.
-fn compare(m: &Model) -> Result<bool, String> {
+/// Compare one model; `Ok((realizable, counter-trace checked))`, or `Err` with the first
+/// disagreements.
+fn compare(m: &Model) -> Result<(bool, bool), String> {
     let o = Oracle::new(m);
     let want = o.solve();
     let game: Game<Biodivine> =
@@ -103,7 +104,8 @@ fn compare(m: &Model) -> Result<bool, String> {
     }
 
     // A safety counter-trace must be a real play that ends in a forced violation.
-    if (0..o.ns()).any(|s| o.init[s] && !want.safety[s]) {
+    let traced = (0..o.ns()).any(|s| o.init[s] && !want.safety[s]);
+    if traced {
         match &sol.counter {
             None => note("unrealizable for safety, but no counter-trace".into()),
             Some(t) => {
@@ -117,7 +119,7 @@ fn compare(m: &Model) -> Result<bool, String> {
     }
 
     if errs.is_empty() {
-        Ok(want.realizable)
+        Ok((want.realizable, traced))
     } else {
         Err(errs.join("\n"))
     }
@@ -204,7 +206,7 @@ fn check_safety_trace(
 
 #[test]
 fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
-    let (mut real, mut unreal) = (0, 0);
+    let (mut real, mut unreal, mut traces) = (0, 0, 0);
     let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
     let mut failures: Vec<(u64, String)> = vec![];
     for seed in 0..1000u64 {
@@ -215,13 +217,17 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
             .count();
         kinds[sections] += 1;
         match compare(&m) {
-            Ok(true) => real += 1,
-            Ok(false) => unreal += 1,
+            Ok((r, t)) => {
+                real += usize::from(r);
+                unreal += usize::from(!r);
+                traces += usize::from(t);
+            }
             Err(e) => failures.push((seed, e)),
         }
     }
     println!(
         "differential: {real} realizable, {unreal} unrealizable, {} mismatches; \
+         {traces} safety counter-traces checked; \
          sections: {} safety only, {} one liveness, {} two",
         failures.len(),
         kinds[0],
