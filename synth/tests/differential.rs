@@ -165,7 +165,7 @@ fn check_safety_trace(
         let s = valuation(m, &o.svars, &step.state)
             .and_then(|v| o.state_index(&v))
             .ok_or_else(|| format!("step {i}: unreadable state"))?;
-        if i == 0 && !(o.init[s] && !want.safety[s]) {
+        if i == 0 && (!o.init[s] || want.safety[s]) {
             return Err("does not start in a losing initial state".into());
         }
         if let Some(p) = prev {
