@@ -40,7 +40,7 @@ mod solve;
 
 pub use aiger::{aiger_game, parse_aiger, Aig};
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
-pub use encode::encode;
+pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
 pub use lang::parse_model;
