@@ -47,7 +47,7 @@ pub use aiger::{
     AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
-pub use encode::encode;
+pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
