@@ -4,8 +4,8 @@ use crate::Limits;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use synth::{
-    aiger_game, encode, parse_aiger, parse_model_bytes, Budget, Controller, ControllerFile, Engine,
-    Error, Game, Source, Span,
+    aiger_game_with, encode, parse_aiger, parse_model_bytes, AigOrder, Budget, Controller,
+    ControllerFile, Engine, Error, Game, Source, Span,
 };
 
 /// What a file turned into.
@@ -48,7 +48,10 @@ pub fn load<E: Engine>(path: &Path, budget: Budget) -> synth::Result<Loaded<E>> 
     let t = Instant::now();
     match ext.as_str() {
         "ctrln" => {
-            let model = parse_model_bytes(&name, &bytes)?;
+            let mut model = parse_model_bytes(&name, &bytes)?;
+            if let Some(stem) = path.file_stem().and_then(|s| s.to_str()) {
+                model.name = stem.to_string();
+            }
             let parse_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let game = encode::<E>(&model, budget)?;
@@ -63,7 +66,7 @@ pub fn load<E: Engine>(path: &Path, budget: Budget) -> synth::Result<Loaded<E>> 
             let aig = parse_aiger(&name, &bytes)?;
             let parse_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let game = aiger_game::<E>(&aig, budget)?;
+            let game = aiger_game_with::<E>(&aig, AigOrder::Auto, budget)?;
             Ok(Loaded {
                 game,
                 controller: None,

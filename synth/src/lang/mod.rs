@@ -58,9 +58,3 @@ pub fn parse_model_bytes(name: &str, bytes: &[u8]) -> Result<Model> {
         }
     }
 }
-
-/// Like [`parse_model`], but first rejects bytes that are not text.
-pub fn parse_model_bytes(name: &str, bytes: &[u8]) -> Result<Model> {
-    let text = String::from_utf8_lossy(bytes);
-    parse_model(name, &text)
-}
