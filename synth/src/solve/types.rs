@@ -81,7 +81,7 @@ pub struct CounterTrace {
 }
 
 /// The outcome of synthesis.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Solution<E: Engine> {
     /// Realizable or not.
     pub verdict: Verdict,
@@ -97,11 +97,33 @@ pub struct Solution<E: Engine> {
     pub counter: Option<CounterTrace>,
 }
 
+impl<E: Engine> Clone for Solution<E> {
+    fn clone(&self) -> Self {
+        Solution {
+            verdict: self.verdict,
+            realizable: self.realizable,
+            winning: self.winning.clone(),
+            permissive: self.permissive.clone(),
+            stats: self.stats.clone(),
+            counter: self.counter.clone(),
+        }
+    }
+}
+
 /// Deterministic controller functions `c_i = f_i(X, U, c_<i)` in triangulation order.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Controller<E: Engine> {
     /// One function per controllable bit.
     pub funcs: Vec<(Var, E::Bdd)>,
+}
+
+// Not derived: the engine itself need not be `Clone`, only its diagrams.
+impl<E: Engine> Clone for Controller<E> {
+    fn clone(&self) -> Self {
+        Controller {
+            funcs: self.funcs.clone(),
+        }
+    }
 }
 
 /// One check of [`crate::verify`].
