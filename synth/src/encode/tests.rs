@@ -573,8 +573,10 @@ fn check_game(m: &Model, order: VarOrder) -> Game<Biodivine> {
 }
 
 fn two_var_model() -> Model {
-    let mut m = Model::default();
-    m.name = "two".into();
+    let mut m = Model {
+        name: "two".into(),
+        ..Model::default()
+    };
     let x = int_var(&mut m, "x", Role::State, -2, 2);
     let u = int_var(&mut m, "u", Role::Input, 0, 2);
     let c = int_var(&mut m, "c", Role::Controllable, 0, 2);
@@ -814,4 +816,215 @@ fn bad_models_are_errors_not_panics() {
         encode::<Biodivine>(&m, Budget::new(Some(50), None)),
         Err(Error::Exhausted(_))
     ));
+}
+
+// ----- order measurements (run with `cargo test -p dcs-synth --lib measure_orders -- --ignored --nocapture`)
+
+/// A tiny builder for hand-written benchmark models.
+struct Mb {
+    m: Model,
+}
+
+impl Mb {
+    fn new(name: &str) -> Self {
+        Mb {
+            m: Model {
+                name: name.into(),
+                ..Model::default()
+            },
+        }
+    }
+    fn int(&mut self, name: &str, role: Role, lo: i64, hi: i64) -> ExprId {
+        int_var(&mut self.m, name, role, lo, hi)
+    }
+    fn k(&mut self, c: i64) -> ExprId {
+        self.m.push(Expr::Int(c), Ty::Int, sp())
+    }
+    fn e(&mut self, e: Expr, ty: Ty) -> ExprId {
+        self.m.push(e, ty, sp())
+    }
+    fn cmp(&mut self, op: Cmp, a: ExprId, b: ExprId) -> ExprId {
+        self.e(Expr::Cmp(op, a, b), Ty::Bool)
+    }
+    fn var_id(&self, name: &str) -> VarId {
+        VarId(self.m.vars.iter().position(|v| v.name == name).unwrap() as u32)
+    }
+}
+
+/// `n` drones on a `size`×`size` grid, each steered by a controllable step in -1..1 per axis,
+/// pushed by an uncontrollable wind; no two drones on one cell, stay away from the border.
+fn drones(n: usize, size: i64) -> Model {
+    let mut b = Mb::new(&format!("drones{n}x{size}"));
+    let mut pos = Vec::new();
+    for i in 0..n {
+        let x = b.int(&format!("x[{i}]"), Role::State, 0, size - 1);
+        let y = b.int(&format!("y[{i}]"), Role::State, 0, size - 1);
+        pos.push((x, y));
+    }
+    let w = b.int("wind", Role::Input, -1, 1);
+    let mut steps = Vec::new();
+    for i in 0..n {
+        let dx = b.int(&format!("dx[{i}]"), Role::Controllable, -1, 1);
+        let dy = b.int(&format!("dy[{i}]"), Role::Controllable, -1, 1);
+        steps.push((dx, dy));
+    }
+    for i in 0..n {
+        let (x, y) = pos[i];
+        let (dx, dy) = steps[i];
+        let sx = b.e(Expr::Add(x, dx), Ty::Int);
+        let sx = b.e(Expr::Add(sx, w), Ty::Int);
+        let sy = b.e(Expr::Add(y, dy), Ty::Int);
+        let xv = b.var_id(&format!("x[{i}]"));
+        let yv = b.var_id(&format!("y[{i}]"));
+        b.m.transitions.push((xv, sx));
+        b.m.transitions.push((yv, sy));
+        let z = b.k(0);
+        let i0 = b.cmp(Cmp::Eq, y, z);
+        b.m.initial.push(clause(i0, "y = 0"));
+        let xi = b.k(2 * i as i64 % size);
+        let i1 = b.cmp(Cmp::Eq, x, xi);
+        b.m.initial.push(clause(i1, "x = i"));
+        let top = b.k(size - 1);
+        let goal = b.cmp(Cmp::Eq, y, top);
+        b.m.recurrent.push(clause(goal, "y = top"));
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let ddx = b.e(Expr::Sub(pos[i].0, pos[j].0), Ty::Int);
+            let ddx = b.e(Expr::Abs(ddx), Ty::Int);
+            let ddy = b.e(Expr::Sub(pos[i].1, pos[j].1), Ty::Int);
+            let ddy = b.e(Expr::Abs(ddy), Ty::Int);
+            let d = b.e(Expr::Add(ddx, ddy), Ty::Int);
+            let one = b.k(1);
+            let sep = b.cmp(Cmp::Gt, d, one);
+            b.m.invariants.push(clause(sep, "separated"));
+        }
+    }
+    b.m
+}
+
+/// A tank: level := level + inflow - outflow, with a fixed-point style rescale.
+fn tank(hi: i64) -> Model {
+    let mut b = Mb::new(&format!("tank{hi}"));
+    let l = b.int("level", Role::State, 0, hi);
+    let t = b.int("temp", Role::State, -20, 40);
+    let i = b.int("inflow", Role::Input, 0, 9);
+    let o = b.int("outflow", Role::Controllable, 0, 12);
+    let h = b.int("heat", Role::Controllable, 0, 3);
+    let s = b.e(Expr::Add(l, i), Ty::Int);
+    let s = b.e(Expr::Sub(s, o), Ty::Int);
+    b.m.transitions.push((VarId(0), s));
+    let k3 = b.k(3);
+    let h3 = b.e(Expr::Mul(h, k3), Ty::Int);
+    let dt = b.e(Expr::Add(t, h3), Ty::Int);
+    let cool = b.e(Expr::Div(dt, 2, Rounding::Nearest), Ty::Int);
+    let nt = b.e(Expr::Max(cool, t), Ty::Int);
+    let k40 = b.k(40);
+    let nt = b.e(Expr::Min(nt, k40), Ty::Int);
+    b.m.transitions.push((VarId(1), nt));
+    let lo = b.k(hi / 10);
+    let hi2 = b.k(hi - hi / 10);
+    let a = b.cmp(Cmp::Ge, l, lo);
+    let c = b.cmp(Cmp::Le, l, hi2);
+    b.m.invariants.push(clause(a, "level >= lo"));
+    b.m.invariants.push(clause(c, "level <= hi"));
+    let half = b.k(hi / 2);
+    let g = b.cmp(Cmp::Eq, l, half);
+    b.m.initial.push(clause(g, "level = half"));
+    b.m.recurrent.push(clause(g, "level = half"));
+    b.m
+}
+
+/// `n` counters sharing a capacity: c_i := c_i + inc_i - dec_i, sum <= cap.
+fn counters(n: usize, hi: i64) -> Model {
+    let mut b = Mb::new(&format!("counters{n}x{hi}"));
+    let cs: Vec<ExprId> = (0..n)
+        .map(|i| b.int(&format!("c[{i}]"), Role::State, 0, hi))
+        .collect();
+    let inc: Vec<ExprId> = (0..n)
+        .map(|i| b.int(&format!("inc[{i}]"), Role::Input, 0, 2))
+        .collect();
+    let dec: Vec<ExprId> = (0..n)
+        .map(|i| b.int(&format!("dec[{i}]"), Role::Controllable, 0, 3))
+        .collect();
+    let mut sum = b.k(0);
+    for i in 0..n {
+        let s = b.e(Expr::Add(cs[i], inc[i]), Ty::Int);
+        let s = b.e(Expr::Sub(s, dec[i]), Ty::Int);
+        let z = b.k(0);
+        let s = b.e(Expr::Max(s, z), Ty::Int);
+        let top = b.k(hi);
+        let s = b.e(Expr::Min(s, top), Ty::Int);
+        b.m.transitions.push((VarId(i as u32), s));
+        sum = b.e(Expr::Add(sum, cs[i]), Ty::Int);
+    }
+    let cap = b.k(hi * n as i64 / 2);
+    let inv = b.cmp(Cmp::Le, sum, cap);
+    b.m.invariants.push(clause(inv, "sum <= cap"));
+    b.m
+}
+
+/// Node counts of an encoded game: shared DAG of every function, and the monolithic relation.
+fn sizes(m: &Model, order: VarOrder) -> (usize, usize) {
+    let g: Game<Biodivine> = encode_with(m, &EncodeOptions { order }, Budget::unlimited()).unwrap();
+    let mut roots: Vec<B> = g.latches.iter().map(|l| l.func.clone()).collect();
+    roots.push(g.init.clone());
+    roots.push(g.assume.clone());
+    roots.extend(g.safe.iter().map(|s| s.bdd.clone()));
+    roots.extend(g.objectives.iter().map(|o| o.target.bdd.clone()));
+    let dag = g.engine.to_dag(&roots).len();
+    let safe = g.safe_all().unwrap();
+    let rel = g.relation(&safe).unwrap();
+    (dag, g.engine.node_count(&rel))
+}
+
+#[test]
+#[ignore]
+fn measure_orders() {
+    let mut models = vec![
+        drones(2, 8),
+        drones(3, 8),
+        tank(100),
+        counters(3, 31),
+        counters(4, 15),
+    ];
+    // shipped models, once the front-end exists
+    if let Ok(dir) = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../models")) {
+        let mut paths: Vec<_> = dir.flatten().map(|e| e.path()).collect();
+        paths.sort();
+        for p in paths {
+            if p.extension().is_some_and(|x| x == "ctrln") {
+                let text = std::fs::read_to_string(&p).unwrap_or_default();
+                let name = p
+                    .file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .to_string();
+                if let Ok(m) = crate::lang::parse_model(&name, &text) {
+                    models.push(m);
+                }
+            }
+        }
+    }
+    println!(
+        "| model | bits | declaration (funcs / relation) | interleaved | interleaved LSB first |"
+    );
+    println!("|---|---|---|---|---|");
+    for m in &models {
+        let lay = layout(m, &EncodeOptions::default()).unwrap();
+        let d = sizes(m, VarOrder::Declaration);
+        let i = sizes(m, VarOrder::Interleaved);
+        let l = sizes(m, VarOrder::InterleavedLsbFirst);
+        println!(
+            "| {} | {} | {} / {} | {} / {} | {} / {} |",
+            m.name,
+            lay.bits.len(),
+            d.0,
+            d.1,
+            i.0,
+            i.1,
+            l.0,
+            l.1
+        );
+    }
 }
