@@ -29,26 +29,36 @@
 //! assert!(verify(&game, &ctl).unwrap().ok());
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 mod aiger;
 mod bdd;
 mod encode;
 mod error;
+mod export;
 mod game;
 mod lang;
 mod model;
 mod solve;
 
-pub use aiger::{aiger_game, parse_aiger, Aig};
+pub use aiger::{
+    aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice, AigLatch,
+    AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
+};
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
+pub use export::{
+    ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
+};
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
-pub use lang::parse_model;
+pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, Node, Role, Rounding, Span, Table, TableId, Ty,
     Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    synthesize, triangulate, verify, Controller, CounterTrace, Solution, Stats, SynthOptions,
-    Verdict, VerifyReport,
+    synthesize, triangulate, verify, Check, Controller, CounterTrace, Progress, Solution, Stats,
+    SynthOptions, TraceStep, Verdict, VerifyReport,
 };
