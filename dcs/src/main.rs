@@ -5,6 +5,28 @@
 
 #![forbid(unsafe_code)]
 
+/// `println!` that never panics: when stdout is closed early (`dcs synth x | head -1`) the
+/// rest of the output is dropped and the exit status stays the one the command computed.
+macro_rules! say {
+    () => { $crate::emit(format_args!(""), true) };
+    ($($t:tt)*) => { $crate::emit(format_args!($($t)*), true) };
+}
+
+/// `print!` counterpart of [`say!`].
+macro_rules! say_part {
+    ($($t:tt)*) => { $crate::emit(format_args!($($t)*), false) };
+}
+
+/// Write to stdout, ignoring errors (a closed pipe must not crash the command).
+pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_fmt(args);
+    if newline {
+        let _ = out.write_all(b"\n");
+    }
+}
+
 mod input;
 mod run;
 mod synth_cmd;

@@ -59,7 +59,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
         None => {
             let sol = synthesize(&game, &SynthOptions::default())?;
             if !sol.realizable {
-                println!("UNREALIZABLE");
+                say!("UNREALIZABLE");
                 return Ok(EXIT_UNREALIZABLE);
             }
             let start = e.and(&game.init, &sol.winning)?;
@@ -150,7 +150,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
         header.extend(shown(role).map(|s| s.name.clone()));
     }
     header.push("safe".into());
-    println!("{}", header.join(","));
+    say!("{}", header.join(","));
     for (tick, (start, line)) in rows.enumerate() {
         let vals = cells(start, line);
         if vals.len() != columns.len() {
@@ -179,7 +179,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
             row.extend(shown(role).map(|s| s.show(s.decode(&a))));
         }
         row.push(safe.to_string());
-        println!("{}", row.join(","));
+        say!("{}", row.join(","));
         let next = game.step_bits(&a);
         for (l, b) in game.latches.iter().zip(next) {
             a[l.cur.index()] = b;

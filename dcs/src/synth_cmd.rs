@@ -50,7 +50,7 @@ pub fn print_trace(t: &CounterTrace) {
             .collect::<Vec<_>>()
             .join(" ")
     };
-    println!("counter-strategy from an initial state (the environment wins):");
+    say!("counter-strategy from an initial state (the environment wins):");
     let mut prev: Vec<(String, String)> = Vec::new();
     for (i, s) in t.steps.iter().enumerate() {
         // After the first tick, show only the state variables that changed.
@@ -64,17 +64,17 @@ pub fn print_trace(t: &CounterTrace) {
                 .collect()
         };
         let label = if i == 0 { "state" } else { "changes" };
-        print!("  tick {i}: {label} {}", fmt(&changed));
+        say_part!("  tick {i}: {label} {}", fmt(&changed));
         if !s.inputs.is_empty() {
-            print!(" | environment {}", fmt(&s.inputs));
+            say_part!(" | environment {}", fmt(&s.inputs));
         }
         if !s.controls.is_empty() {
-            print!(" | controller's best {}", fmt(&s.controls));
+            say_part!(" | controller's best {}", fmt(&s.controls));
         }
-        println!();
+        say!();
         prev = s.state.clone();
     }
-    println!("  violated: {}", t.violated);
+    say!("  violated: {}", t.violated);
 }
 
 fn go<E: Engine>(
@@ -123,7 +123,7 @@ fn go<E: Engine>(
         })?;
     }
     let total_s = total.elapsed().as_secs_f64();
-    println!(
+    say!(
         "{}",
         if sol.realizable {
             "REALIZABLE"
@@ -157,17 +157,17 @@ fn go<E: Engine>(
             "phase_seconds": st.seconds,
             "counter_trace": sol.counter,
         });
-        println!("{report}");
+        say!("{report}");
     } else {
-        println!("model: {} ({})", game.name, file.display());
-        println!(
+        say!("model: {} ({})", game.name, file.display());
+        say!(
             "bits: {} state, {} uncontrollable, {} controllable",
             game.latches.len(),
             count(&game, BitRole::Input),
             count(&game, BitRole::Control)
         );
-        println!("winning states: {}", st.winning_states);
-        println!(
+        say!("winning states: {}", st.winning_states);
+        say!(
             "BDD nodes: winning region {}, permissive controller {}, triangulated controller {}, peak {}",
             st.winning_nodes,
             st.controller_nodes,
@@ -179,8 +179,8 @@ fn go<E: Engine>(
             .iter()
             .map(|(p, n)| format!("{p} {n}"))
             .collect();
-        println!("fixpoint iterations: {}", its.join(", "));
-        println!(
+        say!("fixpoint iterations: {}", its.join(", "));
+        say!(
             "time: parse {:.3} s, encode {:.3} s, synthesis {:.3} s, triangulation {:.3} s, total {:.3} s",
             parse_s, encode_s, synth_s, tri_s, total_s
         );
@@ -188,7 +188,7 @@ fn go<E: Engine>(
             print_trace(t);
         }
         if let (Some(path), true) = (output, ctl.is_some()) {
-            println!("controller written to {}", path.display());
+            say!("controller written to {}", path.display());
         }
     }
     if sol.realizable {

@@ -69,8 +69,8 @@ fn go<E: Engine>(
         (None, None) => {
             let sol = synthesize(&game, &SynthOptions::default())?;
             if !sol.realizable {
-                println!("UNREALIZABLE");
-                println!("violated: no controller exists, so no objective can be guaranteed");
+                say!("UNREALIZABLE");
+                say!("violated: no controller exists, so no objective can be guaranteed");
                 return Ok(1);
             }
             triangulate(&game, &sol)?
@@ -85,7 +85,7 @@ fn go<E: Engine>(
         .map(|c| c.name.as_str())
         .collect();
     if json {
-        println!(
+        say!(
             "{}",
             json!({
                 "holds": report.ok(),
@@ -99,19 +99,21 @@ fn go<E: Engine>(
     } else {
         for c in &report.checks {
             if c.ok {
-                println!("ok    {}", c.name);
+                say!("ok    {}", c.name);
             } else {
-                println!("FAIL  {}: {}", c.name, c.detail.as_deref().unwrap_or("-"));
+                say!("FAIL  {}: {}", c.name, c.detail.as_deref().unwrap_or("-"));
             }
         }
-        println!(
+        say!(
             "closed loop: {} reachable states, {} forward iterations, {:.3} s",
-            report.reachable_states, report.iterations, secs
+            report.reachable_states,
+            report.iterations,
+            secs
         );
         if failed.is_empty() {
-            println!("verified: all {} checks hold", report.checks.len());
+            say!("verified: all {} checks hold", report.checks.len());
         } else {
-            println!("violated: {}", failed.join("; "));
+            say!("violated: {}", failed.join("; "));
         }
     }
     Ok(if report.ok() { 0 } else { 1 })

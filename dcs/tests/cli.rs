@@ -158,3 +158,19 @@ fn usage_errors_exit_2_and_limits_exit_3() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("node limit"), "{}", stderr(&o));
 }
+
+#[test]
+fn closed_stdout_is_not_a_crash() {
+    // `dcs synth x | head -0`: the reader is gone before dcs writes anything.
+    let good = scratch("good7.aag", GOOD_AAG.as_bytes());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dcs"))
+        .args(["synth", good.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn dcs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}
