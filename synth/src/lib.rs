@@ -55,8 +55,8 @@ pub use export::{
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
 pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
-    Clause, Cmp, Cost, Domain, Expr, ExprId, Model, Node, Role, Rounding, Span, Table, TableId, Ty,
-    Undefined, Value, VarId, Variable, View,
+    Clause, Cmp, Cost, Domain, Expr, ExprId, Model, ModelSource, Node, Role, Rounding, Span, Table,
+    TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
     synthesize, triangulate, verify, Check, Controller, CounterTrace, Progress, Solution, Stats,

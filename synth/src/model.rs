@@ -264,6 +264,9 @@ pub struct Cost {
 pub struct Model {
     /// Model name (file stem).
     pub name: String,
+    /// The file name and text the model came from (for diagnostics of later stages; empty
+    /// for models built in code).
+    pub source: ModelSource,
     /// Variables in declaration order.
     pub vars: Vec<Variable>,
     /// The expression arena.
@@ -288,6 +291,15 @@ pub struct Model {
     pub recurrent: Vec<Clause>,
     /// Optional cost to minimise.
     pub minimize: Option<Cost>,
+}
+
+/// Where a model came from, so that later stages report `file:line:col` too.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModelSource {
+    /// File name as given.
+    pub file: String,
+    /// The full text.
+    pub text: String,
 }
 
 /// A value of the model's semantics.
@@ -394,9 +406,16 @@ impl Model {
             Expr::Mul(a, b) => ov(int(*a)?.checked_mul(int(*b)?))?,
             Expr::Div(a, d, r) => {
                 let a = int(*a)?;
+                if *d <= 0 {
+                    return Err(Undefined { at: e });
+                }
                 match r {
                     Rounding::Floor => I(a.div_euclid(*d)),
-                    Rounding::Nearest => I((2 * a + d).div_euclid(2 * d)),
+                    // floor((2a + d) / 2d), computed in i128 so it cannot overflow.
+                    Rounding::Nearest => {
+                        let q = (2 * a as i128 + *d as i128).div_euclid(2 * *d as i128);
+                        ov(i64::try_from(q).ok())?
+                    }
                 }
             }
             Expr::Min(a, b) => I(int(*a)?.min(int(*b)?)),

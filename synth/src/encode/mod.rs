@@ -58,7 +58,11 @@ struct Layout {
 }
 
 fn src(model: &Model) -> Source {
-    Source::new(model.name.clone(), "")
+    if model.source.file.is_empty() {
+        Source::new(model.name.clone(), "")
+    } else {
+        Source::new(model.source.file.clone(), model.source.text.clone())
+    }
 }
 
 fn bit_role(r: Role) -> BitRole {

@@ -121,6 +121,10 @@ pub(crate) fn elaborate(src: &Source, name: &str, sections: &[Section]) -> Resul
         src,
         m: Model {
             name: name.to_string(),
+            source: crate::model::ModelSource {
+                file: src.name.clone(),
+                text: src.text.clone(),
+            },
             ..Model::default()
         },
         enums: Vec::new(),
