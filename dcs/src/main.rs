@@ -53,6 +53,28 @@ pub enum EngineChoice {
     Biodivine,
 }
 
+/// How the controllable pre-image is computed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PreimageChoice {
+    /// Partitioned relation with early quantification.
+    Partitioned,
+    /// Substituted (monolithic) pre-image.
+    Substituted,
+}
+
+impl Limits {
+    /// Synthesis options for these command-line settings.
+    pub fn synth_options(&self) -> synth::SynthOptions {
+        synth::SynthOptions {
+            preimage: match self.preimage {
+                PreimageChoice::Partitioned => synth::Preimage::Partitioned,
+                PreimageChoice::Substituted => synth::Preimage::Substituted,
+            },
+            ..synth::SynthOptions::default()
+        }
+    }
+}
+
 /// Options shared by every command that builds BDDs.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Limits {
@@ -66,6 +88,9 @@ pub struct Limits {
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// Pre-image computation (both are exact; they differ in speed).
+    #[arg(long, value_enum, default_value = "partitioned")]
+    pub preimage: PreimageChoice,
 }
 
 #[derive(Subcommand, Debug)]

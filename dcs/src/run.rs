@@ -3,9 +3,7 @@
 use crate::input::{self, Loaded};
 use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
 use std::path::Path;
-use synth::{
-    synthesize, triangulate, Biodivine, BitRole, Engine, Signal, Source, Span, SynthOptions, View,
-};
+use synth::{synthesize, triangulate, Biodivine, BitRole, Engine, Signal, Source, Span, View};
 
 /// Run `dcs run`.
 pub fn run(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
@@ -57,7 +55,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
     let (ctl, start_set) = match controller {
         Some(c) => (c, game.init.clone()),
         None => {
-            let sol = synthesize(&game, &SynthOptions::default())?;
+            let sol = synthesize(&game, &limits.synth_options())?;
             if !sol.realizable {
                 say!("UNREALIZABLE");
                 return Ok(EXIT_UNREALIZABLE);

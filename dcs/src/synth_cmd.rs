@@ -93,7 +93,7 @@ fn go<E: Engine>(
     let (cb, bar) = progress();
     let opts = SynthOptions {
         progress: cb,
-        ..SynthOptions::default()
+        ..limits.synth_options()
     };
     let t = Instant::now();
     let sol = synthesize(&game, &opts);

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 use synth::{
     synthesize, triangulate, verify, Biodivine, Controller, ControllerFile, Engine, Game, Source,
-    Span, SynthOptions,
+    Span,
 };
 
 /// Run `dcs verify`.
@@ -67,7 +67,7 @@ fn go<E: Engine>(
         (_, Some(path)) => adopt(&game, path)?,
         (Some(c), None) => c,
         (None, None) => {
-            let sol = synthesize(&game, &SynthOptions::default())?;
+            let sol = synthesize(&game, &limits.synth_options())?;
             if !sol.realizable {
                 say!("UNREALIZABLE");
                 say!("violated: no controller exists, so no objective can be guaranteed");

@@ -59,6 +59,6 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    synthesize, triangulate, verify, Check, Controller, CounterTrace, Progress, Solution, Stats,
-    SynthOptions, TraceStep, Verdict, VerifyReport,
+    synthesize, triangulate, verify, Check, Controller, CounterTrace, Preimage, Progress, Solution,
+    Stats, SynthOptions, TraceStep, Verdict, VerifyReport,
 };

@@ -6,17 +6,22 @@ mod gen;
 mod oracle;
 
 use oracle::{Layout, Oracle};
-use synth::{encode, synthesize, Biodivine, Budget, Engine, Game, Model, SynthOptions, Verdict};
+use synth::{
+    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Preimage, SynthOptions, Verdict,
+};
 
 /// Compare one model; `Ok((realizable, counter-trace checked))`, or `Err` with the first
 /// disagreements.
-fn compare(m: &Model) -> Result<(bool, bool), String> {
+fn compare(m: &Model, preimage: Preimage) -> Result<(bool, bool), String> {
     let o = Oracle::new(m);
     let want = o.solve();
     let game: Game<Biodivine> =
         encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
-    let sol = synthesize(&game, &SynthOptions::default())
-        .map_err(|e| format!("synthesize failed: {e}"))?;
+    let opts = SynthOptions {
+        preimage,
+        ..SynthOptions::default()
+    };
+    let sol = synthesize(&game, &opts).map_err(|e| format!("synthesize failed: {e}"))?;
     let lay = Layout::new(m, &game)?;
     let eng = &game.engine;
     let mut errs: Vec<String> = vec![];
@@ -216,13 +221,17 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
             .filter(|s| !s.is_empty())
             .count();
         kinds[sections] += 1;
-        match compare(&m) {
+        // Both pre-image computations must agree with the oracle.
+        match compare(&m, Preimage::Partitioned) {
             Ok((r, t)) => {
                 real += usize::from(r);
                 unreal += usize::from(!r);
                 traces += usize::from(t);
             }
             Err(e) => failures.push((seed, e)),
+        }
+        if let Err(e) = compare(&m, Preimage::Substituted) {
+            failures.push((seed, format!("(substituted pre-image) {e}")));
         }
     }
     println!(

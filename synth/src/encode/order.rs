@@ -57,7 +57,7 @@ fn int_vars(model: &Model) -> Vec<Vec<u32>> {
     for start in 0..n {
         let mut stack = vec![(start, false)];
         while let Some((e, ready)) = stack.pop() {
-            if out.get(e).map_or(true, |o| o.is_some()) {
+            if out.get(e).is_none_or(|o| o.is_some()) {
                 continue;
             }
             let kids = children(model, ExprId(e as u32));

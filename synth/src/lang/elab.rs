@@ -529,7 +529,7 @@ impl<'a> El<'a> {
                 )
                 .with_help("loop ranges `lo..hi` include `lo` and exclude `hi`"));
         }
-        if hi.checked_sub(lo).map_or(true, |n| n > MAX_RANGE) {
+        if hi.checked_sub(lo).is_none_or(|n| n > MAX_RANGE) {
             return Err(self.err(
                 span,
                 format!("range `{lo}..{hi}` is too long (at most {MAX_RANGE} iterations)"),

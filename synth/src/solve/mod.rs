@@ -4,14 +4,15 @@
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
 mod explain;
+mod preimage;
 mod triangulate;
 mod types;
 mod verify;
 
 pub use triangulate::triangulate;
 pub use types::{
-    Check, Controller, CounterTrace, Progress, Solution, Stats, SynthOptions, TraceStep, Verdict,
-    VerifyReport,
+    Check, Controller, CounterTrace, Preimage, Progress, Solution, Stats, SynthOptions, TraceStep,
+    Verdict, VerifyReport,
 };
 pub use verify::verify;
 
@@ -28,6 +29,8 @@ pub(crate) struct Ctx<'a, E: Engine> {
     pub(crate) adm: E::Bdd,
     /// Valid state codes.
     pub(crate) valid: E::Bdd,
+    /// The partitioned transition relation.
+    relation: preimage::Relation<E>,
     opts: &'a SynthOptions,
     stats: Stats,
 }
@@ -39,12 +42,14 @@ impl<'a, E: Engine> Ctx<'a, E> {
         let controls = g.control_vars();
         let adm = e.exists(&g.assume, &inputs)?;
         let valid = valid_states(g)?;
+        let relation = preimage::Relation::new(g)?;
         Ok(Ctx {
             g,
             inputs,
             controls,
             adm,
             valid,
+            relation,
             opts,
             stats: Stats::default(),
         })
@@ -66,10 +71,20 @@ impl<'a, E: Engine> Ctx<'a, E> {
         }
     }
 
-    /// `CPre_K(Y)`.
+    /// `CPre_K(Y)`, through the partitioned relation with early quantification.
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
-        let pulled = self.g.pull_back(y)?;
-        self.cpre_pulled(k, &pulled)
+        let e = self.e();
+        if self.opts.preimage == Preimage::Substituted {
+            let pulled = self.g.pull_back(y)?;
+            return self.cpre_pulled(k, &pulled);
+        }
+        let m = self.relation.exists_moves(self.g, k, y, &self.controls)?;
+        let r = e.apply_forall(Op::Imp, &self.g.assume, &m, &self.inputs)?;
+        if self.opts.deadlock_free {
+            e.and(&r, &self.adm)
+        } else {
+            Ok(r)
+        }
     }
 
     fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
@@ -151,8 +166,13 @@ impl<'a, E: Engine> Ctx<'a, E> {
     /// `W ∩ K ∩ W(f)`: restrict a move relation to a region.
     fn confine(&self, k: &E::Bdd, w: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
-        let pulled = self.g.pull_back(w)?;
-        e.and(&e.and(k, w)?, &pulled)
+        if self.opts.preimage == Preimage::Substituted {
+            let pulled = self.g.pull_back(w)?;
+            return e.and(&e.and(k, w)?, &pulled);
+        }
+        // K ∧ W(f), through the partitioned relation (no controllable is quantified).
+        let kw = e.and(k, w)?;
+        self.relation.exists_moves(self.g, &kw, w, &[])
     }
 }
 

@@ -6,12 +6,27 @@ use serde::Serialize;
 /// A progress callback: (phase, iteration, nodes of the iterate).
 pub type Progress = std::sync::Arc<dyn Fn(&str, usize, usize) + Send + Sync>;
 
+/// How the controllable pre-image `∃C. K ∧ Y(f)` is computed.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum Preimage {
+    /// Conjunctively partitioned relation `⋀ x'ᵢ ↔ fᵢ`, one part at a time, quantifying each
+    /// next-state and controllable variable as soon as no remaining part mentions it
+    /// (measured faster on every game tried; see the README).
+    #[default]
+    Partitioned,
+    /// Substitute the next-state functions into `Y`, then quantify: the monolithic
+    /// substituted pre-image.
+    Substituted,
+}
+
 /// Options for [`crate::synthesize`].
 #[derive(Clone)]
 pub struct SynthOptions {
     /// Require every reachable controlled state to have an admissible input and an allowed
     /// choice for each (on by default; off only for experiments).
     pub deadlock_free: bool,
+    /// Pre-image computation.
+    pub preimage: Preimage,
     /// Called after every fixpoint iteration with (phase, iteration, nodes of the iterate).
     pub progress: Option<Progress>,
 }
@@ -20,6 +35,7 @@ impl Default for SynthOptions {
     fn default() -> Self {
         SynthOptions {
             deadlock_free: true,
+            preimage: Preimage::default(),
             progress: None,
         }
     }
@@ -29,6 +45,7 @@ impl std::fmt::Debug for SynthOptions {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SynthOptions")
             .field("deadlock_free", &self.deadlock_free)
+            .field("preimage", &self.preimage)
             .field("progress", &self.progress.is_some())
             .finish()
     }

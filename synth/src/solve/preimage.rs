@@ -1,0 +1,112 @@
+//! The controllable pre-image with a conjunctively partitioned transition relation and early
+//! quantification: `∃C ∃X'. K(X,U,C) ∧ Y(X') ∧ ⋀ᵢ (x'ᵢ ↔ fᵢ(X,U,C))`, conjoining one part at a
+//! time and quantifying every next-state or controllable variable as soon as no remaining
+//! part mentions it. It never builds the monolithic substituted set `Y(f(X,U,C))`, which on
+//! hard games is 100 times larger than `Y`.
+
+use crate::bdd::{Engine, Exhausted, Op, Var};
+use crate::game::Game;
+use std::collections::BTreeSet;
+
+/// One part of the relation with its support.
+struct Part<E: Engine> {
+    bdd: E::Bdd,
+    support: BTreeSet<Var>,
+}
+
+/// The latch parts `x'ᵢ ↔ fᵢ`, built once per synthesis run.
+pub(crate) struct Relation<E: Engine> {
+    /// Part per latch, indexed like `Game::latches`.
+    parts: Vec<Part<E>>,
+}
+
+impl<E: Engine> Relation<E> {
+    /// Build the parts of a game's transition relation.
+    pub(crate) fn new(g: &Game<E>) -> Result<Self, Exhausted> {
+        let e = &g.engine;
+        let parts = g
+            .latches
+            .iter()
+            .map(|l| {
+                let bdd = e.iff(&e.var(l.next), &l.func)?;
+                let support = e.support(&bdd).into_iter().collect();
+                Ok(Part { bdd, support })
+            })
+            .collect::<Result<Vec<_>, Exhausted>>()?;
+        Ok(Relation { parts })
+    }
+
+    /// `∃C ∃X'. k ∧ y(X') ∧ relation`, for `y` over current-state variables.
+    pub(crate) fn exists_moves(
+        &self,
+        g: &Game<E>,
+        k: &E::Bdd,
+        y: &E::Bdd,
+        controls: &[Var],
+    ) -> Result<E::Bdd, Exhausted> {
+        let e = &g.engine;
+        let y_next = g.to_next(y)?;
+        let ysup: BTreeSet<Var> = e.support(&y_next).into_iter().collect();
+        // Only latches whose next variable occurs in Y matter: for the others,
+        // ∃x'. (x' ↔ f) is true.
+        let mut items: Vec<Part<E>> = g
+            .latches
+            .iter()
+            .zip(&self.parts)
+            .filter(|(l, _)| ysup.contains(&l.next))
+            .map(|(_, p)| Part {
+                bdd: p.bdd.clone(),
+                support: p.support.clone(),
+            })
+            .collect();
+        items.push(Part {
+            bdd: k.clone(),
+            support: e.support(k).into_iter().collect(),
+        });
+        let mut quantify: BTreeSet<Var> = g
+            .latches
+            .iter()
+            .map(|l| l.next)
+            .filter(|v| ysup.contains(v))
+            .collect();
+        quantify.extend(controls.iter().copied());
+
+        let mut acc = y_next;
+        let mut acc_sup = ysup;
+        while !items.is_empty() {
+            e.budget().check_time()?;
+            // Greedy: the part that lets the most variables go, introducing the fewest.
+            let mut best: Option<(i64, usize, Vec<Var>)> = None;
+            for (j, item) in items.iter().enumerate() {
+                let dead: Vec<Var> = quantify
+                    .iter()
+                    .filter(|v| acc_sup.contains(v) || item.support.contains(v))
+                    .filter(|v| {
+                        items
+                            .iter()
+                            .enumerate()
+                            .all(|(o, other)| o == j || !other.support.contains(v))
+                    })
+                    .copied()
+                    .collect();
+                let fresh = item.support.difference(&acc_sup).count() as i64;
+                let score = 2 * dead.len() as i64 - fresh;
+                if best.as_ref().is_none_or(|(s, _, _)| score > *s) {
+                    best = Some((score, j, dead));
+                }
+            }
+            let Some((_, j, dead)) = best else { break };
+            let item = items.swap_remove(j);
+            acc = e.apply_exists(Op::And, &acc, &item.bdd, &dead)?;
+            acc_sup = e.support(&acc).into_iter().collect();
+            for v in &dead {
+                quantify.remove(v);
+            }
+        }
+        let rest: Vec<Var> = quantify
+            .into_iter()
+            .filter(|v| acc_sup.contains(v))
+            .collect();
+        e.exists(&acc, &rest)
+    }
+}
