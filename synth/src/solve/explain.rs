@@ -65,8 +65,7 @@ pub(crate) fn safety_trace<E: Engine>(
             });
         }
         // The environment picks an input for which no allowed choice stays in Z_level.
-        let stay = g.pull_back(&iterates[level])?;
-        let good = e.apply_exists(Op::And, k0, &stay, &cx.controls)?;
+        let good = cx.exists_moves(k0, &iterates[level])?;
         let bad = e.apply(Op::AndNot, &g.assume, &good)?;
         let bad_here = e.restrict(&bad, &xs);
         let env = e.restrict(&g.assume, &xs);

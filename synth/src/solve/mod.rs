@@ -71,6 +71,15 @@ impl<'a, E: Engine> Ctx<'a, E> {
         }
     }
 
+    /// `∃C. K ∧ Y(f)`, by the configured pre-image method.
+    pub(crate) fn exists_moves(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        if self.opts.preimage == Preimage::Substituted {
+            let pulled = self.g.pull_back(y)?;
+            return self.e().apply_exists(Op::And, k, &pulled, &self.controls);
+        }
+        self.relation.exists_moves(self.g, k, y, &self.controls)
+    }
+
     /// `CPre_K(Y)`, through the partitioned relation with early quantification.
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
@@ -229,7 +238,9 @@ pub fn synthesize<E: Engine>(
     let safety = cx.safety(&k0, &cx.valid.clone())?;
     let w_s = safety.last().expect("nonempty").clone();
     let mut w = w_s.clone();
+    let t = Instant::now();
     let mut k = cx.confine(&k0, &w)?;
+    cx.record("controller", 1, t);
     let mut extra_ok = e.tt(); // further conditions on initial states (attractive)
     let mut failed_goal: Option<String> = None;
 
@@ -315,6 +326,7 @@ pub fn synthesize<E: Engine>(
 
     let safe_ok = e.implies(&game.init, &w_s)?;
     let realizable = e.implies(&game.init, &e.and(&w, &extra_ok)?)?;
+    let t = Instant::now();
     let counter = if realizable {
         None
     } else if !safe_ok {
@@ -326,6 +338,9 @@ pub fn synthesize<E: Engine>(
             failed_goal.as_deref().unwrap_or("objective"),
         )?)
     };
+    if counter.is_some() {
+        cx.record("counter-trace", 1, t);
+    }
 
     let mut stats = cx.stats;
     stats.winning_nodes = e.node_count(&w);
