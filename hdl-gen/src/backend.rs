@@ -1,0 +1,169 @@
+//! Targets, the [`Backend`] trait and the one entry point [`generate`].
+
+use crate::load::Design;
+use crate::names::{sanitize, Namer};
+use crate::netlist::{lower, pick_reset, Netlist, Style};
+use crate::portmap::PortMap;
+use crate::vectors::Vectors;
+use crate::GenError;
+
+/// An output language.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum Target {
+    /// Verilog-2005.
+    Verilog,
+    /// VHDL-2008.
+    Vhdl,
+    /// C99 header and source.
+    C,
+    /// A `no_std` Rust module.
+    Rust,
+    /// AIGER (ASCII): SYNTCOMP output format for games, the controlled system otherwise.
+    Aiger,
+}
+
+impl Target {
+    /// The lower-case name used on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Target::Verilog => "verilog",
+            Target::Vhdl => "vhdl",
+            Target::C => "c",
+            Target::Rust => "rust",
+            Target::Aiger => "aiger",
+        }
+    }
+}
+
+/// One generated file: a name relative to the output folder and its text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutFile {
+    /// File name.
+    pub name: String,
+    /// Contents.
+    pub text: String,
+}
+
+/// What [`generate`] produced.
+#[derive(Clone, Debug, Default)]
+pub struct Output {
+    /// Design files and the port map.
+    pub files: Vec<OutFile>,
+    /// Testbench files (when asked for).
+    pub testbench: Vec<OutFile>,
+    /// Lines for the user (sizes, AND-gate count).
+    pub report: Vec<String>,
+}
+
+/// A code generator for one target.
+pub trait Backend {
+    /// Which target.
+    fn target(&self) -> Target;
+    /// Render the design files of `nl` under the design name `name`; `ports` are the
+    /// escaped port identifiers (same order as `nl.ports`).
+    fn design(&self, nl: &Netlist, name: &str, ports: &[String]) -> Result<Vec<OutFile>, GenError>;
+    /// Render a self-checking testbench that replays `vectors`.
+    fn testbench(
+        &self,
+        nl: &Netlist,
+        name: &str,
+        ports: &[String],
+        vectors: &Vectors,
+    ) -> Result<Vec<OutFile>, GenError>;
+}
+
+/// The design (module, entity, C prefix) name: `dcs_<model>_<style>`, lower case.
+pub fn design_name(model: &str, style: Style) -> String {
+    format!(
+        "dcs_{}_{}",
+        sanitize(model).to_ascii_lowercase(),
+        style.as_str()
+    )
+}
+
+fn backend(target: Target) -> Option<Box<dyn Backend>> {
+    match target {
+        Target::Verilog => Some(Box::new(crate::verilog::Verilog)),
+        Target::Vhdl => Some(Box::new(crate::vhdl::Vhdl)),
+        Target::C => Some(Box::new(crate::c::C)),
+        Target::Rust => Some(Box::new(crate::rust::Rust)),
+        Target::Aiger => None,
+    }
+}
+
+/// Escaped port identifiers for a target, in port order.
+pub fn port_names(nl: &Netlist, target: Target) -> Vec<String> {
+    let mut namer = Namer::new(target);
+    nl.ports.iter().map(|p| namer.name(&p.name)).collect()
+}
+
+/// Lower a design and render it for one target (with its port map, and the testbench when
+/// `testbench` is set). For [`Target::Aiger`] the style is ignored (see docs/hdlgen.md).
+pub fn generate(
+    design: &Design,
+    target: Target,
+    style: Style,
+    testbench: bool,
+) -> Result<Output, GenError> {
+    let game = &design.game;
+    if target == Target::Aiger {
+        return crate::aiger_out::generate(design);
+    }
+    let reset = match style {
+        Style::Comb => Vec::new(),
+        Style::Seq => pick_reset(game, Some(&design.winning))
+            .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?,
+    };
+    let nl = lower(game, &design.controller, style, &reset, &[])?;
+    if matches!(target, Target::C | Target::Rust) {
+        if let Some(p) = nl.ports.iter().find(|p| p.width > 64) {
+            return Err(GenError::TooWide {
+                name: p.name.clone(),
+                width: p.width,
+                target: target.as_str().into(),
+            });
+        }
+    }
+    let name = design_name(&nl.model, style);
+    let ports = port_names(&nl, target);
+    let be = backend(target).ok_or(GenError::Layout("no backend".into()))?;
+    let mut out = Output {
+        files: be.design(&nl, &name, &ports)?,
+        ..Output::default()
+    };
+    let map = PortMap::new(&nl, &name, target, &ports);
+    out.files.push(OutFile {
+        name: format!("{name}.portmap.json"),
+        text: map.to_json(),
+    });
+    out.report.push(format!(
+        "{name}: {} muxes, {} controllable bits, {} state bits, {} input bits",
+        nl.muxes.len(),
+        nl.controls.len(),
+        nl.bits_of(crate::PortRole::State),
+        nl.bits_of(crate::PortRole::Input)
+    ));
+    if testbench {
+        let v = crate::vectors::compute(design, &nl)?;
+        out.testbench = be.testbench(&nl, &name, &ports, &v)?;
+        out.testbench.push(OutFile {
+            name: format!("{name}.vectors.hex"),
+            text: v.hex(),
+        });
+        out.report.push(format!(
+            "testbench: {} vectors ({})",
+            v.rows.len(),
+            if v.exhaustive {
+                "every input combination"
+            } else {
+                "seeded random plus corner cases"
+            }
+        ));
+    }
+    for f in out.files.iter_mut().chain(out.testbench.iter_mut()) {
+        if !f.text.ends_with('\n') {
+            f.text.push('\n');
+        }
+    }
+    Ok(out)
+}

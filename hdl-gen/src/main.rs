@@ -1,0 +1,103 @@
+//! `hdlgen`: lower a synthesized controller to Verilog, VHDL-2008, C, Rust or AIGER.
+//!
+//! Exit status: 0 written, 1 bad input (or a file that cannot be written), 2 usage, 3 resource
+//! limit, 20 unrealizable specification.
+
+#![forbid(unsafe_code)]
+
+use clap::Parser;
+use hdl_gen::{generate, load, GenError, Limits, OutFile, Style, Target};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hdlgen",
+    version,
+    about = "Lower a BDD controller to Verilog, VHDL-2008, C, Rust or AIGER"
+)]
+struct Cli {
+    /// Output language.
+    #[arg(long, value_enum)]
+    target: Target,
+    /// comb: the controller function alone; seq: the whole controlled program (state
+    /// registers with synchronous reset and tick-enable). Ignored by `aiger`.
+    #[arg(long, value_enum, default_value = "comb")]
+    style: Style,
+    /// Model: `.ctrln`, `.aag`/`.aig`, or a controller file (`.json`) from `dcs synth -o`.
+    model: PathBuf,
+    /// Output folder (an `.aag` file for `--target aiger`).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    output: PathBuf,
+    /// Also write a self-checking testbench and its vector file.
+    #[arg(long)]
+    testbench: bool,
+    /// Write the testbench here instead of OUT.
+    #[arg(long, value_name = "DIR", requires = "testbench")]
+    testbench_dir: Option<PathBuf>,
+    /// Largest BDD any single operation may build.
+    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
+    max_nodes: usize,
+    /// Time budget for synthesis in seconds.
+    #[arg(long, value_name = "SECONDS")]
+    timeout: Option<f64>,
+}
+
+fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
+    let io = |path: &Path| {
+        let p = path.display().to_string();
+        move |source| GenError::Io { path: p, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    for f in files {
+        let path = dir.join(&f.name);
+        std::fs::write(&path, &f.text).map_err(io(&path))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn run(cli: &Cli) -> Result<(), GenError> {
+    let limits = Limits {
+        max_nodes: cli.max_nodes,
+        timeout: cli.timeout,
+    };
+    let design = load(&cli.model, &limits)?;
+    let out = generate(&design, cli.target, cli.style, cli.testbench)?;
+    if cli.target == Target::Aiger {
+        // OUT is the file itself.
+        let io = |path: &Path| {
+            let p = path.display().to_string();
+            move |source| GenError::Io { path: p, source }
+        };
+        if let Some(parent) = cli.output.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        for f in &out.files {
+            std::fs::write(&cli.output, &f.text).map_err(io(&cli.output))?;
+            println!("wrote {}", cli.output.display());
+        }
+    } else {
+        write_files(&cli.output, &out.files)?;
+        if cli.testbench {
+            let dir = cli.testbench_dir.as_deref().unwrap_or(&cli.output);
+            write_files(dir, &out.testbench)?;
+        }
+    }
+    for line in &out.report {
+        println!("{line}");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            let code = err.exit_code();
+            eprintln!("{:?}", miette::Report::new(err));
+            ExitCode::from(code)
+        }
+    }
+}

@@ -1,0 +1,42 @@
+`timescale 1ns / 1ps
+{% for h in header %}// {{ h }}
+{% endfor %}
+{%- if let Some(w) = waiver %}
+// {{ w }}
+/* verilator lint_off UNUSEDSIGNAL */
+{%- endif %}
+module {{ name }} (
+{%- for p in ports %}
+    {{ p }}{% if !loop.last %},{% endif %}
+{%- endfor %}
+);
+{%- if waiver.is_some() %}
+/* verilator lint_on UNUSEDSIGNAL */
+{%- endif %}
+{% for r in regs %}
+    reg  [{{ r.msb }}:0] {{ r.name }};
+{%- endfor %}
+{%- for w in wires %}
+    wire {{ w }};
+{%- endfor %}
+{% for m in muxes %}
+    assign {{ m.name }} = {{ m.sel }} ? {{ m.hi }} : {{ m.lo }};
+{%- endfor %}
+{% for a in assigns %}
+    assign {{ a.0 }} = {{ a.1 }};
+{%- endfor %}
+{%- if !regs.is_empty() %}
+
+    always @(posedge dcs_clk) begin
+        if (dcs_rst) begin
+{%- for r in regs %}
+            {{ r.name }} <= {{ r.reset }};
+{%- endfor %}
+        end else if (dcs_tick) begin
+{%- for a in next %}
+            {{ a.0 }} <= {{ a.1 }};
+{%- endfor %}
+        end
+    end
+{%- endif %}
+endmodule

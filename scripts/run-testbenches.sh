@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Runs every generated testbench: testbenches/<model>/<target>/<design>_tb.* against
+# rtl/<model>/<target>/<design>.*. Verilog under iverilog -g2012 and verilator --binary, VHDL
+# under GHDL (--std=08, --assert-level=error), C under gcc -std=c99 -Wall -Wextra -Werror -pedantic.
+# Usage: scripts/run-testbenches.sh [RTL_DIR [TB_DIR]]. Exits non-zero on the first failure.
+set -euo pipefail
+RTL=$(realpath "${1:-rtl}")
+TB=$(realpath "${2:-testbenches}")
+SIMS=${SIMS:-"iverilog verilator ghdl gcc"}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+has() { [[ " $SIMS " == *" $1 "* ]]; }
+need() { command -v "$1" >/dev/null || { echo "missing tool: $1 (run scripts/install-deps.sh)" >&2; exit 1; }; }
+count=0
+for dir in "$TB"/*/; do
+  model=$(basename "$dir")
+  for tb in "$dir"verilog/*_tb.v; do
+    [ -e "$tb" ] || continue
+    name=$(basename "$tb" _tb.v)
+    design="$RTL/$model/verilog/$name.v"
+    if has iverilog; then
+      need iverilog
+      iverilog -g2012 -o "$work/$name.vvp" "$tb" "$design"
+      (cd "$(dirname "$tb")" && vvp -n "$work/$name.vvp" | tail -n 12) | tee "$work/out"
+      grep -q "^PASS" "$work/out" || { echo "FAIL (iverilog): $name" >&2; exit 1; }
+    fi
+    if has verilator; then
+      need verilator
+      verilator --binary -Wno-fatal -Wno-lint -Wno-style --top-module "${name}_tb" -Mdir "$work/obj_$name" \
+        -CFLAGS -O0 -o sim "$tb" "$design" >"$work/vl.log" 2>&1 || { cat "$work/vl.log" >&2; exit 1; }
+      (cd "$(dirname "$tb")" && "$work/obj_$name/sim" | tail -n 12) | tee "$work/out"
+      grep -q "^PASS" "$work/out" || { echo "FAIL (verilator): $name" >&2; exit 1; }
+    fi
+    count=$((count + 1))
+  done
+  for tb in "$dir"vhdl/*_tb.vhd; do
+    [ -e "$tb" ] || continue
+    has ghdl || continue
+    need ghdl
+    name=$(basename "$tb" _tb.vhd)
+    design="$RTL/$model/vhdl/$name.vhd"
+    mkdir -p "$work/ghdl_$name"
+    ghdl -a --std=08 --workdir="$work/ghdl_$name" "$design" "$tb"
+    ghdl -e --std=08 --workdir="$work/ghdl_$name" "${name}_tb"
+    (cd "$(dirname "$tb")" && ghdl -r --std=08 --workdir="$work/ghdl_$name" "${name}_tb" --assert-level=error 2>&1 | tail -n 12) | tee "$work/out"
+    grep -q "PASS" "$work/out" || { echo "FAIL (ghdl): $name" >&2; exit 1; }
+    count=$((count + 1))
+  done
+  for tb in "$dir"c/*_tb.c; do
+    [ -e "$tb" ] || continue
+    has gcc || continue
+    need gcc
+    name=$(basename "$tb" _tb.c)
+    gcc -std=c99 -Wall -Wextra -Werror -pedantic -O1 -I "$RTL/$model/c" -o "$work/$name.c.bin" "$tb" "$RTL/$model/c/$name.c"
+    (cd "$(dirname "$tb")" && "$work/$name.c.bin" | tail -n 12) | tee "$work/out"
+    grep -q "^PASS" "$work/out" || { echo "FAIL (c): $name" >&2; exit 1; }
+    count=$((count + 1))
+  done
+done
+echo "all $count testbenches passed"
