@@ -5,7 +5,8 @@ SHARED ?= ../shared/benchmarks
 MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
-.PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots
+.PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
+	rtl rtl-check testbenches abc-check fpga
 
 all: build
 
@@ -23,7 +24,7 @@ demo: build
 	done
 
 ## test: formatting, lints and every test (what CI runs).
-test: deps fmt-check clippy unit
+test: deps fmt-check clippy unit rtl-check testbenches
 
 fmt-check:
 	$(CARGO) fmt --all -- --check
@@ -32,7 +33,7 @@ clippy:
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 unit:
-	$(CARGO) test --workspace
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test --workspace
 
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
 snapshots:
@@ -45,3 +46,25 @@ bench:
 ## bench-syntcomp: every shared SYNTCOMP game, verdict checked against INDEX.tsv.
 bench-syntcomp: build
 	python3 scripts/bench_syntcomp.py --dir $(SHARED)/syntcomp --jobs $(JOBS) --out out/bench-syntcomp.md
+
+## rtl: regenerate rtl/ and testbenches/ (Verilog, VHDL, C; comb and seq) for every model.
+HDLGEN := target/release/hdlgen
+rtl: build
+	scripts/gen-rtl.sh $(HDLGEN) rtl testbenches
+
+## rtl-check: fail when the checked-in rtl/ or testbenches/ differ from a fresh generation.
+rtl-check: build
+	scripts/gen-rtl.sh $(HDLGEN) out/rtl-check/rtl out/rtl-check/testbenches
+	diff -r rtl out/rtl-check/rtl && diff -r testbenches out/rtl-check/testbenches
+
+## testbenches: run every testbench of rtl/ (iverilog, verilator, ghdl, gcc).
+testbenches: build
+	scripts/run-testbenches.sh rtl testbenches
+
+## abc-check: model-check the AIGER output of every realizable shared SYNTCOMP game with ABC.
+abc-check: build
+	scripts/abc-check.sh $(HDLGEN) $(SHARED)/syntcomp out/abc-check
+
+## fpga: yosys synth_ice40 + nextpnr-ice40 (HX8K) of every rtl/ Verilog design.
+fpga: build
+	scripts/fpga.sh rtl out/fpga

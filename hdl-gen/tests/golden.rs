@@ -1,0 +1,56 @@
+//! Golden-file tests: every backend's output for two small models is compared with
+//! `tests/golden/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
+
+use hdl_gen::{generate, load, Limits, Style, Target};
+use std::path::Path;
+
+fn check(model: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = root.join(model);
+    let design = load(&path, &Limits::default()).expect("model loads");
+    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    let mut failures = Vec::new();
+    for target in [
+        Target::Verilog,
+        Target::Vhdl,
+        Target::C,
+        Target::Rust,
+        Target::Aiger,
+    ] {
+        for style in [Style::Comb, Style::Seq] {
+            if target == Target::Aiger && style == Style::Comb {
+                continue;
+            }
+            let out = generate(&design, target, style, false).expect("generates");
+            for f in &out.files {
+                // The AIGER comment names the input path, which differs between machines.
+                let text = f.text.replace(&path.display().to_string(), model);
+                let golden = root.join("tests/golden").join(&f.name);
+                if update {
+                    std::fs::write(&golden, &text).expect("write golden");
+                    continue;
+                }
+                match std::fs::read_to_string(&golden) {
+                    Ok(g) if g == text => {}
+                    Ok(_) => failures.push(format!("{} differs", golden.display())),
+                    Err(_) => failures.push(format!("{} is missing", golden.display())),
+                }
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{}\n(regenerate with UPDATE_SNAPSHOTS=1 after a deliberate change)",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn golden_counter() {
+    check("../models/counter.ctrln");
+}
+
+#[test]
+fn golden_reserved_names() {
+    check("tests/models/reserved.ctrln");
+}

@@ -1,0 +1,252 @@
+//! Tests that run external tools on generated code: lint/compile of every target for a model
+//! whose variables are reserved words, testbenches that pass, and mutation tests (corrupted RTL
+//! must make each testbench fail). A missing tool skips a test with a note, unless
+//! `DCS_REQUIRE_TOOLS=1` (set by `make test`, which installs the tools) makes it a failure.
+
+use hdl_gen::{generate, load, Limits, OutFile, Style, Target};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn have(tool: &str) -> bool {
+    let ok = Command::new("sh")
+        .arg("-c")
+        .arg(format!("command -v {tool}"))
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
+            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
+        );
+        eprintln!("note: {tool} not found, skipping");
+    }
+    ok
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hdlgen-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("tmp dir");
+    d
+}
+
+fn write(dir: &Path, files: &[OutFile]) {
+    for f in files {
+        std::fs::write(dir.join(&f.name), &f.text).expect("write");
+    }
+}
+
+fn run(dir: &Path, cmd: &str) -> (bool, String) {
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(cmd)
+        .current_dir(dir)
+        .output()
+        .expect("sh runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o.status.success() && !text.contains("FAIL"), text)
+}
+
+fn model(rel: &str) -> hdl_gen::Design {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    load(&p, &Limits::default()).expect("loads")
+}
+
+const RESERVED: &str = "tests/models/reserved.ctrln";
+const COUNTER: &str = "../models/counter.ctrln";
+
+#[test]
+fn verilog_lints_clean_and_testbench_passes() {
+    if !have("verilator") || !have("iverilog") {
+        return;
+    }
+    let d = model(RESERVED);
+    for style in [Style::Comb, Style::Seq] {
+        let dir = tmp(&format!("v-{}", style.as_str()));
+        let out = generate(&d, Target::Verilog, style, true).expect("gen");
+        write(&dir, &out.files);
+        write(&dir, &out.testbench);
+        let n = format!("dcs_reserved_{}", style.as_str());
+        let (ok, log) = run(&dir, &format!("verilator --lint-only -Wall {n}.v"));
+        assert!(ok, "verilator lint: {log}");
+        let (ok, log) = run(
+            &dir,
+            &format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim"),
+        );
+        assert!(ok && log.contains("PASS"), "iverilog: {log}");
+    }
+}
+
+#[test]
+fn vhdl_analyzes_and_testbench_passes() {
+    if !have("ghdl") {
+        return;
+    }
+    let d = model(RESERVED);
+    for style in [Style::Comb, Style::Seq] {
+        let dir = tmp(&format!("vhd-{}", style.as_str()));
+        let out = generate(&d, Target::Vhdl, style, true).expect("gen");
+        write(&dir, &out.files);
+        write(&dir, &out.testbench);
+        let n = format!("dcs_reserved_{}", style.as_str());
+        let (ok, log) = run(
+            &dir,
+            &format!("ghdl -a --std=08 {n}.vhd {n}_tb.vhd && ghdl -e --std=08 {n}_tb && ghdl -r --std=08 {n}_tb --assert-level=error"),
+        );
+        assert!(ok && log.contains("PASS"), "ghdl: {log}");
+    }
+}
+
+#[test]
+fn c_compiles_pedantic_and_testbench_passes() {
+    if !have("gcc") {
+        return;
+    }
+    let d = model(RESERVED);
+    for style in [Style::Comb, Style::Seq] {
+        let dir = tmp(&format!("c-{}", style.as_str()));
+        let out = generate(&d, Target::C, style, true).expect("gen");
+        write(&dir, &out.files);
+        write(&dir, &out.testbench);
+        let n = format!("dcs_reserved_{}", style.as_str());
+        let (ok, log) = run(
+            &dir,
+            &format!("gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"),
+        );
+        assert!(ok && log.contains("PASS"), "gcc: {log}");
+    }
+}
+
+#[test]
+fn rust_module_compiles_no_std() {
+    let d = model(RESERVED);
+    for style in [Style::Comb, Style::Seq] {
+        let dir = tmp(&format!("rs-{}", style.as_str()));
+        let out = generate(&d, Target::Rust, style, false).expect("gen");
+        write(&dir, &out.files);
+        let n = format!("dcs_reserved_{}", style.as_str());
+        std::fs::write(
+            dir.join("lib.rs"),
+            format!("#![no_std]\n#![deny(warnings)]\n#[path = \"{n}.rs\"]\npub mod m;\n"),
+        )
+        .expect("write");
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+        let (ok, log) = run(
+            &dir,
+            &format!("{rustc} --edition 2021 --crate-type rlib -o lib.rlib lib.rs"),
+        );
+        assert!(ok, "rustc: {log}");
+    }
+}
+
+/// Corrupt one mux (swap its inputs) or one reset bit; each testbench must then fail.
+fn mutate(text: &str, target: Target) -> Vec<String> {
+    let mut out = Vec::new();
+    let (pat, swap): (&str, fn(&str) -> String) = match target {
+        Target::Verilog => ("assign dcs_n", |l: &str| {
+            // assign dcs_nK = SEL ? HI : LO;  ->  SEL ? LO : HI
+            let (head, rest) = l.split_once(" ? ").unwrap_or((l, ""));
+            let (hi, lo) = rest
+                .trim_end_matches(';')
+                .split_once(" : ")
+                .unwrap_or(("", ""));
+            format!("{head} ? {lo} : {hi};")
+        }),
+        Target::Vhdl => ("    dcs_n", |l: &str| {
+            // dcs_nK <= HI when SEL = '1' else LO;
+            let (head, rest) = l.split_once(" <= ").unwrap_or((l, ""));
+            let (hi, rest) = rest.split_once(" when ").unwrap_or(("", ""));
+            let (sel, lo) = rest
+                .trim_end_matches(';')
+                .split_once(" else ")
+                .unwrap_or(("", ""));
+            format!("{head} <= {lo} when {sel} else {hi};")
+        }),
+        _ => ("    const unsigned dcs_n", |l: &str| {
+            let (head, rest) = l.split_once(" ? ").unwrap_or((l, ""));
+            let (hi, lo) = rest
+                .trim_end_matches(';')
+                .split_once(" : ")
+                .unwrap_or(("", ""));
+            format!("{head} ? {lo} : {hi};")
+        }),
+    };
+    let lines: Vec<&str> = text.lines().collect();
+    let muxes: Vec<usize> = (0..lines.len())
+        .filter(|&i| lines[i].trim_start().starts_with(pat.trim_start()))
+        .collect();
+    // The last mux feeds an output root; the first is deep in the DAG.
+    for &i in [muxes.last(), muxes.first()].into_iter().flatten() {
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[i] = swap(lines[i]);
+        out.push(l.join("\n") + "\n");
+    }
+    out
+}
+
+#[test]
+fn mutation_testbenches_fail_on_corrupted_rtl() {
+    let d = model(COUNTER);
+    let mut checked = 0;
+    for (target, tools, ext) in [
+        (Target::Verilog, &["iverilog"][..], "v"),
+        (Target::Vhdl, &["ghdl"][..], "vhd"),
+        (Target::C, &["gcc"][..], "c"),
+    ] {
+        if !tools.iter().all(|t| have(t)) {
+            continue;
+        }
+        for style in [Style::Comb, Style::Seq] {
+            let dir = tmp(&format!("mut-{}-{}", target.as_str(), style.as_str()));
+            let out = generate(&d, target, style, true).expect("gen");
+            write(&dir, &out.files);
+            write(&dir, &out.testbench);
+            let n = format!("dcs_counter_{}", style.as_str());
+            let cmd = match target {
+                Target::Verilog => format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim"),
+                Target::Vhdl => format!("ghdl -a --std=08 {n}.vhd {n}_tb.vhd && ghdl -e --std=08 {n}_tb && ghdl -r --std=08 {n}_tb --assert-level=error"),
+                _ => format!("gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"),
+            };
+            let (ok, log) = run(&dir, &cmd);
+            assert!(ok, "unmutated {n}.{ext} must pass: {log}");
+            let file = dir.join(format!("{n}.{ext}"));
+            let text = std::fs::read_to_string(&file).expect("read");
+            let mutants = mutate(&text, target);
+            assert!(!mutants.is_empty());
+            for m in mutants {
+                assert_ne!(m, text);
+                std::fs::write(&file, &m).expect("write");
+                let (ok, log) = run(&dir, &cmd);
+                assert!(!ok, "a corrupted {n}.{ext} passed its testbench:\n{log}");
+                assert!(
+                    log.contains("first differing vector"),
+                    "no vector printed: {log}"
+                );
+                checked += 1;
+            }
+            std::fs::write(&file, &text).expect("restore");
+        }
+    }
+    eprintln!("{checked} mutants rejected");
+}
+
+#[test]
+fn aiger_controlled_system_is_safe_under_abc() {
+    if !have("yosys") || !have("berkeley-abc") {
+        return;
+    }
+    let d = model(COUNTER);
+    let out = generate(&d, Target::Aiger, Style::Seq, false).expect("gen");
+    let dir = tmp("abc");
+    write(&dir, &out.files);
+    let n = &out.files[0].name;
+    let (_, log) = run(
+        &dir,
+        &format!("yosys -q -p 'read_aiger {n}; write_aiger x.aig' && berkeley-abc -c 'read_aiger x.aig; pdr'"),
+    );
+    assert!(log.contains("Property proved"), "abc: {log}");
+}
