@@ -222,7 +222,6 @@ fn game_circuit(design: &Design, aig: &Aig) -> Result<Output, GenError> {
     };
     let (mux_lit, ctl) = lower_nets(&nl, &mut b, &leaf)?;
     let controller_gates = b.ands.len();
-    let mut var_map = var_map;
     for (r, l) in &ctl {
         let p = nl.ports.get(r.port).ok_or(GenError::Dag)?;
         let x = aig.inputs().get(p.signal).ok_or(GenError::Dag)?;
