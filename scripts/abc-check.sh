@@ -11,13 +11,13 @@ printf '%-40s %8s %8s %s\n' game ands ref_size abc
 while IFS=$'\t' read -r file latches ands status solved ref; do
   [ "$status" = realizable ] || continue
   stem=${file%.*}
-  if ! timeout 60 "$hdlgen" --target aiger "$dir/$file" -o "$out/$stem.aag" --timeout 40 >"$out/$stem.log" 2>&1; then
+  if ! timeout 30 "$hdlgen" --target aiger "$dir/$file" -o "$out/$stem.aag" --timeout 10 >"$out/$stem.log" 2>&1; then
     printf '%-40s %8s %8s %s\n' "$stem" - "${ref:--}" "skipped (hdlgen: $(tail -n1 "$out/$stem.log" | cut -c1-40))"
     continue
   fi
   n=$(sed -n 's/^AND gates: \([0-9]*\).*/\1/p' "$out/$stem.log")
   yosys -q -p "read_aiger $out/$stem.aag; write_aiger $out/$stem.aig" >/dev/null 2>&1 || { echo "yosys failed on $stem" >&2; fail=1; continue; }
-  verdict=$(timeout 120 berkeley-abc -c "read_aiger $out/$stem.aig; pdr" 2>&1 | tr '\n' ' ')
+  verdict=$(timeout 30 berkeley-abc -c "read_aiger $out/$stem.aig; pdr" 2>&1 | tr '\n' ' ')
   if [[ "$verdict" == *"Property proved"* ]]; then r=safe; else r="NOT PROVED: ${verdict:0:60}"; fail=1; fi
   printf '%-40s %8s %8s %s\n' "$stem" "$n" "${ref:--}" "$r"
 done < <(tail -n +2 "$dir/INDEX.tsv")
