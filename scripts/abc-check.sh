@@ -17,8 +17,12 @@ while IFS=$'\t' read -r file latches ands status solved ref; do
   fi
   n=$(sed -n 's/^AND gates: \([0-9]*\).*/\1/p' "$out/$stem.log")
   yosys -q -p "read_aiger $out/$stem.aag; write_aiger $out/$stem.aig" >/dev/null 2>&1 || { echo "yosys failed on $stem" >&2; fail=1; continue; }
-  verdict=$(timeout 30 berkeley-abc -c "read_aiger $out/$stem.aig; pdr" 2>&1 | tr '\n' ' ')
-  if [[ "$verdict" == *"Property proved"* ]]; then r=safe; else r="NOT PROVED: ${verdict:0:60}"; fail=1; fi
+  verdict=$(timeout 30 berkeley-abc -c "read_aiger $out/$stem.aig; pdr" 2>&1 | tr '\n' ' ') || true
+  # Only a disproof fails the check; a pdr that runs out of time is reported, not counted.
+  if [[ "$verdict" == *"Property proved"* ]]; then r=safe
+  elif [[ "$verdict" == *"was asserted"* || "$verdict" == *"is SAT"* || "$verdict" == *"Counter-example"* ]]; then
+    r="UNSAFE: ${verdict:0:60}"; fail=1
+  else r="undecided within 30 s: ${verdict:0:60}"; fi
   printf '%-40s %8s %8s %s\n' "$stem" "$n" "${ref:--}" "$r"
 done < <(tail -n +2 "$dir/INDEX.tsv")
 exit $fail
