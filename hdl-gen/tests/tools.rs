@@ -250,3 +250,50 @@ fn aiger_controlled_system_is_safe_under_abc() {
     );
     assert!(log.contains("Property proved"), "abc: {log}");
 }
+
+#[test]
+fn abc_rejects_the_aiger_of_a_corrupted_controller() {
+    // The ABC check must be able to fail: a controller whose first bit is forced to the wrong
+    // constant must give an AIGER that ABC does not prove safe (and that `verify` rejects).
+    if !have("yosys") || !have("berkeley-abc") {
+        return;
+    }
+    use synth::{encode, parse_model, synthesize, triangulate, verify, Biodivine, Budget, Engine};
+    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(COUNTER))
+        .expect("model");
+    let m = parse_model("counter.ctrln", &src).expect("parse");
+    let g = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
+    let sol = synthesize(&g, &synth::SynthOptions::default()).expect("synth");
+    let ctl = triangulate(&g, &sol).expect("triangulate");
+    let mut broken = None;
+    for value in [false, true] {
+        for i in 0..ctl.funcs.len() {
+            let mut m = ctl.clone();
+            m.funcs[i].1 = g.engine.constant(value);
+            if !verify(&g, &m).expect("verify").ok() {
+                broken = Some(m);
+            }
+        }
+    }
+    let mutant = broken.expect("some constant controller bit breaks the counter");
+    let file = synth::ControllerFile::new(&g, &sol, &mutant);
+    let dir = tmp("abc-mutant");
+    let json = dir.join("mutant.json");
+    std::fs::write(&json, serde_json::to_string(&file).expect("json")).expect("write");
+    let d = load(&json, &Limits::default()).expect("loads the mutant");
+    let out = generate(&d, Target::Aiger, Style::Seq, false).expect("gen");
+    write(&dir, &out.files);
+    let n = &out.files[0].name;
+    let (_, log) = run(
+        &dir,
+        &format!("yosys -q -p 'read_aiger {n}; write_aiger x.aig' && berkeley-abc -c 'read_aiger x.aig; pdr'"),
+    );
+    assert!(
+        !log.contains("Property proved"),
+        "abc proved a broken controller: {log}"
+    );
+    assert!(
+        log.contains("was asserted"),
+        "abc found no counterexample: {log}"
+    );
+}
