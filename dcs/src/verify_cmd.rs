@@ -5,10 +5,7 @@ use crate::{EngineChoice, Limits};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
-use synth::{
-    synthesize, triangulate, verify, Biodivine, Controller, ControllerFile, Engine, Game, Source,
-    Span,
-};
+use synth::{synthesize, triangulate, verify, Biodivine, Controller, Engine, Game, Source, Span};
 
 /// Run `dcs verify`.
 pub fn run(
@@ -26,13 +23,10 @@ pub fn run(
 /// file was made for this model (same variables, in the same order).
 fn adopt<E: Engine>(game: &Game<E>, path: &Path) -> synth::Result<Controller<E>> {
     let bytes = input::read(path)?;
-    let text = String::from_utf8_lossy(&bytes).into_owned();
-    let src = Source::new(path.display().to_string(), text.clone());
+    let name = path.display().to_string();
+    let file = synth::parse_controller_file(&name, &bytes)?;
+    let src = Source::new(name, String::from_utf8_lossy(&bytes).into_owned());
     let whole = Span::new(0, 1);
-    let file: ControllerFile = serde_json::from_str(&text)
-        .map_err(|e| src.error(whole, format!("not a controller file: {e}"), "here"))?;
-    file.validate()
-        .map_err(|e| src.error(whole, format!("inconsistent controller file: {e}"), "here"))?;
     if file.bits != game.bits {
         return Err(src.error(
             whole,

@@ -25,8 +25,13 @@ fn check(model: &str) {
             for f in &out.files {
                 // The AIGER comment names the input path, which differs between machines.
                 let text = f.text.replace(&path.display().to_string(), model);
-                let golden = root.join("tests/golden").join(&f.name);
+                // One folder per target: the port maps of different targets share a name.
+                let dir = root
+                    .join("tests/golden")
+                    .join(format!("{target:?}").to_lowercase());
+                let golden = dir.join(&f.name);
                 if update {
+                    std::fs::create_dir_all(&dir).expect("golden dir");
                     std::fs::write(&golden, &text).expect("write golden");
                     continue;
                 }

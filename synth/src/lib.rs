@@ -38,6 +38,7 @@ mod encode;
 mod error;
 mod export;
 mod game;
+mod input;
 mod lang;
 mod model;
 mod solve;
@@ -53,6 +54,7 @@ pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
 };
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
+pub use input::{load_input, parse_controller_file, read_file, Input, Origin};
 pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, ModelSource, Node, Role, Rounding, Span, Table,
