@@ -1,0 +1,363 @@
+//! Synthesized controllers in the loop: the per-axis controller (sensing = quantization
+//! onto the model's grid, actuation = acceleration levels) and the mission manager.
+
+use crate::gen::AxisSpec;
+use synth::{
+    encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, Controller, Engine,
+    Error, Game, Signal, SynthOptions,
+};
+
+type Bdd = <Biodivine as Engine>::Bdd;
+
+/// Errors of building controllers.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum SimError {
+    /// Parsing, encoding or a resource limit in the synthesis core.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Synth(#[from] Error),
+    /// A generated model has no controller.
+    #[error("the generated {which} model is unrealizable: {why}")]
+    Unrealizable {
+        /// Which model.
+        which: String,
+        /// The violated objective.
+        why: String,
+    },
+    /// Writing a plot failed.
+    #[error("cannot draw {path}: {message}")]
+    Plot {
+        /// The output file.
+        path: String,
+        /// What the drawing backend said.
+        message: String,
+    },
+}
+
+impl SimError {
+    /// Process exit status for `dcs`: 1 bad input, 3 resource limit, 20 unrealizable.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            SimError::Synth(e) => e.exit_code(),
+            SimError::Unrealizable { .. } => 20,
+            SimError::Plot { .. } => 1,
+        }
+    }
+}
+
+/// A synthesized controller with its game: names resolved to signals.
+pub struct Synthesized {
+    /// The symbolic game.
+    pub game: Game<Biodivine>,
+    /// The triangulated controller.
+    pub ctl: Controller<Biodivine>,
+    /// The winning region.
+    pub winning: Bdd,
+    /// The maximally permissive controller `K(X, U, C)`.
+    pub permissive: Bdd,
+}
+
+impl std::fmt::Debug for Synthesized {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Synthesized")
+            .field("game", &self.game.name)
+            .finish()
+    }
+}
+
+impl Synthesized {
+    /// Parse, encode, synthesize and triangulate a model text.
+    pub fn build(which: &str, text: &str) -> Result<Self, SimError> {
+        let model = parse_model(&format!("<generated {which}>"), text)?;
+        let game = encode::<Biodivine>(&model, Budget::unlimited())?;
+        let sol = synthesize(&game, &SynthOptions::default()).map_err(Error::from)?;
+        if !sol.realizable {
+            let why = sol
+                .counter
+                .as_ref()
+                .map(|c| c.violated.clone())
+                .unwrap_or_else(|| "no initial state is winning".into());
+            return Err(SimError::Unrealizable {
+                which: which.into(),
+                why,
+            });
+        }
+        let ctl = triangulate(&game, &sol).map_err(Error::from)?;
+        Ok(Synthesized {
+            game,
+            ctl,
+            winning: sol.winning,
+            permissive: sol.permissive,
+        })
+    }
+
+    /// The signal of a model variable.
+    pub fn signal(&self, name: &str) -> Option<&Signal> {
+        self.game.signals.iter().find(|s| s.name == name)
+    }
+
+    fn need(&self, name: &str) -> Result<Signal, SimError> {
+        self.signal(name).cloned().ok_or_else(|| SimError::Unrealizable {
+            which: self.game.name.clone(),
+            why: format!("no variable `{name}`"),
+        })
+    }
+
+    /// A fresh all-false assignment over every BDD variable.
+    pub fn assignment(&self) -> Vec<bool> {
+        vec![false; self.game.bits.len()]
+    }
+}
+
+/// The raw discrete state of one axis (the model's `p, v, kq, settled`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct AxisState {
+    /// Position error (raw).
+    pub p: i64,
+    /// Velocity (raw).
+    pub v: i64,
+    /// The command acting in the current period.
+    pub kq: i64,
+    /// Arrived since the last re-target.
+    pub settled: bool,
+}
+
+/// How the axis command is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxisMode {
+    /// The synthesized BDD controller.
+    Bdd,
+    /// A deliberately weakened controller: full acceleration towards the reference, no
+    /// braking (for tests that the violation counter counts).
+    Weak,
+}
+
+/// The per-axis controller: a synthesized controller for [`AxisSpec`]'s model.
+#[derive(Debug)]
+pub struct AxisController {
+    /// The model's numbers.
+    pub spec: AxisSpec,
+    syn: Synthesized,
+    sig: [Signal; 7],
+}
+
+/// What one axis step reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AxisStep {
+    /// The new command level.
+    pub k: i64,
+    /// The measured step left the model's error bounds (the abstraction was exceeded).
+    pub miss: bool,
+}
+
+impl AxisController {
+    /// Generate and synthesize the axis model.
+    pub fn new(spec: AxisSpec) -> Result<Self, SimError> {
+        let syn = Synthesized::build("axis", &spec.model_text())?;
+        let sig = [
+            syn.need("p")?,
+            syn.need("v")?,
+            syn.need("kq")?,
+            syn.need("settled")?,
+            syn.need("ev")?,
+            syn.need("ep")?,
+            syn.need("k")?,
+        ];
+        Ok(AxisController { spec, syn, sig })
+    }
+
+    /// The synthesized controller and game.
+    pub fn synthesized(&self) -> &Synthesized {
+        &self.syn
+    }
+
+    /// Quantize a continuous value onto a grid of resolution `r`, clamped to `±bound`.
+    pub fn quantize(x: f64, r: f64, bound: i64) -> i64 {
+        let q = (x / r).round();
+        if q.is_nan() {
+            0
+        } else {
+            (q.clamp(-(bound as f64), bound as f64)) as i64
+        }
+    }
+
+    fn put_state(&self, st: &AxisState, a: &mut [bool]) {
+        self.sig[0].encode(st.p.clamp(-self.spec.pmax, self.spec.pmax), a);
+        self.sig[1].encode(st.v.clamp(-self.spec.vmax, self.spec.vmax), a);
+        self.sig[2].encode(st.kq.clamp(-self.spec.levels, self.spec.levels), a);
+        self.sig[3].encode(i64::from(st.settled), a);
+    }
+
+    /// Whether a discrete state lies in the winning region.
+    pub fn winning(&self, st: &AxisState, a: &mut [bool]) -> bool {
+        if st.p.abs() > self.spec.pmax || st.v.abs() > self.spec.vmax {
+            return false;
+        }
+        self.put_state(st, a);
+        self.syn.game.engine.eval(&self.syn.winning, a)
+    }
+
+    /// One control tick: from the previous discrete state `st` and the new measurements
+    /// (`err` = position minus reference, `vel`, both in m), infer the model's inputs,
+    /// evaluate the controller, and advance `st` to the new discrete state.
+    pub fn step(&self, st: &mut AxisState, err: f64, vel: f64, mode: AxisMode, a: &mut [bool]) -> AxisStep {
+        let s = &self.spec;
+        let pq = Self::quantize(err, s.rp(), s.pmax);
+        let vq = Self::quantize(vel, s.rv(), s.vmax);
+        let ev = vq - (st.v + st.kq);
+        let ep = pq - (st.p + 2 * st.v + st.kq);
+        let miss = ev.abs() > s.ev || ep.abs() > s.ep;
+        let settled = st.settled || (st.p.abs() <= s.arrive && st.v.abs() <= 1 && st.kq == 0);
+        let k = match mode {
+            AxisMode::Bdd => {
+                self.put_state(st, a);
+                self.sig[4].encode(ev.clamp(-s.ev, s.ev), a);
+                self.sig[5].encode(ep.clamp(-s.ep, s.ep), a);
+                self.syn.ctl.apply(&self.syn.game.engine, a);
+                self.sig[6].decode(a).clamp(-s.levels, s.levels)
+            }
+            AxisMode::Weak => {
+                if pq > s.arrive {
+                    -s.levels
+                } else if pq < -s.arrive {
+                    s.levels
+                } else {
+                    0
+                }
+            }
+        };
+        *st = AxisState {
+            p: pq,
+            v: vq,
+            kq: k,
+            settled,
+        };
+        AxisStep { k, miss }
+    }
+}
+
+/// The mission manager: the synthesized mutual-exclusion controller.
+#[derive(Debug)]
+pub struct MissionController {
+    syn: Synthesized,
+    pos: Vec<Signal>,
+    dst: Vec<Signal>,
+    load: Vec<Signal>,
+    arr: Vec<Signal>,
+    state: Vec<Signal>,
+    init: Vec<bool>,
+    assign: Vec<bool>,
+}
+
+/// The mission's discrete state, as the model sees it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MissionView {
+    /// Location index per UAV.
+    pub pos: Vec<usize>,
+    /// Reserved destination per UAV (equal to `pos` when idle).
+    pub dst: Vec<usize>,
+    /// Load per UAV (0 empty, `b + 1` carrying box `b`).
+    pub load: Vec<usize>,
+}
+
+impl MissionController {
+    /// Synthesize the mission model text for `n` UAVs.
+    pub fn new(text: &str, n: usize) -> Result<Self, SimError> {
+        let syn = Synthesized::build("mission", text)?;
+        let mut pos = Vec::new();
+        let mut dst = Vec::new();
+        let mut load = Vec::new();
+        let mut arr = Vec::new();
+        for i in 0..n {
+            pos.push(syn.need(&format!("pos[{i}]"))?);
+            dst.push(syn.need(&format!("dst[{i}]"))?);
+            load.push(syn.need(&format!("load[{i}]"))?);
+            arr.push(syn.need(&format!("arr[{i}]"))?);
+        }
+        let state: Vec<Signal> = syn
+            .game
+            .signals
+            .iter()
+            .filter(|s| s.role == BitRole::State)
+            .cloned()
+            .collect();
+        // Start in the initial state: pick one (it is unique by construction).
+        let mut assign = syn.assignment();
+        if let Some(cube) = syn.game.engine.pick_cube(&syn.game.init) {
+            for (v, b) in cube {
+                if let Some(x) = assign.get_mut(v.index()) {
+                    *x = b;
+                }
+            }
+        }
+        Ok(MissionController {
+            syn,
+            pos,
+            dst,
+            load,
+            arr,
+            state,
+            init: assign.clone(),
+            assign,
+        })
+    }
+
+    /// The synthesized controller and game.
+    pub fn synthesized(&self) -> &Synthesized {
+        &self.syn
+    }
+
+    /// Go back to the initial state.
+    pub fn reset(&mut self) {
+        self.assign.clone_from(&self.init);
+    }
+
+    /// The current discrete state.
+    pub fn view(&self) -> MissionView {
+        let d = |s: &Signal| s.decode(&self.assign).max(0) as usize;
+        MissionView {
+            pos: self.pos.iter().map(d).collect(),
+            dst: self.dst.iter().map(d).collect(),
+            load: self.load.iter().map(d).collect(),
+        }
+    }
+
+    /// True in the goal state (every `!reachable` target holds).
+    pub fn done(&self) -> bool {
+        self.syn
+            .game
+            .objectives
+            .iter()
+            .all(|o| self.syn.game.engine.eval(&o.target.bdd, &self.assign))
+    }
+
+    /// Whether the current state is in the winning region.
+    pub fn winning(&self) -> bool {
+        self.syn.game.engine.eval(&self.syn.winning, &self.assign)
+    }
+
+    /// One mission tick: the plant says which UAVs arrived; the controller picks new
+    /// destinations; the state advances. Returns whether every safety conjunct held.
+    pub fn step(&mut self, arrived: &[bool]) -> bool {
+        for (s, &b) in self.arr.iter().zip(arrived) {
+            s.encode(i64::from(b), &mut self.assign);
+        }
+        self.syn.ctl.apply(&self.syn.game.engine, &mut self.assign);
+        let e = &self.syn.game.engine;
+        let safe = self.syn.game.safe.iter().all(|g| e.eval(&g.bdd, &self.assign));
+        let next = self.syn.game.step_bits(&self.assign);
+        for (l, b) in self.syn.game.latches.iter().zip(next) {
+            self.assign[l.cur.index()] = b;
+        }
+        safe
+    }
+
+    /// Names and raw values of every state variable (for messages).
+    pub fn describe(&self) -> String {
+        self.state
+            .iter()
+            .map(|s| format!("{}={}", s.name, s.show(s.decode(&self.assign))))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}

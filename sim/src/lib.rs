@@ -1,0 +1,38 @@
+//! # dcs-sim: quadcopters and UAV missions in the loop
+//!
+//! The open replacement of the paper's Simscape platform:
+//!
+//! - [`plant`](Dynamics): the small-angle model (Equations 1-6) and the full nonlinear
+//!   rigid-body model, integrated with fixed-step RK4 ([`rk4`], [`derivative`]).
+//! - [`parse_scenario`]: `scenario.toml` files (arena, UAVs, boxes, targets, waypoints,
+//!   wind, plant and controller parameters), errors with `file:line:col`.
+//! - [`mission_text`] and [`AxisSpec::model_text`]: the generated `.ctrln` models, the
+//!   mission manager (mutual exclusion, no swaps, all delivered) and the per-axis
+//!   controller (a sound abstraction: quantization, wind and lag are bounded inputs).
+//! - [`simulate`]: the closed loop with seeded wind, counting safety violations on the
+//!   continuous plant.
+//! - [`plot`]: top view with arrows, altitude and thrust against time (SVG or PNG).
+//!
+//! See docs/sim.md for the abstraction argument and measurements.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod control;
+mod gen;
+mod plant;
+mod plot;
+mod run;
+mod scenario;
+
+pub use control::{
+    AxisController, AxisMode, AxisState, AxisStep, MissionController, MissionView, SimError,
+    Synthesized,
+};
+pub use gen::{locations, mission_text, AxisSpec, Locations};
+pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
+pub use plot::plot;
+pub use run::{
+    axis_spec, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
+};
+pub use scenario::{parse_scenario, ControlParams, Item, Scenario, Uav, Wind};
