@@ -1,12 +1,14 @@
 //! `dcs`: discrete controller synthesis from the command line.
 //!
 //! Exit status (scripts depend on it): 0 realizable / holds, 20 unrealizable, 1 bad input
-//! (or, for `verify`, an objective that does not hold), 2 usage, 3 resource limit.
+//! (or, for `verify`, an objective that does not hold), 2 usage, 3 resource limit;
+//! `sim`: 4 when the run finished but the mission failed or safety was violated.
 
 #![forbid(unsafe_code)]
 
 mod input;
 mod run;
+mod sim_cmd;
 mod synth_cmd;
 mod verify_cmd;
 
@@ -84,6 +86,44 @@ enum Command {
         #[command(flatten)]
         limits: Limits,
     },
+    /// Simulate a scenario in closed loop: quadcopter plant, synthesized controllers, wind.
+    Sim {
+        /// Scenario file (`scenario.toml`).
+        file: PathBuf,
+        /// Controller implementation (the synthesized BDD controllers).
+        #[arg(long, value_enum, default_value = "bdd")]
+        controller: ControllerChoice,
+        /// Write one CSV row per tick and UAV here.
+        #[arg(long, value_name = "out.csv")]
+        trace: Option<PathBuf>,
+        /// Draw the run (SVG, or PNG when the name ends in .png).
+        #[arg(long, value_name = "out.svg")]
+        plot: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Wind seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Write the mission model a scenario generates (`.ctrln`).
+    Model {
+        /// Scenario file (`scenario.toml`).
+        file: PathBuf,
+        /// Write the model here instead of stdout.
+        #[arg(short = 'o', long = "output", value_name = "out.ctrln")]
+        output: Option<PathBuf>,
+        /// Write the per-axis flight controller model instead of the mission model.
+        #[arg(long)]
+        axis: bool,
+    },
+}
+
+/// Controller implementations `dcs sim` can run.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerChoice {
+    /// The triangulated BDDs, evaluated by the software step function.
+    Bdd,
 }
 
 /// A BDD operation cannot be interrupted from inside, so the time budget is also enforced
@@ -99,12 +139,24 @@ fn watchdog(limits: &Limits) {
     }
 }
 
+fn sim_exit(result: Result<u8, sim::SimError>) -> ExitCode {
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(err) => {
+            let code = err.exit_code() as u8;
+            eprintln!("{:?}", miette::Report::new(err));
+            ExitCode::from(code)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match &cli.command {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
         | Command::Run { limits, .. } => watchdog(limits),
+        Command::Sim { .. } | Command::Model { .. } => {}
     }
     let result = match cli.command {
         Command::Synth {
@@ -124,6 +176,25 @@ fn main() -> ExitCode {
             inputs,
             limits,
         } => run::run(&file, &inputs, &limits),
+        Command::Sim {
+            file,
+            controller: ControllerChoice::Bdd,
+            trace,
+            plot,
+            json,
+            seed,
+        } => {
+            return sim_exit(sim_cmd::run(&sim_cmd::SimArgs {
+                file: &file,
+                trace: trace.as_deref(),
+                plot: plot.as_deref(),
+                json,
+                seed,
+            }))
+        }
+        Command::Model { file, output, axis } => {
+            return sim_exit(sim_cmd::model(&file, output.as_deref(), axis))
+        }
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -97,10 +97,12 @@ impl Synthesized {
     }
 
     fn need(&self, name: &str) -> Result<Signal, SimError> {
-        self.signal(name).cloned().ok_or_else(|| SimError::Unrealizable {
-            which: self.game.name.clone(),
-            why: format!("no variable `{name}`"),
-        })
+        self.signal(name)
+            .cloned()
+            .ok_or_else(|| SimError::Unrealizable {
+                which: self.game.name.clone(),
+                why: format!("no variable `{name}`"),
+            })
     }
 
     /// A fresh all-false assignment over every BDD variable.
@@ -200,7 +202,14 @@ impl AxisController {
     /// One control tick: from the previous discrete state `st` and the new measurements
     /// (`err` = position minus reference, `vel`, both in m), infer the model's inputs,
     /// evaluate the controller, and advance `st` to the new discrete state.
-    pub fn step(&self, st: &mut AxisState, err: f64, vel: f64, mode: AxisMode, a: &mut [bool]) -> AxisStep {
+    pub fn step(
+        &self,
+        st: &mut AxisState,
+        err: f64,
+        vel: f64,
+        mode: AxisMode,
+        a: &mut [bool],
+    ) -> AxisStep {
         let s = &self.spec;
         let pq = Self::quantize(err, s.rp(), s.pmax);
         let vq = Self::quantize(vel, s.rv(), s.vmax);
@@ -240,13 +249,27 @@ impl AxisController {
 #[derive(Debug)]
 pub struct MissionController {
     syn: Synthesized,
-    pos: Vec<Signal>,
-    dst: Vec<Signal>,
-    load: Vec<Signal>,
+    kind: Kind,
     arr: Vec<Signal>,
     state: Vec<Signal>,
     init: Vec<bool>,
     assign: Vec<bool>,
+}
+
+#[derive(Debug)]
+enum Kind {
+    Free {
+        pos: Vec<Signal>,
+        dst: Vec<Signal>,
+        load: Vec<Signal>,
+    },
+    Routes {
+        routes: Vec<Vec<usize>>,
+        /// Location index → box index, for boxes.
+        boxes: Vec<Option<usize>>,
+        step: Vec<Signal>,
+        mv: Vec<Signal>,
+    },
 }
 
 /// The mission's discrete state, as the model sees it.
@@ -261,17 +284,47 @@ pub struct MissionView {
 }
 
 impl MissionController {
-    /// Synthesize the mission model text for `n` UAVs.
+    /// Synthesize the free mission model text ([`crate::mission_text`]) for `n` UAVs.
     pub fn new(text: &str, n: usize) -> Result<Self, SimError> {
         let syn = Synthesized::build("mission", text)?;
         let mut pos = Vec::new();
         let mut dst = Vec::new();
         let mut load = Vec::new();
-        let mut arr = Vec::new();
         for i in 0..n {
             pos.push(syn.need(&format!("pos[{i}]"))?);
             dst.push(syn.need(&format!("dst[{i}]"))?);
             load.push(syn.need(&format!("load[{i}]"))?);
+        }
+        Self::finish(syn, Kind::Free { pos, dst, load }, n)
+    }
+
+    /// Synthesize the route mission model ([`crate::routes_text`]); `boxes[l]` is the box
+    /// at location `l`, if any.
+    pub fn with_routes(
+        text: &str,
+        routes: Vec<Vec<usize>>,
+        boxes: Vec<Option<usize>>,
+    ) -> Result<Self, SimError> {
+        let syn = Synthesized::build("mission", text)?;
+        let n = routes.len();
+        let mut step = Vec::new();
+        let mut mv = Vec::new();
+        for i in 0..n {
+            step.push(syn.need(&format!("s[{i}]"))?);
+            mv.push(syn.need(&format!("mv[{i}]"))?);
+        }
+        let kind = Kind::Routes {
+            routes,
+            boxes,
+            step,
+            mv,
+        };
+        Self::finish(syn, kind, n)
+    }
+
+    fn finish(syn: Synthesized, kind: Kind, n: usize) -> Result<Self, SimError> {
+        let mut arr = Vec::new();
+        for i in 0..n {
             arr.push(syn.need(&format!("arr[{i}]"))?);
         }
         let state: Vec<Signal> = syn
@@ -292,9 +345,7 @@ impl MissionController {
         }
         Ok(MissionController {
             syn,
-            pos,
-            dst,
-            load,
+            kind,
             arr,
             state,
             init: assign.clone(),
@@ -315,10 +366,44 @@ impl MissionController {
     /// The current discrete state.
     pub fn view(&self) -> MissionView {
         let d = |s: &Signal| s.decode(&self.assign).max(0) as usize;
-        MissionView {
-            pos: self.pos.iter().map(d).collect(),
-            dst: self.dst.iter().map(d).collect(),
-            load: self.load.iter().map(d).collect(),
+        match &self.kind {
+            Kind::Free { pos, dst, load } => MissionView {
+                pos: pos.iter().map(d).collect(),
+                dst: dst.iter().map(d).collect(),
+                load: load.iter().map(d).collect(),
+            },
+            Kind::Routes {
+                routes,
+                boxes,
+                step,
+                mv,
+            } => {
+                let mut view = MissionView {
+                    pos: Vec::new(),
+                    dst: Vec::new(),
+                    load: Vec::new(),
+                };
+                for ((r, s), m) in routes.iter().zip(step).zip(mv) {
+                    let k = d(s);
+                    let here = r.get(k).copied().unwrap_or(0);
+                    let next = if m.decode(&self.assign) != 0 {
+                        r.get(k + 1).copied().unwrap_or(here)
+                    } else {
+                        here
+                    };
+                    // Carrying from a box until the following target.
+                    let load = boxes
+                        .get(here)
+                        .copied()
+                        .flatten()
+                        .map(|b| b + 1)
+                        .unwrap_or(0);
+                    view.pos.push(here);
+                    view.dst.push(next);
+                    view.load.push(load);
+                }
+                view
+            }
         }
     }
 
@@ -344,7 +429,12 @@ impl MissionController {
         }
         self.syn.ctl.apply(&self.syn.game.engine, &mut self.assign);
         let e = &self.syn.game.engine;
-        let safe = self.syn.game.safe.iter().all(|g| e.eval(&g.bdd, &self.assign));
+        let safe = self
+            .syn
+            .game
+            .safe
+            .iter()
+            .all(|g| e.eval(&g.bdd, &self.assign));
         let next = self.syn.game.step_bits(&self.assign);
         for (l, b) in self.syn.game.latches.iter().zip(next) {
             self.assign[l.cur.index()] = b;

@@ -29,10 +29,10 @@ pub use control::{
     AxisController, AxisMode, AxisState, AxisStep, MissionController, MissionView, SimError,
     Synthesized,
 };
-pub use gen::{locations, mission_text, AxisSpec, Locations};
+pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
 pub use plot::plot;
 pub use run::{
-    axis_spec, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
+    axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };
 pub use scenario::{parse_scenario, ControlParams, Item, Scenario, Uav, Wind};

@@ -217,7 +217,14 @@ mod tests {
         (a - b).abs() / b.abs().max(1.0)
     }
 
-    fn run(dynamics: Dynamics, s0: State, u: Actuation, f: Vector3<f64>, h: f64, n: usize) -> State {
+    fn run(
+        dynamics: Dynamics,
+        s0: State,
+        u: Actuation,
+        f: Vector3<f64>,
+        h: f64,
+        n: usize,
+    ) -> State {
         let prm = Params::default();
         let mut s = s0;
         for _ in 0..n {
@@ -236,7 +243,14 @@ mod tests {
                 ..State::default()
             };
             let t = 2.0;
-            let s = run(dynamics, s0, Actuation::default(), Vector3::zeros(), 0.01, 200);
+            let s = run(
+                dynamics,
+                s0,
+                Actuation::default(),
+                Vector3::zeros(),
+                0.01,
+                200,
+            );
             let z = 100.0 + 3.0 * t - 0.5 * prm.g * t * t;
             assert!(rel(s.p.z, z) < 1e-9, "{dynamics:?} z {} vs {z}", s.p.z);
             assert!(rel(s.v.z, 3.0 - prm.g * t) < 1e-9);
@@ -295,7 +309,14 @@ mod tests {
             u3: 1e-3,
             ..Actuation::default()
         };
-        let s = run(Dynamics::SmallAngle, State::default(), u, Vector3::zeros(), 0.01, 100);
+        let s = run(
+            Dynamics::SmallAngle,
+            State::default(),
+            u,
+            Vector3::zeros(),
+            0.01,
+            100,
+        );
         let a = 1e-3 / prm.iy;
         let x = prm.g * a / 24.0;
         assert!(rel(s.p.x, x) < 1e-9, "{} vs {x}", s.p.x);

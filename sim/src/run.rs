@@ -2,7 +2,7 @@
 //! wind, safety monitoring on the continuous state, and an optional trace.
 
 use crate::control::{AxisController, AxisMode, AxisState, MissionController, SimError};
-use crate::gen::{locations, mission_text, AxisSpec, Locations};
+use crate::gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 use crate::plant::{derivative, rk4, Actuation, Dynamics, Params, State};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
@@ -174,12 +174,31 @@ pub fn axis_spec(sc: &Scenario) -> AxisSpec {
     .with_disturbance(sc.wind.bound / sc.plant.m + c.lag_margin)
 }
 
+/// The mission model text `dcs sim` synthesizes for a scenario: the free model for one
+/// UAV, the route model for several (the free multi-UAV model is too large, docs/sim.md).
+pub fn mission_model(sc: &Scenario) -> String {
+    if sc.uavs.len() == 1 {
+        mission_text(sc)
+    } else {
+        routes_text(sc, &plan_routes(sc))
+    }
+}
+
 impl Controllers {
     /// Generate and synthesize the scenario's controllers.
     pub fn new(sc: &Scenario) -> Result<Self, SimError> {
         let t = Instant::now();
         let axis = AxisController::new(axis_spec(sc))?;
-        let mission = MissionController::new(&mission_text(sc), sc.uavs.len())?;
+        let mission = if sc.uavs.len() == 1 {
+            MissionController::new(&mission_text(sc), 1)?
+        } else {
+            let routes = plan_routes(sc);
+            let loc = locations(sc);
+            let boxes = (0..loc.points.len())
+                .map(|l| (l >= loc.box0 && l < loc.target0).then(|| l - loc.box0))
+                .collect();
+            MissionController::with_routes(&routes_text(sc, &routes), routes, boxes)?
+        };
         Ok(Controllers {
             axis,
             mission,
@@ -202,7 +221,13 @@ struct Uav {
 }
 
 /// Commanded acceleration → actuation through the attitude loop, for one state.
-fn actuate(dynamics: Dynamics, prm: &Params, omega: f64, s: &State, acc: &Vector3<f64>) -> Actuation {
+fn actuate(
+    dynamics: Dynamics,
+    prm: &Params,
+    omega: f64,
+    s: &State,
+    acc: &Vector3<f64>,
+) -> Actuation {
     let g = prm.g;
     let (phi_ref, theta_ref) = match dynamics {
         Dynamics::SmallAngle => (-acc.y / g, acc.x / g),
@@ -310,8 +335,7 @@ pub fn simulate(
                 viol.altitude_band += 1;
             }
             let p = u.s.p;
-            if p.x < 0.0 || p.y < 0.0 || p.x > sc.size[0] || p.y > sc.size[1] || p.z > sc.ceiling
-            {
+            if p.x < 0.0 || p.y < 0.0 || p.x > sc.size[0] || p.y > sc.size[1] || p.z > sc.ceiling {
                 viol.arena += 1;
             }
         }
@@ -397,8 +421,11 @@ pub fn simulate(
         let after = ctl.mission.view();
         ctl_ns += t0.elapsed().as_nanos();
         for i in 0..n {
-            if before.load[i] > 0 && after.load[i] == 0 {
-                deliveries.push((i, colours.get(before.load[i] - 1).cloned().unwrap_or_default()));
+            if before.load[i] > 0 && after.load[i] != before.load[i] {
+                deliveries.push((
+                    i,
+                    colours.get(before.load[i] - 1).cloned().unwrap_or_default(),
+                ));
             }
         }
         // Guidance: move each reference towards its goal, keeping the axis states winning.
@@ -417,14 +444,18 @@ pub fn simulate(
             let scale = (cruise / len).min(1.0);
             let mut frac = 1.0;
             for _ in 0..4 {
-                let delta: Vec<i64> = d.iter().map(|x| (x * scale * frac).round() as i64).collect();
+                let delta: Vec<i64> = d
+                    .iter()
+                    .map(|x| (x * scale * frac).round() as i64)
+                    .collect();
                 let mut ok = true;
                 let mut cand = u.axes;
                 for a in 0..3 {
                     if delta[a] != 0 {
                         cand[a].p -= delta[a];
                         cand[a].settled = false;
-                        if cand[a].p.abs() > spec.start || !ctl.axis.winning(&cand[a], &mut a_axis) {
+                        if cand[a].p.abs() > spec.start || !ctl.axis.winning(&cand[a], &mut a_axis)
+                        {
                             ok = false;
                         }
                     }

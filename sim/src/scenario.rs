@@ -328,11 +328,21 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
         iy: pl.iy.unwrap_or(d.iy),
         iz: pl.iz.unwrap_or(d.iz),
         arm: pl.arm.unwrap_or(d.arm),
-        rotor_max: pl.rotor_max.as_ref().map(|r| *r.get_ref()).unwrap_or(d.rotor_max),
+        rotor_max: pl
+            .rotor_max
+            .as_ref()
+            .map(|r| *r.get_ref())
+            .unwrap_or(d.rotor_max),
         yaw_coeff: pl.yaw_coeff.unwrap_or(d.yaw_coeff),
     };
     let positive = [
-        plant.m, plant.g, plant.ix, plant.iy, plant.iz, plant.arm, plant.yaw_coeff,
+        plant.m,
+        plant.g,
+        plant.ix,
+        plant.iy,
+        plant.iz,
+        plant.arm,
+        plant.yaw_coeff,
     ];
     if positive.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
         return Err(src.error(
@@ -343,11 +353,7 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
     }
     // Hover needs a quarter of the weight per rotor; climbing and tilting need margin.
     if 4.0 * plant.rotor_max < 1.5 * plant.m * plant.g {
-        let sp = pl
-            .rotor_max
-            .as_ref()
-            .map(span)
-            .unwrap_or(Span::new(0, 0));
+        let sp = pl.rotor_max.as_ref().map(span).unwrap_or(Span::new(0, 0));
         return Err(src.error(
             sp,
             format!(
