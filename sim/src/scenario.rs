@@ -88,7 +88,7 @@ impl Default for ControlParams {
             vmax: 2.0,
             substeps: 20,
             lead: 4.0,
-            attitude_omega: 20.0,
+            attitude_omega: 40.0,
             lag_margin: 0.2,
         }
     }
