@@ -15,12 +15,16 @@ deps:
 build: deps
 	$(CARGO) build --release --workspace
 
-## demo: synthesize and verify every UAV model, printing their reports.
+## demo: synthesize and verify every UAV model, then fly the collab3 mission.
 demo: build
 	@for m in models/uav_*.ctrln; do \
 	  echo "=== dcs synth $$m"; $(DCS) synth $$m || exit 1; \
 	  echo "=== dcs verify $$m"; $(DCS) verify $$m || exit 1; \
 	done
+	@mkdir -p out
+	@echo "=== dcs sim scenarios/collab3.toml"
+	$(DCS) sim scenarios/collab3.toml --plot out/collab3.svg --trace out/collab3.csv --json
+	$(DCS) sim scenarios/collab3.toml --plot out/collab3.png
 
 ## test: formatting, lints and every test (what CI runs).
 test: deps fmt-check clippy unit

@@ -401,9 +401,6 @@ pub fn simulate(
                 u.k[ax] = r.k;
                 if r.miss {
                     misses += 1;
-                    if std::env::var_os("SIM_DEBUG").is_some() {
-                        eprintln!("miss tick {tick} axis {ax} err {err:.4} v {:.4} state {:?}", u.s.v[ax], u.axes[ax]);
-                    }
                 }
             }
         }

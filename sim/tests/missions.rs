@@ -32,7 +32,10 @@ fn check_seeds(name: &str) {
         ..SimOptions::default()
     };
     let r = simulate(&sc, &mut ctl, &strong, &mut |_| {});
-    assert!(r.safety_violations > 0 || r.abstraction_misses > 0, "{name}: {r:?}");
+    assert!(
+        r.safety_violations > 0 || r.abstraction_misses > 0,
+        "{name}: {r:?}"
+    );
     let weak = SimOptions {
         axis_mode: AxisMode::Weak,
         ..SimOptions::default()
