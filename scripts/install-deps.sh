@@ -14,6 +14,10 @@ command -v yosys >/dev/null || need+=(yosys)
 command -v nextpnr-ice40 >/dev/null || need+=(nextpnr-ice40)
 command -v icepack >/dev/null || need+=(fpga-icestorm)
 command -v berkeley-abc >/dev/null || need+=(berkeley-abc)
+# Plots (plotters' text rendering through font-kit): fontconfig headers and one font.
+command -v pkg-config >/dev/null || need+=(pkg-config)
+[ -e /usr/include/fontconfig/fontconfig.h ] || need+=(libfontconfig1-dev)
+{ command -v fc-list >/dev/null && [ -n "$(fc-list 2>/dev/null | head -1)" ]; } || need+=(fonts-dejavu-core)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" != 0 ]; then
     echo "missing: ${need[*]} (run as root to install them with apt-get)" >&2
