@@ -2,7 +2,7 @@
 
 use crate::load::Design;
 use crate::names::{sanitize, Namer};
-use crate::netlist::{lower, pick_reset, Netlist, Style};
+use crate::netlist::{flatten, lower, pick_reset, Lowering, Netlist, Style};
 use crate::portmap::PortMap;
 use crate::vectors::Vectors;
 use crate::GenError;
@@ -105,6 +105,19 @@ pub fn generate(
     style: Style,
     testbench: bool,
 ) -> Result<Output, GenError> {
+    generate_with(design, target, style, testbench, Lowering::Chained)
+}
+
+/// [`generate`] with a choice of [`Lowering`] (`hdlgen --flatten` is [`Lowering::Flat`]).
+/// The testbench vectors always come from the software controller, whatever the lowering.
+/// The AIGER target ignores the lowering.
+pub fn generate_with(
+    design: &Design,
+    target: Target,
+    style: Style,
+    testbench: bool,
+    lowering: Lowering,
+) -> Result<Output, GenError> {
     let game = &design.game;
     if target == Target::Aiger {
         return crate::aiger_out::generate(design);
@@ -114,7 +127,15 @@ pub fn generate(
         Style::Seq => pick_reset(game, Some(&design.winning))
             .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?,
     };
-    let nl = lower(game, &design.controller, style, &reset, &[])?;
+    let flat;
+    let ctl = match lowering {
+        Lowering::Chained => &design.controller,
+        Lowering::Flat => {
+            flat = flatten(game, &design.controller)?;
+            &flat
+        }
+    };
+    let nl = lower(game, ctl, style, &reset, &[])?;
     if matches!(target, Target::C | Target::Rust) {
         if let Some(p) = nl.ports.iter().find(|p| p.width > 64) {
             return Err(GenError::TooWide {

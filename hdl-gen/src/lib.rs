@@ -37,10 +37,12 @@ mod vectors;
 mod verilog;
 mod vhdl;
 
-pub use backend::{design_name, generate, Backend, OutFile, Output, Target};
+pub use backend::{design_name, generate, generate_with, Backend, OutFile, Output, Target};
 pub use load::{load, Design, Limits};
 pub use names::{sanitize, Namer, PREFIX};
-pub use netlist::{lower, pick_reset, Assign, BitRef, Mux, Net, Netlist, Port, PortRole, Style};
+pub use netlist::{
+    flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Style,
+};
 pub use portmap::PortMap;
 pub use vectors::{testbench, Vectors};
 

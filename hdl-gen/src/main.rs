@@ -6,7 +6,7 @@
 #![forbid(unsafe_code)]
 
 use clap::Parser;
-use hdl_gen::{generate, load, GenError, Limits, OutFile, Style, Target};
+use hdl_gen::{generate_with, load, GenError, Limits, Lowering, OutFile, Style, Target};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -35,6 +35,11 @@ struct Cli {
     /// Write the testbench here instead of OUT.
     #[arg(long, value_name = "DIR", requires = "testbench")]
     testbench_dir: Option<PathBuf>,
+    /// Substitute the earlier controller bits into the later ones, so that every controllable
+    /// bit is a function of the state and inputs only (no chain through the controller bits:
+    /// shallower logic, usually more muxes). Ignored by `aiger`.
+    #[arg(long)]
+    flatten: bool,
     /// Largest BDD any single operation may build.
     #[arg(long, value_name = "N", default_value_t = 20_000_000)]
     max_nodes: usize,
@@ -63,7 +68,12 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         timeout: cli.timeout,
     };
     let design = load(&cli.model, &limits)?;
-    let out = generate(&design, cli.target, cli.style, cli.testbench)?;
+    let lowering = if cli.flatten {
+        Lowering::Flat
+    } else {
+        Lowering::Chained
+    };
+    let out = generate_with(&design, cli.target, cli.style, cli.testbench, lowering)?;
     if cli.target == Target::Aiger {
         // OUT is the file itself.
         let io = |path: &Path| {

@@ -203,6 +203,35 @@ pub fn pick_reset<E: Engine>(
     Some(out)
 }
 
+/// How the controller functions are lowered.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Lowering {
+    /// The triangulated functions as they are: `c_i = f_i(X, U, c_<i)`, so a mux of `c_i`
+    /// may select on an earlier controller bit (a chain through the controller bits).
+    #[default]
+    Chained,
+    /// Every earlier controller bit is substituted into the later ones
+    /// ([`Engine::compose`]): `c_i = g_i(X, U)`, no mux selects on a controller bit.
+    Flat,
+}
+
+/// The flattened controller: `g_i = f_i[c_j := g_j for j < i]` in triangulation order, so
+/// every function depends only on state and input bits. It computes the same values as the
+/// sequential evaluation of the triangulated controller on every state and input.
+pub fn flatten<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<Controller<E>, GenError> {
+    let e = &game.engine;
+    let mut done: Vec<(Var, E::Bdd)> = Vec::with_capacity(ctl.funcs.len());
+    for (v, f) in &ctl.funcs {
+        let g = if done.is_empty() {
+            f.clone()
+        } else {
+            e.compose(f, &done)?
+        };
+        done.push((*v, g));
+    }
+    Ok(Controller { funcs: done })
+}
+
 /// Lower a game and its controller. `extra` roots (over state, input and control bits) are
 /// lowered into the same shared mux network.
 pub fn lower<E: Engine>(
