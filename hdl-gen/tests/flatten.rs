@@ -127,7 +127,10 @@ fn check(rel: &str, style: Style) {
     for flat in [false, true] {
         let nl = netlist(&d, style, flat);
         if flat {
-            for (i, m) in nl.muxes.iter().enumerate() {
+            // The controller cones come first; the next-state logic (seq) still reads the
+            // controller outputs, once.
+            let cone = nl.controls.last().map_or(0, |a| a.after);
+            for (i, m) in nl.muxes.iter().enumerate().take(cone) {
                 assert_ne!(
                     nl.ports[m.sel.port].role,
                     PortRole::Control,
@@ -171,5 +174,19 @@ fn flattened_functions_read_no_controller_bit() {
             s.iter().all(|x| !ctl.contains(x)),
             "flattened function of {v:?} reads a controller bit"
         );
+    }
+}
+
+#[test]
+fn replay_catches_a_swapped_mux() {
+    let d = model("../models/uav_altitude.ctrln");
+    let v = testbench(&d, &netlist(&d, Style::Comb, false)).expect("vectors");
+    let nl = netlist(&d, Style::Comb, true);
+    for i in [0, nl.muxes.len() - 1] {
+        let mut bad = nl.clone();
+        let m = &mut bad.muxes[i];
+        std::mem::swap(&mut m.lo, &mut m.hi);
+        let caught = std::panic::catch_unwind(|| replay(&bad, &v));
+        assert!(caught.is_err(), "swapping mux {i} went unnoticed");
     }
 }
