@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Runs every generated testbench: testbenches/<model>/<target>/<design>_tb.* against
 # rtl/<model>/<target>/<design>.*. Verilog under iverilog -g2012 and verilator --binary, VHDL
-# under GHDL (--std=08, --assert-level=error), C under gcc -std=c99 -Wall -Wextra -Werror -pedantic.
+# under GHDL (--std=08, --assert-level=error), C under gcc -std=c99 -Wall -Wextra -Werror -pedantic,
+# Rust (when a rust/ folder exists; rtl/ has none) under rustc -D warnings (SIMS += rustc).
 # Usage: scripts/run-testbenches.sh [RTL_DIR [TB_DIR]]. Exits non-zero on the first failure.
 set -euo pipefail
 RTL=$(realpath "${1:-rtl}")
 TB=$(realpath "${2:-testbenches}")
-SIMS=${SIMS:-"iverilog verilator ghdl gcc"}
+SIMS=${SIMS:-"iverilog verilator ghdl gcc rustc"}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 has() { [[ " $SIMS " == *" $1 "* ]]; }
@@ -54,6 +55,17 @@ for dir in "$TB"/*/; do
     gcc -std=c99 -Wall -Wextra -Werror -pedantic -O1 -I "$RTL/$model/c" -o "$work/$name.c.bin" "$tb" "$RTL/$model/c/$name.c"
     (cd "$(dirname "$tb")" && "$work/$name.c.bin" | tail -n 12) | tee "$work/out"
     grep -q "^PASS" "$work/out" || { echo "FAIL (c): $name" >&2; exit 1; }
+    count=$((count + 1))
+  done
+  for tb in "$dir"rust/*_tb.rs; do
+    [ -e "$tb" ] || continue
+    has rustc || continue
+    need rustc
+    name=$(basename "$tb" _tb.rs)
+    rustc --edition 2021 -O -D warnings --crate-type rlib --crate-name "$name" -o "$work/lib$name.rlib" "$RTL/$model/rust/$name.rs"
+    rustc --edition 2021 -O -D warnings --extern "$name=$work/lib$name.rlib" -o "$work/$name.rs.bin" "$tb"
+    (cd "$(dirname "$tb")" && "$work/$name.rs.bin" | tail -n 12) | tee "$work/out"
+    grep -q "^PASS" "$work/out" || { echo "FAIL (rust): $name" >&2; exit 1; }
     count=$((count + 1))
   done
 done

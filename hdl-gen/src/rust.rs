@@ -30,6 +30,19 @@ struct View {
     funcs: Vec<Func>,
 }
 
+#[derive(Template)]
+#[template(path = "rust/tb.rs", escape = "none")]
+struct TbView {
+    name: String,
+    vectors: String,
+    layout: String,
+    count: usize,
+    seq: bool,
+    body: Vec<String>,
+    report: Vec<String>,
+    post: Vec<String>,
+}
+
 fn uint(width: usize) -> &'static str {
     match width {
         0..=8 => "u8",
@@ -204,12 +217,73 @@ impl Backend for Rust {
 
     fn testbench(
         &self,
-        _nl: &Netlist,
-        _name: &str,
-        _ports: &[String],
-        _v: &Vectors,
+        nl: &Netlist,
+        name: &str,
+        ports: &[String],
+        v: &Vectors,
     ) -> Result<Vec<OutFile>, GenError> {
-        // The Rust module is checked by the crate's own tests (tests/rust_target.rs).
-        Ok(Vec::new())
+        let seq = nl.style == Style::Seq;
+        let field = |lsb: usize, w: usize| format!("dcs_field(hex, {lsb}, {w})");
+        let mut body = Vec::new();
+        let mut report = Vec::new();
+        let mut post = Vec::new();
+        if seq {
+            body.push(format!("let rst = {} != 0;", field(0, 1)));
+            body.push(format!("let tick = {} != 0;", field(1, 1)));
+            body.push("let mut t = s;".to_string());
+        }
+        for f in v.fields.iter().filter(|f| !f.expected) {
+            let Some(p) = f.port else { continue };
+            let n = &ports[p];
+            let t = uint(nl.ports[p].width);
+            body.push(format!("i.{n} = {} as {t};", field(f.lsb, f.width)));
+            report.push(format!("println!(\"  input  {n} = {{}}\", i.{n});"));
+        }
+        for f in v.fields.iter().filter(|f| f.expected) {
+            let Some(p) = f.port else { continue };
+            if nl.ports[p].role == PortRole::State {
+                let n = &ports[p];
+                let e = field(f.lsb, f.width);
+                body.push(format!("if s.{n} as u64 != {e} {{ bad = true; }}"));
+                report.push(format!(
+                    "println!(\"  state  {n}: expected {{}}, got {{}}\", {e}, s.{n});"
+                ));
+            }
+        }
+        body.push(if seq {
+            "let out = dcs::step(&mut t, &i);".to_string()
+        } else {
+            "let out = dcs::step(&i);".to_string()
+        });
+        for f in v.fields.iter().filter(|f| f.expected) {
+            let Some(p) = f.port else { continue };
+            if nl.ports[p].role == PortRole::Control {
+                let n = &ports[p];
+                let e = field(f.lsb, f.width);
+                body.push(format!("if out.{n} as u64 != {e} {{ bad = true; }}"));
+                report.push(format!(
+                    "println!(\"  output {n}: expected {{}}, got {{}}\", {e}, out.{n});"
+                ));
+            }
+        }
+        if seq {
+            post.push("if rst { s = dcs::reset(); } else if tick { s = t; }".to_string());
+        } else {
+            post.push("let _ = &out;".to_string());
+        }
+        let view = TbView {
+            name: name.to_string(),
+            vectors: format!("{name}.vectors.hex"),
+            layout: crate::verilog::layout(nl, ports, v),
+            count: v.rows.len(),
+            seq,
+            body,
+            report,
+            post,
+        };
+        Ok(vec![OutFile {
+            name: format!("{name}_tb.rs"),
+            text: view.render()?,
+        }])
     }
 }

@@ -166,6 +166,13 @@ fn mutate(text: &str, target: Target) -> Vec<String> {
                 .unwrap_or(("", ""));
             format!("{head} <= {lo} when {sel} else {hi};")
         }),
+        Target::Rust => ("    let dcs_n", |l: &str| {
+            // let dcs_nK: bool = if SEL { HI } else { LO };
+            let (head, rest) = l.split_once(" { ").unwrap_or((l, ""));
+            let (hi, lo) = rest.split_once(" } else { ").unwrap_or(("", ""));
+            let lo = lo.trim_end_matches(';').trim_end_matches(" }");
+            format!("{head} {{ {lo} }} else {{ {hi} }};")
+        }),
         _ => ("    const unsigned dcs_n", |l: &str| {
             let (head, rest) = l.split_once(" ? ").unwrap_or((l, ""));
             let (hi, lo) = rest
@@ -196,6 +203,7 @@ fn mutation_testbenches_fail_on_corrupted_rtl() {
         (Target::Verilog, &["iverilog"][..], "v"),
         (Target::Vhdl, &["ghdl"][..], "vhd"),
         (Target::C, &["gcc"][..], "c"),
+        (Target::Rust, &[][..], "rs"),
     ] {
         if !tools.iter().all(|t| have(t)) {
             continue;
@@ -209,6 +217,10 @@ fn mutation_testbenches_fail_on_corrupted_rtl() {
             let cmd = match target {
                 Target::Verilog => format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim"),
                 Target::Vhdl => format!("ghdl -a --std=08 {n}.vhd {n}_tb.vhd && ghdl -e --std=08 {n}_tb && ghdl -r --std=08 {n}_tb --assert-level=error"),
+                Target::Rust => {
+                    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+                    format!("{rustc} --edition 2021 -D warnings --crate-type rlib --crate-name {n} {n}.rs && {rustc} --edition 2021 -D warnings --extern {n}=lib{n}.rlib -o tb {n}_tb.rs && ./tb")
+                }
                 _ => format!("gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"),
             };
             let (ok, log) = run(&dir, &cmd);
