@@ -266,3 +266,60 @@ fn random_inputs(design: &Design, nl: &Netlist, rng: &mut ChaCha8Rng, a: &mut [b
         }
     }
 }
+
+/// A vector-file field as a testbench sees it: the port it drives or checks and its bit
+/// range in the vector word.
+#[derive(Clone, Debug)]
+pub(crate) struct Slice {
+    /// Port name.
+    pub(crate) name: String,
+    /// Most significant bit of the port.
+    pub(crate) msb: usize,
+    /// Highest bit in the vector word.
+    pub(crate) hi: usize,
+    /// Lowest bit in the vector word.
+    pub(crate) lo: usize,
+}
+
+/// What every HDL testbench needs from the vectors: the driven fields, the checked fields,
+/// and the instance connections (clock, reset and tick first for seq designs).
+pub(crate) struct TbFields {
+    /// Fields driven into the design.
+    pub(crate) stim: Vec<Slice>,
+    /// Fields compared with the design's outputs.
+    pub(crate) checks: Vec<Slice>,
+    /// Port connections in order.
+    pub(crate) conns: Vec<String>,
+}
+
+impl TbFields {
+    /// Split the vector fields of a design with the given port names.
+    pub(crate) fn new(nl: &Netlist, ports: &[String], v: &Vectors) -> Self {
+        let slice = |f: &Field| -> Option<Slice> {
+            let p = f.port?;
+            Some(Slice {
+                name: ports[p].clone(),
+                msb: f.width.saturating_sub(1),
+                hi: f.lsb + f.width - 1,
+                lo: f.lsb,
+            })
+        };
+        let pick = |expected: bool| -> Vec<Slice> {
+            v.fields
+                .iter()
+                .filter(|f| f.expected == expected)
+                .filter_map(slice)
+                .collect()
+        };
+        let mut conns = Vec::new();
+        if nl.style == Style::Seq {
+            conns.extend(["dcs_clk", "dcs_rst", "dcs_tick"].map(String::from));
+        }
+        conns.extend(ports.iter().cloned());
+        TbFields {
+            stim: pick(false),
+            checks: pick(true),
+            conns,
+        }
+    }
+}

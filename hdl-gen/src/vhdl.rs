@@ -2,7 +2,7 @@
 
 use crate::backend::{Backend, OutFile, Target};
 use crate::netlist::{BitRef, Net, Netlist, PortRole, Style};
-use crate::vectors::Vectors;
+use crate::vectors::{Slice, TbFields, Vectors};
 use crate::GenError;
 use askama::Template;
 
@@ -33,13 +33,6 @@ struct DesignView {
     muxes: Vec<MuxLine>,
     assigns: Vec<(String, String)>,
     next: Vec<(String, String)>,
-}
-
-struct Slice {
-    name: String,
-    msb: usize,
-    hi: usize,
-    lo: usize,
 }
 
 #[derive(Template)]
@@ -173,32 +166,11 @@ impl Backend for Vhdl {
         v: &Vectors,
     ) -> Result<Vec<OutFile>, GenError> {
         let seq = nl.style == Style::Seq;
-        let slice = |f: &crate::vectors::Field| -> Option<Slice> {
-            let p = f.port?;
-            Some(Slice {
-                name: ports[p].clone(),
-                msb: f.width.saturating_sub(1),
-                hi: f.lsb + f.width - 1,
-                lo: f.lsb,
-            })
-        };
-        let stim: Vec<Slice> = v
-            .fields
-            .iter()
-            .filter(|f| !f.expected)
-            .filter_map(slice)
-            .collect();
-        let checks: Vec<Slice> = v
-            .fields
-            .iter()
-            .filter(|f| f.expected)
-            .filter_map(slice)
-            .collect();
-        let mut conns = Vec::new();
-        if seq {
-            conns.extend(["dcs_clk", "dcs_rst", "dcs_tick"].map(String::from));
-        }
-        conns.extend(ports.iter().cloned());
+        let TbFields {
+            stim,
+            checks,
+            conns,
+        } = TbFields::new(nl, ports, v);
         let cond = if checks.is_empty() {
             "true".to_string()
         } else {
