@@ -13,7 +13,7 @@
 
 use crate::backend::{OutFile, Output};
 use crate::load::Design;
-use crate::netlist::{lower, pick_reset, BitRef, Net, Netlist, PortRole, Style};
+use crate::netlist::{lower, pick_reset, BitRef, Net, Netlist, PortRole, Step, Style};
 use crate::GenError;
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -87,19 +87,19 @@ fn lower_nets(
                 .ok_or(GenError::Dag),
         }
     };
-    let mut ci = 0;
-    for i in 0..=nl.muxes.len() {
-        while let Some(a) = nl.controls.get(ci).filter(|a| a.after <= i) {
-            let l = lit(a.net, &mux_lit, &ctl)?;
-            ctl.insert(a.bit, l);
-            ci += 1;
-        }
-        if let Some(m) = nl.muxes.get(i) {
-            let s = lit(Net::Bit(m.sel), &mux_lit, &ctl)?;
-            let hi = lit(m.hi, &mux_lit, &ctl)?;
-            let lo = lit(m.lo, &mux_lit, &ctl)?;
-            let l = b.mux(s, hi, lo);
-            mux_lit.push(l);
+    for step in nl.schedule() {
+        match step {
+            Step::Control(a) => {
+                let l = lit(a.net, &mux_lit, &ctl)?;
+                ctl.insert(a.bit, l);
+            }
+            Step::Mux(_, m) => {
+                let s = lit(Net::Bit(m.sel), &mux_lit, &ctl)?;
+                let hi = lit(m.hi, &mux_lit, &ctl)?;
+                let lo = lit(m.lo, &mux_lit, &ctl)?;
+                let l = b.mux(s, hi, lo);
+                mux_lit.push(l);
+            }
         }
     }
     Ok((mux_lit, ctl))

@@ -2,7 +2,7 @@
 //! `gcc -std=c99 -Wall -Wextra -Werror -pedantic` clean).
 
 use crate::backend::{Backend, OutFile, Target};
-use crate::netlist::{BitRef, Net, Netlist, PortRole, Style};
+use crate::netlist::{BitRef, Net, Netlist, PortRole, Step, Style};
 use crate::vectors::Vectors;
 use crate::GenError;
 use askama::Template;
@@ -127,25 +127,21 @@ fn body(nl: &Netlist, ports: &[String]) -> Vec<String> {
     if nl.style == Style::Seq {
         lines.push("(void)s;".into());
     }
-    let mut ci = 0;
-    for i in 0..=nl.muxes.len() {
-        while let Some(a) = nl.controls.get(ci).filter(|a| a.after <= i) {
-            lines.push(format!(
+    for step in nl.schedule() {
+        lines.push(match step {
+            Step::Control(a) => format!(
                 "const unsigned dcs_c{}_{} = {};",
                 a.bit.port,
                 a.bit.bit,
                 net(nl, ports, a.net)
-            ));
-            ci += 1;
-        }
-        if let Some(m) = nl.muxes.get(i) {
-            lines.push(format!(
+            ),
+            Step::Mux(i, m) => format!(
                 "const unsigned dcs_n{i} = {} ? {} : {};",
                 bit(nl, ports, m.sel),
                 net(nl, ports, m.hi),
                 net(nl, ports, m.lo)
-            ));
-        }
+            ),
+        });
     }
     for (i, p) in nl.ports.iter().enumerate() {
         if p.role == PortRole::Control {

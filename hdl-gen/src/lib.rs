@@ -41,7 +41,8 @@ pub use backend::{design_name, generate, generate_with, Backend, OutFile, Output
 pub use load::{load, Design, Limits};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
-    flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Style,
+    flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
+    Style,
 };
 pub use portmap::PortMap;
 pub use vectors::{testbench, Vectors};

@@ -129,7 +129,35 @@ pub struct Netlist {
     pub extra: Vec<(String, Net)>,
 }
 
+/// One step of evaluating a netlist in order: a controller bit becomes available, or a mux
+/// (with its index) is computed.
+#[derive(Copy, Clone, Debug)]
+pub enum Step<'a> {
+    /// Controller output `c_i` (all the muxes it reads come earlier).
+    Control(&'a Assign),
+    /// Mux number `i`.
+    Mux(usize, &'a Mux),
+}
+
 impl Netlist {
+    /// Controller bits and muxes interleaved in a valid evaluation order (each controller bit
+    /// right after the mux its [`Assign::after`] names), for backends that emit
+    /// straight-line code.
+    pub fn schedule(&self) -> Vec<Step<'_>> {
+        let mut steps = Vec::with_capacity(self.muxes.len() + self.controls.len());
+        let mut ci = 0;
+        for i in 0..=self.muxes.len() {
+            while let Some(a) = self.controls.get(ci).filter(|a| a.after <= i) {
+                steps.push(Step::Control(a));
+                ci += 1;
+            }
+            if let Some(m) = self.muxes.get(i) {
+                steps.push(Step::Mux(i, m));
+            }
+        }
+        steps
+    }
+
     /// Ports of one role, with their indices.
     pub fn ports_of(&self, role: PortRole) -> impl Iterator<Item = (usize, &Port)> {
         self.ports

@@ -1,7 +1,7 @@
 //! A `no_std` Rust module (no allocation, no recursion).
 
 use crate::backend::{Backend, OutFile, Target};
-use crate::netlist::{BitRef, Net, Netlist, PortRole, Style};
+use crate::netlist::{BitRef, Net, Netlist, PortRole, Step, Style};
 use crate::vectors::Vectors;
 use crate::GenError;
 use askama::Template;
@@ -120,25 +120,21 @@ impl Backend for Rust {
             fields: fields(&[PortRole::Control]),
         });
         let mut body = vec!["let _ = i;".to_string()];
-        let mut ci = 0;
-        for k in 0..=nl.muxes.len() {
-            while let Some(a) = nl.controls.get(ci).filter(|a| a.after <= k) {
-                body.push(format!(
+        for step in nl.schedule() {
+            body.push(match step {
+                Step::Control(a) => format!(
                     "let dcs_c{}_{}: bool = {};",
                     a.bit.port,
                     a.bit.bit,
                     net(nl, ports, a.net)
-                ));
-                ci += 1;
-            }
-            if let Some(m) = nl.muxes.get(k) {
-                body.push(format!(
+                ),
+                Step::Mux(k, m) => format!(
                     "let dcs_n{k}: bool = if {} {{ {} }} else {{ {} }};",
                     bit(nl, ports, m.sel),
                     net(nl, ports, m.hi),
                     net(nl, ports, m.lo)
-                ));
-            }
+                ),
+            });
         }
         let mut out_fields = Vec::new();
         for (i, p) in nl.ports.iter().enumerate() {
