@@ -3,7 +3,7 @@
 use crate::Limits;
 use std::path::Path;
 use std::time::Duration;
-use synth::{load_input, Budget, Controller, Engine, Game};
+use synth::{load_input, Budget, Controller, Engine, Extraction, Game};
 
 /// What a file turned into.
 pub struct Loaded<E: Engine> {
@@ -15,6 +15,8 @@ pub struct Loaded<E: Engine> {
     pub parse_s: f64,
     /// Seconds spent bit-blasting into BDDs.
     pub encode_s: f64,
+    /// How to extract a controller from it (by where it came from).
+    pub extraction: Extraction,
 }
 
 /// The budget the limits describe, clock starting now.
@@ -34,6 +36,7 @@ pub fn read(path: &Path) -> synth::Result<Vec<u8>> {
 pub fn load<E: Engine>(path: &Path, budget: Budget) -> synth::Result<Loaded<E>> {
     let input = load_input::<E>(path, budget)?;
     Ok(Loaded {
+        extraction: input.origin.extraction(),
         game: input.game,
         controller: input.controller,
         parse_s: input.parse_s,

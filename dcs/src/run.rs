@@ -3,7 +3,7 @@
 use crate::input::{self, Loaded};
 use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
 use std::path::Path;
-use synth::{synthesize, triangulate, Biodivine, BitRole, Engine, Signal, Source, Span, View};
+use synth::{synthesize, triangulate_with, Biodivine, BitRole, Engine, Signal, Source, Span, View};
 
 /// Run `dcs run`.
 pub fn run(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
@@ -49,7 +49,10 @@ fn parse_value(sig: &Signal, text: &str) -> Result<i64, String> {
 
 fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
     let Loaded {
-        game, controller, ..
+        game,
+        controller,
+        extraction,
+        ..
     } = input::load::<E>(file, input::budget(limits))?;
     let e = &game.engine;
     let (ctl, start_set) = match controller {
@@ -61,7 +64,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
                 return Ok(EXIT_UNREALIZABLE);
             }
             let start = e.and(&game.init, &sol.winning)?;
-            (triangulate(&game, &sol)?, start)
+            (triangulate_with(&game, &sol, extraction)?, start)
         }
     };
     let bytes = input::read(inputs)?;

@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    synthesize, triangulate, Biodivine, BitRole, ControllerFile, CounterTrace, Engine, Error,
+    synthesize, triangulate_with, Biodivine, BitRole, ControllerFile, CounterTrace, Engine, Error,
     Progress, SynthOptions,
 };
 
@@ -88,6 +88,7 @@ fn go<E: Engine>(
         game,
         parse_s,
         encode_s,
+        extraction,
         ..
     } = input::load::<E>(file, input::budget(limits))?;
     let (cb, bar) = progress();
@@ -104,7 +105,7 @@ fn go<E: Engine>(
     let synth_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let ctl = if sol.realizable {
-        Some(triangulate(&game, &sol)?)
+        Some(triangulate_with(&game, &sol, extraction)?)
     } else {
         None
     };

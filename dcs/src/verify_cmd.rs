@@ -5,7 +5,9 @@ use crate::{EngineChoice, Limits};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
-use synth::{synthesize, triangulate, verify, Biodivine, Controller, Engine, Game, Source, Span};
+use synth::{
+    synthesize, triangulate_with, verify, Biodivine, Controller, Engine, Game, Source, Span,
+};
 
 /// Run `dcs verify`.
 pub fn run(
@@ -55,6 +57,7 @@ fn go<E: Engine>(
     let Loaded {
         game,
         controller: from_file,
+        extraction,
         ..
     } = input::load::<E>(file, input::budget(limits))?;
     let ctl = match (from_file, controller) {
@@ -67,7 +70,7 @@ fn go<E: Engine>(
                 say!("violated: no controller exists, so no objective can be guaranteed");
                 return Ok(1);
             }
-            triangulate(&game, &sol)?
+            triangulate_with(&game, &sol, extraction)?
         }
     };
     let report = verify(&game, &ctl)?;

@@ -5,8 +5,8 @@ use crate::GenError;
 use std::path::Path;
 use std::time::Duration;
 use synth::{
-    load_input, synthesize, triangulate, Aig, Biodivine, Budget, Controller, Engine, Game, Origin,
-    SynthOptions,
+    load_input, synthesize, triangulate_with, Aig, Biodivine, Budget, Controller, Engine, Game,
+    Origin, SynthOptions,
 };
 
 /// Resource limits for synthesis.
@@ -49,6 +49,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         limits.timeout.map(Duration::from_secs_f64),
     );
     let input = load_input::<Biodivine>(path, budget)?;
+    let extraction = input.origin.extraction();
     let aig = match input.origin {
         Origin::Aiger(aig) => Some(*aig),
         Origin::Model | Origin::Controller => None,
@@ -67,7 +68,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
     if !sol.realizable {
         return Err(GenError::Unrealizable(name));
     }
-    let controller = triangulate(&game, &sol)?;
+    let controller = triangulate_with(&game, &sol, extraction)?;
     Ok(Design {
         winning: sol.winning.clone(),
         game,

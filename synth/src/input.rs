@@ -25,6 +25,18 @@ pub enum Origin {
     Controller,
 }
 
+impl Origin {
+    /// How controllers of this input are extracted: AIGER games declare no preferred values,
+    /// so their controllers are care-set minimized ([`Extraction::Minimal`], SYNTCOMP's size
+    /// metric); models keep the preferred-value rule.
+    pub fn extraction(&self) -> crate::Extraction {
+        match self {
+            Origin::Aiger(_) => crate::Extraction::Minimal,
+            Origin::Model | Origin::Controller => crate::Extraction::Preferred,
+        }
+    }
+}
+
 /// A loaded input: its game, and for controller files the controller and winning region.
 pub struct Input<E: Engine> {
     /// The game.

@@ -61,6 +61,6 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    synthesize, triangulate, verify, Check, Controller, CounterTrace, Preimage, Progress, Solution,
-    Stats, SynthOptions, TraceStep, Verdict, VerifyReport,
+    synthesize, triangulate, triangulate_with, verify, Check, Controller, CounterTrace, Extraction,
+    Preimage, Progress, Solution, Stats, SynthOptions, TraceStep, Verdict, VerifyReport,
 };

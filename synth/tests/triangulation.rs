@@ -13,8 +13,8 @@ mod oracle;
 
 use oracle::{Layout, Oracle, OracleSolution};
 use synth::{
-    encode, synthesize, triangulate, verify, Biodivine, BitRole, Budget, Controller, Engine, Game,
-    Model, Role, SynthOptions, Var,
+    encode, synthesize, triangulate, triangulate_with, verify, Biodivine, BitRole, Budget,
+    Controller, Engine, Extraction, Game, Model, Role, SynthOptions, Var,
 };
 
 /// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
@@ -267,4 +267,59 @@ fn triangulated_controllers_follow_the_oracle_on_300_realizable_models() {
         "too few failing mutants ({}) to exercise verify",
         t.oracle_rejects
     );
+}
+
+/// Care-set minimized controllers ([`Extraction::Minimal`]) on the same models: inside the
+/// winning region and for admissible inputs they only pick controls that the oracle's `K`
+/// allows, the oracle's closed-loop check and `verify` accept them, and over all models they
+/// are smaller than the preferred-value controllers.
+#[test]
+fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
+    let (mut models, mut seed) = (0usize, 0u64);
+    let (mut preferred_nodes, mut minimal_nodes) = (0usize, 0usize);
+    while models < 300 && seed < 5000 {
+        let m = gen::model(seed);
+        seed += 1;
+        let o = Oracle::new(&m);
+        let want = o.solve();
+        if !want.realizable {
+            continue;
+        }
+        let game: Game<Biodivine> = encode::<Biodivine>(&m, Budget::unlimited()).unwrap();
+        let sol = synthesize(&game, &SynthOptions::default()).unwrap();
+        let lay = Layout::new(&m, &game).unwrap();
+        let ctl = triangulate_with(&game, &sol, Extraction::Minimal).unwrap();
+        let exact = triangulate(&game, &sol).unwrap();
+        preferred_nodes += exact.node_count(&game.engine);
+        minimal_nodes += ctl.node_count(&game.engine);
+        let ch = choices(&game, &lay, &o, &ctl);
+        for s in 0..o.ns() {
+            for u in 0..o.nu() {
+                if want.region[s] && o.assume[s * o.nu() + u] {
+                    let c = ch[s * o.nu() + u].0;
+                    assert!(
+                        c.is_some_and(|c| want.k[o.idx(s, u, c)]),
+                        "seed {}: minimal controller leaves K in {} / {}",
+                        seed - 1,
+                        o.show_state(s),
+                        o.show_input(u)
+                    );
+                }
+            }
+        }
+        let f = o.closed_loop(&|s, u| ch[s * o.nu() + u].0);
+        assert!(f.is_empty(), "seed {}: oracle rejects: {f:?}", seed - 1);
+        assert!(
+            verify(&game, &ctl).unwrap().ok(),
+            "seed {}: verify rejects",
+            seed - 1
+        );
+        models += 1;
+    }
+    println!(
+        "minimal extraction: {models} models, {minimal_nodes} controller nodes \
+         (preferred-value rule: {preferred_nodes})"
+    );
+    assert!(models >= 300);
+    assert!(minimal_nodes < preferred_nodes);
 }

@@ -3,13 +3,14 @@
 //! (attractor) and reachability (EF); triangulation; counter-strategy traces; and the
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
+mod care;
 mod explain;
 mod preimage;
 mod triangulate;
 mod types;
 mod verify;
 
-pub use triangulate::triangulate;
+pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
     Check, Controller, CounterTrace, Preimage, Progress, Solution, Stats, SynthOptions, TraceStep,
     Verdict, VerifyReport,

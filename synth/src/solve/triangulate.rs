@@ -1,15 +1,44 @@
 //! Triangulation: from the permissive relation `K(X, U, C)` to one deterministic function
 //! per controllable bit, `c_i = f_i(X, U, c_<i)`, honouring the declared order and the
-//! preferred values (docs/semantics.md, "Triangulation").
+//! preferred values (docs/semantics.md, "Triangulation"), or, with
+//! [`Extraction::Minimal`], the smallest functions the care sets allow.
 
+use super::care::restrict_care;
 use super::{Controller, Solution};
 use crate::bdd::{Engine, Exhausted, Op};
 use crate::game::Game;
 
-/// Turn the permissive controller into one deterministic function per controllable bit.
+/// How [`triangulate_with`] picks each controllable bit where the permissive controller
+/// leaves a choice.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Extraction {
+    /// The documented rule: the preferred value whenever it still leaves an allowed
+    /// completion, and the preferred value outside the winning region (total, predictable).
+    #[default]
+    Preferred,
+    /// Care-set minimization: a bit is forced only where exactly one value leaves an allowed
+    /// completion; everywhere else (both allowed, losing states, inadmissible inputs) it is a
+    /// don't-care, and the function is the generalized cofactor (`restrict`) of the forced
+    /// region. Ignores preferred values; gives the smallest circuits (SYNTCOMP's metric).
+    Minimal,
+}
+
+/// Turn the permissive controller into one deterministic function per controllable bit,
+/// following the preferred values ([`Extraction::Preferred`]).
 pub fn triangulate<E: Engine>(
     game: &Game<E>,
     sol: &Solution<E>,
+) -> Result<Controller<E>, Exhausted> {
+    triangulate_with(game, sol, Extraction::Preferred)
+}
+
+/// Turn the permissive controller into one deterministic function per controllable bit,
+/// choosing free bits as `how` says. Both ways only make choices the permissive controller
+/// allows.
+pub fn triangulate_with<E: Engine>(
+    game: &Game<E>,
+    sol: &Solution<E>,
+    how: Extraction,
 ) -> Result<Controller<E>, Exhausted> {
     let e = &game.engine;
     let cs = &game.controls;
@@ -24,11 +53,16 @@ pub fn triangulate<E: Engine>(
     for (i, c) in cs.iter().enumerate() {
         let g1 = e.restrict(&proj[i], &[(c.var, true)]);
         let g0 = e.restrict(&proj[i], &[(c.var, false)]);
-        let f = if c.prefer {
-            e.apply(Op::Or, &g1, &e.not(&g0))?
-        } else {
-            e.apply(Op::AndNot, &g1, &g0)?
+        let f = match how {
+            Extraction::Preferred if c.prefer => e.apply(Op::Or, &g1, &e.not(&g0))?,
+            Extraction::Preferred => e.apply(Op::AndNot, &g1, &g0)?,
+            Extraction::Minimal => {
+                // Forced to 1 on g1 ∧ ¬g0, to 0 on g0 ∧ ¬g1; free elsewhere.
+                let forced = e.apply(Op::Xor, &g1, &g0)?;
+                restrict_care(e, &g1, &forced)?
+            }
         };
+        e.budget().check_time()?;
         funcs.push((c.var, f));
     }
     Ok(Controller { funcs })
