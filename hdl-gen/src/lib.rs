@@ -29,6 +29,7 @@ mod aiger_out;
 mod backend;
 mod c;
 mod load;
+mod minimize;
 mod names;
 mod netlist;
 mod portmap;
@@ -39,6 +40,7 @@ mod vhdl;
 
 pub use backend::{design_name, generate, generate_with, Backend, OutFile, Output, Target};
 pub use load::{load, Design, Limits};
+pub use minimize::{minimize, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
     flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
@@ -91,6 +93,10 @@ pub enum GenError {
     /// The BDD engine ran out of its budget.
     #[error("resource limit reached: {0}")]
     Exhausted(#[from] synth::Exhausted),
+    /// `--minimize` failed (ABC missing or failing, or its result not provably equal).
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Minimize(#[from] MinimizeError),
 }
 
 impl GenError {
@@ -101,6 +107,7 @@ impl GenError {
             GenError::Synth(e) => e.exit_code() as u8,
             GenError::Unrealizable(_) => 20,
             GenError::Exhausted(_) => 3,
+            GenError::Minimize(MinimizeError::Exhausted(_)) => 3,
             _ => 1,
         }
     }

@@ -6,7 +6,9 @@
 #![forbid(unsafe_code)]
 
 use clap::Parser;
-use hdl_gen::{generate_with, load, GenError, Limits, Lowering, OutFile, Style, Target};
+use hdl_gen::{
+    generate_with, load, minimize, GenError, Limits, Lowering, OutFile, Style, Target, ABC_SCRIPT,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -40,6 +42,10 @@ struct Cli {
     /// shallower logic, usually more muxes). Ignored by `aiger`.
     #[arg(long)]
     flatten: bool,
+    /// `aiger` only: pass the circuit through ABC (`berkeley-abc`: dc2/dfraig) and write the
+    /// result only after proving it equal to the unminimized circuit with BDDs.
+    #[arg(long)]
+    minimize: bool,
     /// Largest BDD any single operation may build.
     #[arg(long, value_name = "N", default_value_t = 20_000_000)]
     max_nodes: usize,
@@ -73,7 +79,17 @@ fn run(cli: &Cli) -> Result<(), GenError> {
     } else {
         Lowering::Chained
     };
-    let out = generate_with(&design, cli.target, cli.style, cli.testbench, lowering)?;
+    let mut out = generate_with(&design, cli.target, cli.style, cli.testbench, lowering)?;
+    if cli.minimize && cli.target == Target::Aiger {
+        for f in &mut out.files {
+            let m = minimize(&f.text, &f.name, cli.max_nodes)?;
+            out.report.push(format!(
+                "minimized: {} -> {} AND gates (ABC {}; proved equal with BDDs)",
+                m.before, m.after, ABC_SCRIPT
+            ));
+            f.text = m.text;
+        }
+    }
     if cli.target == Target::Aiger {
         // OUT is the file itself.
         let io = |path: &Path| {

@@ -823,3 +823,60 @@ fn parses_syntcomp_benchmarks() {
     }
     assert!(count > 0);
 }
+
+/// Outputs, properties and next-state values of `a` and `b` agree on random valuations (same
+/// input and latch order), and so do the latch resets.
+fn same_behaviour(a: &Aig, b: &Aig, rng: &mut ChaCha8Rng) {
+    assert_eq!(a.inputs().len(), b.inputs().len());
+    assert_eq!(a.latches().len(), b.latches().len());
+    assert_eq!(a.outputs().len(), b.outputs().len());
+    for (x, y) in a.latches().iter().zip(b.latches()) {
+        assert_eq!(x.reset, y.reset);
+        assert_eq!(x.name, y.name);
+    }
+    for (x, y) in a.inputs().iter().zip(b.inputs()) {
+        assert_eq!(x.name, y.name);
+    }
+    for _ in 0..64 {
+        let ins: Vec<bool> = (0..a.inputs().len()).map(|_| rng.gen_bool(0.5)).collect();
+        let ls: Vec<bool> = (0..a.latches().len()).map(|_| rng.gen_bool(0.5)).collect();
+        let (va, vb) = (simulate(a, &ins, &ls), simulate(b, &ins, &ls));
+        for (x, y) in a.latches().iter().zip(b.latches()) {
+            assert_eq!(lit_value(&va, x.next), lit_value(&vb, y.next));
+        }
+        let sigs = |g: &Aig| -> Vec<u32> {
+            g.outputs()
+                .iter()
+                .chain(g.bad())
+                .chain(g.constraints())
+                .map(|s| s.lit)
+                .collect()
+        };
+        for (x, y) in sigs(a).iter().zip(&sigs(b)) {
+            assert_eq!(lit_value(&va, *x), lit_value(&vb, *y));
+        }
+    }
+}
+
+#[test]
+fn binary_writer_renumbers_and_keeps_behaviour() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0xB1A);
+    // Not in binary normal form: the latch is numbered before the inputs, gates out of order.
+    let text = "aag 5 2 1 1 2\n8\n4\n2 10 1\n10\n10 6 9\n6 8 4\ni0 a\ni1 b\nl0 q\no0 err\nc\nhi\n";
+    let aig = parse_aiger("odd.aag", text.as_bytes()).unwrap();
+    let bin = parse_aiger("odd.aig", &aig.write_aig()).unwrap();
+    assert!(bin.is_binary());
+    same_behaviour(&aig, &bin, &mut rng);
+    assert_eq!(bin.comments(), Some("hi\n"));
+    for f in DATA_FILES {
+        let aig = parse_data(f);
+        let bin = parse_aiger(f, &aig.write_aig()).unwrap();
+        same_behaviour(&aig, &bin, &mut rng);
+    }
+    for _ in 0..200 {
+        let text = random_aag(&mut rng);
+        let aig = parse_aiger("random.aag", text.as_bytes()).unwrap();
+        let bin = parse_aiger("random.aig", &aig.write_aig()).unwrap();
+        same_behaviour(&aig, &bin, &mut rng);
+    }
+}

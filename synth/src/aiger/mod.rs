@@ -305,6 +305,13 @@ impl Aig {
         write::write_aag(self)
     }
 
+    /// Write the circuit as a binary `aig` file (what ABC reads). Binary AIGER fixes the
+    /// numbering, so variables are renumbered (inputs, then latches, then AND gates in
+    /// topological order); the order of inputs, latches and outputs, and the symbols, are kept.
+    pub fn write_aig(&self) -> Vec<u8> {
+        write::write_aig(self)
+    }
+
     fn def(&self, var: u32) -> Option<Def> {
         self.defs.get(&var).copied()
     }

@@ -1,0 +1,403 @@
+//! `hdlgen --target aiger --minimize`: pass the AIGER output through ABC (`berkeley-abc`, a
+//! `dc2`/`dfraig` script), then prove the result equal to the unminimized circuit with BDDs
+//! before it is written: same inputs, latches and resets, and every output, property and
+//! next-state function equal as canonical BDDs over the inputs and latches. A circuit that
+//! cannot be proved equal is never written.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{SystemTime, UNIX_EPOCH};
+use synth::{parse_aiger, Aig, Biodivine, Budget, Engine, Exhausted, LatchReset, Var};
+
+/// The ABC script: structural hashing, then two rounds of rewriting (`dc2`) and functional
+/// reduction (`dfraig`).
+pub const ABC_SCRIPT: &str = "strash; dc2; dfraig; dc2; dfraig; dc2";
+
+/// Why a circuit could not be minimized.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum MinimizeError {
+    /// ABC could not be run or failed.
+    #[error("ABC failed ({command}): {message}")]
+    #[diagnostic(help("install it with `apt-get install -y berkeley-abc` (make deps does)"))]
+    Tool {
+        /// The command line.
+        command: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// ABC's result is not the same circuit (never written).
+    #[error("ABC's result is not equal to the unminimized circuit: {0}")]
+    NotEqual(String),
+    /// The equivalence proof ran out of its BDD budget.
+    #[error("the equivalence proof of the minimized circuit ran out of budget: {0}")]
+    Exhausted(#[from] Exhausted),
+    /// A scratch file could not be written or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An AIGER file did not parse (ABC's output, or ours).
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Parse(#[from] synth::Error),
+}
+
+/// A minimized circuit.
+#[derive(Clone, Debug)]
+pub struct Minimized {
+    /// The ASCII AIGER text, with the original symbols and comments.
+    pub text: String,
+    /// AND gates before.
+    pub before: usize,
+    /// AND gates after.
+    pub after: usize,
+}
+
+/// Minimize an ASCII AIGER circuit with ABC and prove the result equal. When ABC does not
+/// make it smaller, the original is returned unchanged.
+pub fn minimize(text: &str, name: &str, max_nodes: usize) -> Result<Minimized, MinimizeError> {
+    let original = parse_aiger(name, text.as_bytes())?;
+    let before = original.ands().len();
+    let dir = scratch_dir()?;
+    let result = run_abc(&original, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let min = result?;
+    prove_equal(&original, &min, max_nodes)?;
+    if min.ands().len() >= before {
+        return Ok(Minimized {
+            text: text.to_string(),
+            before,
+            after: before,
+        });
+    }
+    Ok(Minimized {
+        text: write_with_symbols(&min, &original),
+        before,
+        after: min.ands().len(),
+    })
+}
+
+fn scratch_dir() -> Result<PathBuf, MinimizeError> {
+    let nanos = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let dir = std::env::temp_dir().join(format!("hdlgen-abc-{}-{nanos}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|source| MinimizeError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    Ok(dir)
+}
+
+fn run_abc(original: &Aig, dir: &Path) -> Result<Aig, MinimizeError> {
+    let input = dir.join("in.aig");
+    let output = dir.join("out.aig");
+    std::fs::write(&input, original.write_aig()).map_err(|source| MinimizeError::Io {
+        path: input.display().to_string(),
+        source,
+    })?;
+    let script = format!(
+        "read_aiger {}; {ABC_SCRIPT}; write_aiger {}",
+        input.display(),
+        output.display()
+    );
+    let command = format!("berkeley-abc -c \"{script}\"");
+    let out = Command::new("berkeley-abc")
+        .arg("-c")
+        .arg(&script)
+        .output()
+        .map_err(|e| MinimizeError::Tool {
+            command: command.clone(),
+            message: e.to_string(),
+        })?;
+    let bytes = std::fs::read(&output).map_err(|_| MinimizeError::Tool {
+        command: command.clone(),
+        message: format!(
+            "no output written (exit {}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout)
+                .lines()
+                .chain(String::from_utf8_lossy(&out.stderr).lines())
+                .last()
+                .unwrap_or("")
+        ),
+    })?;
+    Ok(parse_aiger(&output.display().to_string(), &bytes)?)
+}
+
+/// BDDs of every literal's variable over inputs (`Var(i)`) and latches (`Var(I + j)`).
+struct Builder<'a> {
+    e: &'a Biodivine,
+    aig: &'a Aig,
+    ands: HashMap<u32, (u32, u32)>,
+    val: HashMap<u32, <Biodivine as Engine>::Bdd>,
+}
+
+/// A variable order for the proof: inputs and latches in the order a depth-first search
+/// from the outputs (then the next-state functions) first reaches them, so that signals
+/// feeding the same gates sit together (adders stay small). Index `k < I` is input `k`,
+/// `I + j` latch `j`; the result maps each to its BDD variable.
+fn dfs_order(aig: &Aig) -> Vec<u32> {
+    let ni = aig.inputs().len();
+    let mut leaf: HashMap<u32, usize> = HashMap::new();
+    for (k, x) in aig.inputs().iter().enumerate() {
+        leaf.insert(x.lit / 2, k);
+    }
+    for (k, x) in aig.latches().iter().enumerate() {
+        leaf.insert(x.lit / 2, ni + k);
+    }
+    let ands: HashMap<u32, (u32, u32)> = aig
+        .ands()
+        .iter()
+        .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
+        .collect();
+    let total = ni + aig.latches().len();
+    let mut var = vec![u32::MAX; total];
+    let mut next = 0u32;
+    let mut seen: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    let roots = aig
+        .outputs()
+        .iter()
+        .chain(aig.bad())
+        .chain(aig.constraints())
+        .map(|s| s.lit)
+        .chain(aig.latches().iter().map(|l| l.next));
+    for root in roots {
+        let mut stack = vec![root / 2];
+        while let Some(v) = stack.pop() {
+            if !seen.insert(v) {
+                continue;
+            }
+            if let Some(&k) = leaf.get(&v) {
+                var[k] = next;
+                next += 1;
+            } else if let Some(&(a, b)) = ands.get(&v) {
+                stack.push(b / 2);
+                stack.push(a / 2);
+            }
+        }
+    }
+    for v in var.iter_mut().filter(|v| **v == u32::MAX) {
+        *v = next;
+        next += 1;
+    }
+    var
+}
+
+impl<'a> Builder<'a> {
+    fn new(e: &'a Biodivine, aig: &'a Aig, order: &[u32]) -> Self {
+        let mut val = HashMap::new();
+        val.insert(0, e.ff());
+        let ni = aig.inputs().len();
+        for (k, x) in aig.inputs().iter().enumerate() {
+            val.insert(x.lit / 2, e.var(Var(order[k])));
+        }
+        for (k, x) in aig.latches().iter().enumerate() {
+            val.insert(x.lit / 2, e.var(Var(order[ni + k])));
+        }
+        let ands = aig
+            .ands()
+            .iter()
+            .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
+            .collect();
+        Builder { e, aig, ands, val }
+    }
+
+    /// The BDD of a literal (gates evaluated once each, iteratively).
+    fn lit(&mut self, lit: u32) -> Result<<Biodivine as Engine>::Bdd, MinimizeError> {
+        let mut stack = vec![lit / 2];
+        while let Some(&v) = stack.last() {
+            if self.val.contains_key(&v) {
+                stack.pop();
+                continue;
+            }
+            let Some(&(a, b)) = self.ands.get(&v) else {
+                return Err(MinimizeError::NotEqual(format!(
+                    "{}: literal {} is undefined",
+                    self.aig.name(),
+                    2 * v
+                )));
+            };
+            let missing: Vec<u32> = [a / 2, b / 2]
+                .into_iter()
+                .filter(|x| !self.val.contains_key(x))
+                .collect();
+            if missing.is_empty() {
+                let (fa, fb) = (self.signed(a), self.signed(b));
+                let g = self.e.and(&fa, &fb)?;
+                self.val.insert(v, g);
+                stack.pop();
+            } else {
+                stack.extend(missing);
+            }
+        }
+        Ok(self.signed(lit))
+    }
+
+    fn signed(&self, lit: u32) -> <Biodivine as Engine>::Bdd {
+        let f = self.val[&(lit / 2)].clone();
+        if lit & 1 == 1 {
+            self.e.not(&f)
+        } else {
+            f
+        }
+    }
+}
+
+/// Prove `b` equal to `a`: same interface and resets, equal functions. Outputs and
+/// bad-state properties are compared as one list (outputs first): ABC may write a circuit's
+/// outputs as AIGER 1.9 bad-state properties.
+pub fn prove_equal(a: &Aig, b: &Aig, max_nodes: usize) -> Result<(), MinimizeError> {
+    let shape = |g: &Aig| {
+        (
+            g.inputs().len(),
+            g.latches().len(),
+            g.outputs().len() + g.bad().len(),
+            g.constraints().len(),
+        )
+    };
+    if shape(a) != shape(b) {
+        return Err(MinimizeError::NotEqual(format!(
+            "interface differs: (inputs, latches, outputs and properties, constraints) {:?} vs {:?}",
+            shape(a),
+            shape(b)
+        )));
+    }
+    for (k, (x, y)) in a.latches().iter().zip(b.latches()).enumerate() {
+        let same = match (x.reset, y.reset) {
+            (LatchReset::Uninitialized, LatchReset::Uninitialized) => true,
+            (p, q) => p == q,
+        };
+        if !same {
+            return Err(MinimizeError::NotEqual(format!(
+                "latch {k} resets to {:?}, not {:?}",
+                y.reset, x.reset
+            )));
+        }
+    }
+    let n = (a.inputs().len() + a.latches().len()) as u32;
+    let e = Biodivine::new(n, Budget::new(Some(max_nodes), None));
+    let order = dfs_order(a);
+    let (mut ba, mut bb) = (Builder::new(&e, a, &order), Builder::new(&e, b, &order));
+    let sigs = |g: &Aig| -> Vec<(String, u32)> {
+        let mut v = vec![];
+        v.extend(
+            g.latches()
+                .iter()
+                .enumerate()
+                .map(|(k, l)| (format!("next state of latch {k}"), l.next)),
+        );
+        v.extend(
+            g.outputs()
+                .iter()
+                .chain(g.bad())
+                .enumerate()
+                .map(|(k, s)| (format!("output or property {k}"), s.lit)),
+        );
+        v.extend(
+            g.constraints()
+                .iter()
+                .enumerate()
+                .map(|(k, s)| (format!("constraint {k}"), s.lit)),
+        );
+        v
+    };
+    for ((what, la), (_, lb)) in sigs(a).into_iter().zip(sigs(b)) {
+        let fa = ba.lit(la)?;
+        let fb = bb.lit(lb)?;
+        if fa != fb {
+            return Err(MinimizeError::NotEqual(format!("{what} differs")));
+        }
+    }
+    Ok(())
+}
+
+/// ASCII AIGER of `min`, with `original`'s symbols and comments (ABC drops them).
+fn write_with_symbols(min: &Aig, original: &Aig) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    // The original's split of outputs and bad-state properties (ABC may change it).
+    let extra = !(original.bad().is_empty() && min.constraints().is_empty());
+    let _ = write!(
+        s,
+        "aag {} {} {} {} {}",
+        min.max_var(),
+        min.inputs().len(),
+        min.latches().len(),
+        original.outputs().len(),
+        min.ands().len()
+    );
+    if extra {
+        let _ = write!(
+            s,
+            " {} {} 0 0",
+            original.bad().len(),
+            min.constraints().len()
+        );
+    }
+    s.push('\n');
+    for x in min.inputs() {
+        let _ = writeln!(s, "{}", x.lit);
+    }
+    for l in min.latches() {
+        match l.reset {
+            LatchReset::Zero => {
+                let _ = writeln!(s, "{} {}", l.lit, l.next);
+            }
+            LatchReset::One => {
+                let _ = writeln!(s, "{} {} 1", l.lit, l.next);
+            }
+            LatchReset::Uninitialized => {
+                let _ = writeln!(s, "{} {} {}", l.lit, l.next, l.lit);
+            }
+        }
+    }
+    for o in min
+        .outputs()
+        .iter()
+        .chain(min.bad())
+        .chain(min.constraints())
+    {
+        let _ = writeln!(s, "{}", o.lit);
+    }
+    for g in min.ands() {
+        let _ = writeln!(s, "{} {} {}", g.lhs, g.rhs0, g.rhs1);
+    }
+    let mut sym = |kind: char, k: usize, name: &Option<String>| {
+        if let Some(n) = name {
+            let _ = writeln!(s, "{kind}{k} {n}");
+        }
+    };
+    for (k, x) in original.inputs().iter().enumerate() {
+        sym('i', k, &x.name);
+    }
+    for (k, x) in original.latches().iter().enumerate() {
+        sym('l', k, &x.name);
+    }
+    for (k, x) in original.outputs().iter().enumerate() {
+        sym('o', k, &x.name);
+    }
+    for (k, x) in original.bad().iter().enumerate() {
+        sym('b', k, &x.name);
+    }
+    for (k, x) in original.constraints().iter().enumerate() {
+        sym('c', k, &x.name);
+    }
+    s.push_str("c\n");
+    if let Some(c) = original.comments() {
+        s.push_str(c);
+    }
+    let _ = writeln!(
+        s,
+        "minimized by ABC ({ABC_SCRIPT}) from {} to {} AND gates; proved equal with BDDs",
+        original.ands().len(),
+        min.ands().len()
+    );
+    s
+}
