@@ -3,10 +3,12 @@
 //! * For an AIGER game: the SYNTCOMP output format — the specification circuit with every
 //!   controllable input replaced by the controller's logic; the uncontrollable inputs, the
 //!   latches (with their resets) and the one error output stay.
+//!   Invariant constraints of the game are folded into the error output (one extra latch).
 //! * For any other model: the controlled system — uncontrollable input bits as inputs, state
-//!   bits as latches starting in the reset state of `--style seq`, and one output that is 1
-//!   exactly when an admissible input (the model's assumption holds, and has held so far) meets
-//!   a state where an invariant or a range obligation is violated.
+//!   bits as latches, and one output that is 1 exactly when an admissible input (the model's
+//!   assumption holds, and has held so far) meets a state where an invariant or a range
+//!   obligation is violated. With one initial state the latches start in it; with several,
+//!   extra inputs pick any initial state in the first step (see `controlled_system`).
 //!
 //! Gates are built with structural hashing and constant folding; a BDD node becomes one mux
 //! (at most three AND gates).
@@ -271,11 +273,27 @@ fn game_circuit(design: &Design, aig: &Aig) -> Result<Output, GenError> {
             })
         };
     let (error, error_name) = aig.error_literal()?;
-    let out_lit = map_lit(error, &mut b, &mut var_map)?;
+    let mut out_lit = map_lit(error, &mut b, &mut var_map)?;
     let mut latches = Vec::new();
     for (lit, x, name) in &latch_lits {
         let n = map_lit(x.next, &mut b, &mut var_map)?;
         latches.push((*lit, n, x.reset, name.clone()));
+    }
+    // Invariant constraints (AIGER 1.9 `C`) are folded into the error output, as the
+    // SYNTCOMP tools do (yosys' AIGER reader and ABC's `pdr` do not keep a `C` section): the
+    // error counts only while every constraint has held so far, tracked by one extra latch.
+    if !aig.constraints().is_empty() {
+        let mut held = 1u32;
+        for c in aig.constraints() {
+            let l = map_lit(c.lit, &mut b, &mut var_map)?;
+            held = b.and(held, l);
+        }
+        let failed = 2 * b.next_var;
+        b.next_var += 1;
+        let now = b.and(out_lit, held);
+        out_lit = b.and(now, failed ^ 1);
+        let next = b.or(failed, held ^ 1);
+        latches.push((failed, next, LatchReset::Zero, "dcs_constraint_failed".into()));
     }
     let total = b.ands.len();
     let c = Circuit {
@@ -308,10 +326,15 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
     let reset = pick_reset(game, Some(&design.winning))
         .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?;
     let safe = game.safe_all()?;
-    let extra = vec![
+    // One initial state: the latches start in it. Several: see `pick` below.
+    let single = e.implies(&game.init, &e.cube(&reset)?)?;
+    let mut extra = vec![
         ("assume".to_string(), game.assume.clone()),
         ("safe".to_string(), safe),
     ];
+    if !single {
+        extra.push(("init".to_string(), game.init.clone()));
+    }
     let nl = lower(game, &design.controller, Style::Seq, &reset, &extra)?;
     let mut inputs = Vec::new();
     let mut bit_lit: HashMap<BitRef, u32> = HashMap::new();
@@ -321,6 +344,21 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
             bit_lit.insert(BitRef { port: i, bit }, 2 * next_var);
             inputs.push((2 * next_var, format!("{}[{bit}]", p.name)));
             next_var += 1;
+        }
+    }
+    // Several initial states: one extra input per state bit picks the initial state in the
+    // first step (`dcs_running` = 0), when the state bits read these inputs instead of the
+    // latches; the output then only counts on runs whose picked state satisfies `!initial`
+    // (`dcs_init_ok`). So every initial state is checked, without AIGER 1.9 uninitialized
+    // latches or constraints (which yosys' reader and ABC's `pdr` do not keep).
+    let mut pick: Vec<(BitRef, u32)> = Vec::new();
+    if !single {
+        for (i, p) in nl.ports_of(PortRole::State) {
+            for bit in 0..p.width {
+                pick.push((BitRef { port: i, bit }, 2 * next_var));
+                inputs.push((2 * next_var, format!("dcs_initial_{}[{bit}]", p.name)));
+                next_var += 1;
+            }
         }
     }
     let mut latch_of = Vec::new();
@@ -350,14 +388,36 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
         next_var += 1;
         Some(l)
     };
+    let (running, init_ok) = if single {
+        (None, None)
+    } else {
+        next_var += 2;
+        (Some(2 * (next_var - 2)), Some(2 * (next_var - 1)))
+    };
     let mut b = Builder::new(next_var);
+    if let Some(run) = running {
+        // The state the logic reads: the latch once running, the picked state before.
+        for (r, l) in &pick {
+            if let Some(q) = bit_lit.get_mut(r) {
+                *q = b.mux(run, *q, *l);
+            }
+        }
+    }
+    let pick_gates = b.ands.len();
     let leaf = |r: BitRef| bit_lit.get(&r).copied();
     let (mux_lit, ctl) = lower_nets(&nl, &mut b, &leaf)?;
-    let controller_gates = b.ands.len();
+    let controller_gates = b.ands.len() - pick_gates;
     let get = |name: &str| nl.extra.iter().find(|(n, _)| n == name).map(|(_, n)| *n);
     let assume = net_lit(get("assume").ok_or(GenError::Dag)?, &mux_lit, &ctl, &leaf)?;
     let safe = net_lit(get("safe").ok_or(GenError::Dag)?, &mux_lit, &ctl, &leaf)?;
     let mut latches = Vec::new();
+    let mut valid = 1u32;
+    if let (Some(run), Some(ok)) = (running, init_ok) {
+        let init = net_lit(get("init").ok_or(GenError::Dag)?, &mux_lit, &ctl, &leaf)?;
+        valid = b.mux(run, ok, init);
+        latches.push((run, 1, LatchReset::Zero, "dcs_running".into()));
+        latches.push((ok, valid, LatchReset::Zero, "dcs_init_ok".into()));
+    }
     for (r, lit, init, name) in &latch_of {
         let a = nl.next.iter().find(|a| a.bit == *r).ok_or(GenError::Dag)?;
         let n = net_lit(a.net, &mux_lit, &ctl, &leaf)?;
@@ -368,7 +428,8 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
         };
         latches.push((*lit, n, reset, name.clone()));
     }
-    let violated = b.and(assume, safe ^ 1);
+    let bad = b.and(assume, safe ^ 1);
+    let violated = b.and(bad, valid);
     let out = match env_bad {
         Some(l) => {
             let o = b.and(violated, l ^ 1);

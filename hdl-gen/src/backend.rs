@@ -2,7 +2,7 @@
 
 use crate::load::Design;
 use crate::names::{sanitize, Namer};
-use crate::netlist::{flatten, lower, pick_reset, Lowering, Netlist, Style};
+use crate::netlist::{compose_next, flatten, lower_with, pick_reset, Lowering, Netlist, Style};
 use crate::portmap::PortMap;
 use crate::vectors::Vectors;
 use crate::GenError;
@@ -98,14 +98,25 @@ pub fn port_names(nl: &Netlist, target: Target) -> Vec<String> {
 }
 
 /// Lower a design and render it for one target (with its port map, and the testbench when
-/// `testbench` is set). For [`Target::Aiger`] the style is ignored (see docs/hdlgen.md).
+/// `testbench` is set), with the default [`Lowering`]. For [`Target::Aiger`] the style is
+/// ignored (see docs/hdlgen.md).
 pub fn generate(
     design: &Design,
     target: Target,
     style: Style,
     testbench: bool,
 ) -> Result<Output, GenError> {
-    generate_with(design, target, style, testbench, Lowering::Chained)
+    generate_with(design, target, style, testbench, Lowering::default())
+}
+
+/// Generation options beyond target and style.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct GenOptions {
+    /// How the controller is lowered.
+    pub lowering: Lowering,
+    /// `comb` only: register the controllable outputs (`hdlgen --register-outputs`, see
+    /// [`Netlist::registered`]).
+    pub register_outputs: bool,
 }
 
 /// [`generate`] with a choice of [`Lowering`] (`hdlgen --flatten` is [`Lowering::Flat`]).
@@ -118,6 +129,22 @@ pub fn generate_with(
     testbench: bool,
     lowering: Lowering,
 ) -> Result<Output, GenError> {
+    let opts = GenOptions {
+        lowering,
+        ..GenOptions::default()
+    };
+    generate_opts(design, target, style, testbench, &opts)
+}
+
+/// [`generate`] with every [`GenOptions`] choice.
+pub fn generate_opts(
+    design: &Design,
+    target: Target,
+    style: Style,
+    testbench: bool,
+    opts: &GenOptions,
+) -> Result<Output, GenError> {
+    let lowering = opts.lowering;
     let game = &design.game;
     if target == Target::Aiger {
         return crate::aiger_out::generate(design);
@@ -128,14 +155,19 @@ pub fn generate_with(
             .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?,
     };
     let flat;
+    let mut next = None;
     let ctl = match lowering {
         Lowering::Chained => &design.controller,
-        Lowering::Flat => {
+        Lowering::Flat | Lowering::Direct => {
             flat = flatten(game, &design.controller)?;
+            if lowering == Lowering::Direct && style == Style::Seq {
+                next = Some(compose_next(game, &flat)?);
+            }
             &flat
         }
     };
-    let nl = lower(game, ctl, style, &reset, &[])?;
+    let mut nl = lower_with(game, ctl, style, &reset, &[], next.as_deref())?;
+    nl.registered = opts.register_outputs && style == Style::Comb;
     if matches!(target, Target::C | Target::Rust) {
         if let Some(p) = nl.ports.iter().find(|p| p.width > 64) {
             return Err(GenError::TooWide {
@@ -158,11 +190,12 @@ pub fn generate_with(
         text: map.to_json(),
     });
     out.report.push(format!(
-        "{name}: {} muxes, {} controllable bits, {} state bits, {} input bits",
+        "{name}: {} muxes, {} controllable bits, {} state bits, {} input bits, depth {} muxes",
         nl.muxes.len(),
         nl.controls.len(),
         nl.bits_of(crate::PortRole::State),
-        nl.bits_of(crate::PortRole::Input)
+        nl.bits_of(crate::PortRole::Input),
+        nl.depth()
     ));
     if testbench {
         let v = crate::vectors::compute(design, &nl)?;

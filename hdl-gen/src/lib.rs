@@ -37,11 +37,14 @@ mod vectors;
 mod verilog;
 mod vhdl;
 
-pub use backend::{design_name, generate, generate_with, Backend, OutFile, Output, Target};
+pub use backend::{
+    design_name, generate, generate_opts, generate_with, Backend, GenOptions, OutFile, Output,
+    Target,
+};
 pub use load::{load, Design, Limits};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
-    flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
+    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
     Style,
 };
 pub use portmap::PortMap;

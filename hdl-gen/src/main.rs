@@ -6,7 +6,9 @@
 #![forbid(unsafe_code)]
 
 use clap::Parser;
-use hdl_gen::{generate_with, load, GenError, Limits, Lowering, OutFile, Style, Target};
+use hdl_gen::{
+    generate_opts, load, GenError, GenOptions, Limits, Lowering, OutFile, Style, Target,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -35,11 +37,21 @@ struct Cli {
     /// Write the testbench here instead of OUT.
     #[arg(long, value_name = "DIR", requires = "testbench")]
     testbench_dir: Option<PathBuf>,
-    /// Substitute the earlier controller bits into the later ones, so that every controllable
-    /// bit is a function of the state and inputs only (no chain through the controller bits:
-    /// shallower logic, usually more muxes). Ignored by `aiger`.
-    #[arg(long)]
+    /// How the controller is lowered. chained: the triangulated functions as they are (a
+    /// controller bit may read earlier ones); flat: earlier controller bits substituted into
+    /// the later ones; direct (default): flat, and in `--style seq` the controller is also
+    /// substituted into the next-state functions, so the state registers are fed by
+    /// functions of the state and inputs alone. Every lowering computes the same values.
+    /// Ignored by `aiger`.
+    #[arg(long, value_enum, default_value = "direct")]
+    lowering: Lowering,
+    /// Shorthand for `--lowering flat`.
+    #[arg(long, conflicts_with = "lowering")]
     flatten: bool,
+    /// `--style comb` only: register the controllable outputs (clock `dcs_clk`, one cycle of
+    /// latency). Verilog and VHDL; C, Rust and AIGER ignore it.
+    #[arg(long)]
+    register_outputs: bool,
     /// Largest BDD any single operation may build.
     #[arg(long, value_name = "N", default_value_t = 20_000_000)]
     max_nodes: usize,
@@ -71,9 +83,13 @@ fn run(cli: &Cli) -> Result<(), GenError> {
     let lowering = if cli.flatten {
         Lowering::Flat
     } else {
-        Lowering::Chained
+        cli.lowering
     };
-    let out = generate_with(&design, cli.target, cli.style, cli.testbench, lowering)?;
+    let opts = GenOptions {
+        lowering,
+        register_outputs: cli.register_outputs,
+    };
+    let out = generate_opts(&design, cli.target, cli.style, cli.testbench, &opts)?;
     if cli.target == Target::Aiger {
         // OUT is the file itself.
         let io = |path: &Path| {

@@ -127,6 +127,11 @@ pub struct Netlist {
     pub reset: Vec<Vec<bool>>,
     /// Extra named roots lowered with the design (`assume`, `safe` for the AIGER target).
     pub extra: Vec<(String, Net)>,
+    /// `comb` only: the controllable outputs are registered (one flip-flop per bit, clocked by
+    /// `dcs_clk`, no reset), so they show the controller's choice for the inputs of the
+    /// previous rising edge (one cycle of latency). The HDL targets honour it; C and Rust have
+    /// no clock and ignore it.
+    pub registered: bool,
 }
 
 /// One step of evaluating a netlist in order: a controller bit becomes available, or a mux
@@ -156,6 +161,54 @@ impl Netlist {
             }
         }
         steps
+    }
+
+    /// The logic depth in muxes: the longest chain of muxes from a port bit (a state register
+    /// or an input) to a controller output or a next-state value, passing through
+    /// controller bits that muxes read.
+    pub fn depth(&self) -> usize {
+        let mut ctl: std::collections::HashMap<BitRef, usize> = std::collections::HashMap::new();
+        let mut mux = vec![0usize; self.muxes.len()];
+        let of = |n: Net, mux: &[usize]| match n {
+            Net::Mux(i) => mux.get(i).copied().unwrap_or(0),
+            Net::Const(_) | Net::Bit(_) => 0,
+        };
+        let mut deepest = 0;
+        for step in self.schedule() {
+            match step {
+                Step::Control(a) => {
+                    let d = match a.net {
+                        Net::Bit(b) => ctl.get(&b).copied().unwrap_or(0),
+                        n => of(n, &mux),
+                    };
+                    ctl.insert(a.bit, d);
+                    deepest = deepest.max(d);
+                }
+                Step::Mux(i, m) => {
+                    let operand = |n: Net| match n {
+                        Net::Bit(b) => ctl.get(&b).copied().unwrap_or(0),
+                        n => of(n, &mux),
+                    };
+                    let d = 1 + ctl
+                        .get(&m.sel)
+                        .copied()
+                        .unwrap_or(0)
+                        .max(operand(m.lo))
+                        .max(operand(m.hi));
+                    if let Some(slot) = mux.get_mut(i) {
+                        *slot = d;
+                    }
+                }
+            }
+        }
+        for a in &self.next {
+            let d = match a.net {
+                Net::Bit(b) => ctl.get(&b).copied().unwrap_or(0),
+                n => of(n, &mux),
+            };
+            deepest = deepest.max(d);
+        }
+        deepest
     }
 
     /// Ports of one role, with their indices.
@@ -231,16 +284,22 @@ pub fn pick_reset<E: Engine>(
     Some(out)
 }
 
-/// How the controller functions are lowered.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+/// How the controller functions are lowered (`hdlgen --lowering`; the default is
+/// [`Lowering::Direct`], the shallowest on the FPGA, see docs/hdlgen.md).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum Lowering {
     /// The triangulated functions as they are: `c_i = f_i(X, U, c_<i)`, so a mux of `c_i`
     /// may select on an earlier controller bit (a chain through the controller bits).
-    #[default]
     Chained,
     /// Every earlier controller bit is substituted into the later ones
     /// ([`Engine::compose`]): `c_i = g_i(X, U)`, no mux selects on a controller bit.
     Flat,
+    /// [`Lowering::Flat`], and for [`Style::Seq`] the flattened controller is also
+    /// substituted into the next-state functions: `x_i' = t_i(X, U, g(X, U))` is lowered as
+    /// one function of the state and input bits, so the register-to-register loop does not
+    /// pass through the controller outputs ([`compose_next`]).
+    #[default]
+    Direct,
 }
 
 /// The flattened controller: `g_i = f_i[c_j := g_j for j < i]` in triangulation order, so
@@ -260,6 +319,19 @@ pub fn flatten<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<Control
     Ok(Controller { funcs: done })
 }
 
+/// The next-state functions with the (flattened) controller substituted for the controllable
+/// bits: `x_i' = t_i[c := g]`, functions of the state and input bits alone, in latch order.
+pub fn compose_next<E: Engine>(
+    game: &Game<E>,
+    flat: &Controller<E>,
+) -> Result<Vec<E::Bdd>, GenError> {
+    let e = &game.engine;
+    game.latches
+        .iter()
+        .map(|l| Ok(e.compose(&l.func, &flat.funcs)?))
+        .collect()
+}
+
 /// Lower a game and its controller. `extra` roots (over state, input and control bits) are
 /// lowered into the same shared mux network.
 pub fn lower<E: Engine>(
@@ -269,6 +341,28 @@ pub fn lower<E: Engine>(
     reset: &[(Var, bool)],
     extra: &[(String, E::Bdd)],
 ) -> Result<Netlist, GenError> {
+    lower_with(game, ctl, style, reset, extra, None)
+}
+
+/// [`lower`] with the next-state functions given (`next`, in latch order, e.g. from
+/// [`compose_next`]) instead of the game's own; `None` uses the game's.
+pub fn lower_with<E: Engine>(
+    game: &Game<E>,
+    ctl: &Controller<E>,
+    style: Style,
+    reset: &[(Var, bool)],
+    extra: &[(String, E::Bdd)],
+    next: Option<&[E::Bdd]>,
+) -> Result<Netlist, GenError> {
+    if let Some(n) = next {
+        if n.len() != game.latches.len() {
+            return Err(GenError::Layout(format!(
+                "{} next-state functions for {} latches",
+                n.len(),
+                game.latches.len()
+            )));
+        }
+    }
     let nvars = game.bits.len();
     let mut ports: Vec<Port> = Vec::new();
     let mut where_: Vec<Option<BitRef>> = vec![None; nvars];
@@ -315,7 +409,10 @@ pub fn lower<E: Engine>(
     // Roots: controller functions in order, then next-state functions, then extras.
     let mut roots: Vec<E::Bdd> = ctl.funcs.iter().map(|(_, f)| f.clone()).collect();
     if style == Style::Seq {
-        roots.extend(game.latches.iter().map(|l| l.func.clone()));
+        match next {
+            Some(n) => roots.extend(n.iter().cloned()),
+            None => roots.extend(game.latches.iter().map(|l| l.func.clone())),
+        }
     }
     roots.extend(extra.iter().map(|(_, b)| b.clone()));
     let dag: Dag = game.engine.to_dag(&roots);
@@ -429,5 +526,6 @@ pub fn lower<E: Engine>(
         next,
         reset: reset_bits,
         extra: extras,
+        registered: false,
     })
 }

@@ -51,6 +51,10 @@ pub struct PortMap {
     pub ports: Vec<PortEntry>,
     /// Number of 2:1 muxes (BDD nodes).
     pub muxes: usize,
+    /// HDL `comb` designs generated with `--register-outputs`: the clock of the output
+    /// registers (the outputs follow the inputs one rising edge later).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output_clock: Option<&'static str>,
 }
 
 /// Clocking of a sequential design.
@@ -118,6 +122,7 @@ impl PortMap {
             }),
             ports,
             muxes: nl.muxes.len(),
+            output_clock: (hdl && nl.registered).then_some("dcs_clk"),
         }
     }
 

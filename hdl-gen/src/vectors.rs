@@ -314,6 +314,8 @@ impl TbFields {
         let mut conns = Vec::new();
         if nl.style == Style::Seq {
             conns.extend(["dcs_clk", "dcs_rst", "dcs_tick"].map(String::from));
+        } else if nl.registered {
+            conns.push("dcs_clk".into());
         }
         conns.extend(ports.iter().cloned());
         TbFields {

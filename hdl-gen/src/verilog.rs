@@ -34,11 +34,14 @@ struct DesignView {
     muxes: Vec<MuxLine>,
     assigns: Vec<(String, String)>,
     next: Vec<(String, String)>,
+    oregs: Vec<Reg>,
+    olatch: Vec<(String, String)>,
 }
 
 #[derive(Template)]
 #[template(path = "verilog/tb.v", escape = "none")]
 struct TbView {
+    registered: bool,
     name: String,
     vectors: String,
     layout: String,
@@ -68,6 +71,11 @@ pub(crate) fn header(nl: &Netlist, name: &str, ports: &[String]) -> Vec<String> 
         "offset + code (see the .portmap.json file).".into(),
     ];
     match nl.style {
+        Style::Comb if nl.registered => {
+            h.push("Controllable outputs from state and uncontrollable inputs, registered: at".into());
+            h.push("each rising edge of dcs_clk the outputs take the controller's choice for the".into());
+            h.push("inputs present at that edge (one cycle of latency, no reset).".into());
+        }
         Style::Comb => h.push(
             "Combinational: controllable outputs from state and uncontrollable inputs.".into(),
         ),
@@ -158,6 +166,8 @@ impl Backend for Verilog {
             decls.push("input  wire dcs_clk".to_string());
             decls.push("input  wire dcs_rst".to_string());
             decls.push("input  wire dcs_tick".to_string());
+        } else if nl.registered {
+            decls.push("input  wire dcs_clk".to_string());
         }
         for (p, n) in nl.ports.iter().zip(ports) {
             let dir = match (p.role, nl.style) {
@@ -182,10 +192,24 @@ impl Backend for Verilog {
             wires.push(w.clone());
             assigns.push((w, net(nl, ports, a.net)));
         }
+        let mut oregs = Vec::new();
+        let mut olatch = Vec::new();
         for (i, p) in nl.ports.iter().enumerate() {
             if p.role == PortRole::Control {
+                if nl.registered {
+                    oregs.push(Reg {
+                        name: format!("dcs_q{i}"),
+                        msb: p.width.saturating_sub(1),
+                        reset: String::new(),
+                    });
+                    assigns.push((ports[i].clone(), format!("dcs_q{i}")));
+                }
                 for b in 0..p.width {
-                    assigns.push((format!("{}[{b}]", ports[i]), format!("dcs_c{i}_{b}")));
+                    if nl.registered {
+                        olatch.push((format!("dcs_q{i}[{b}]"), format!("dcs_c{i}_{b}")));
+                    } else {
+                        assigns.push((format!("{}[{b}]", ports[i]), format!("dcs_c{i}_{b}")));
+                    }
                 }
             }
         }
@@ -230,6 +254,8 @@ impl Backend for Verilog {
             muxes,
             assigns,
             next,
+            oregs,
+            olatch,
         };
         Ok(vec![OutFile {
             name: format!("{name}.v"),
@@ -260,6 +286,7 @@ impl Backend for Verilog {
                 .join(" || ")
         };
         let view = TbView {
+            registered: nl.registered,
             name: name.to_string(),
             vectors: format!("{name}.vectors.hex"),
             layout: layout(nl, ports, v),

@@ -33,11 +33,14 @@ struct DesignView {
     muxes: Vec<MuxLine>,
     assigns: Vec<(String, String)>,
     next: Vec<(String, String)>,
+    oregs: Vec<Reg>,
+    olatch: Vec<(String, String)>,
 }
 
 #[derive(Template)]
 #[template(path = "vhdl/tb.vhd", escape = "none")]
 struct TbView {
+    registered: bool,
     name: String,
     vectors: String,
     layout: String,
@@ -80,6 +83,8 @@ impl Backend for Vhdl {
             for c in ["dcs_clk", "dcs_rst", "dcs_tick"] {
                 decls.push(format!("{c} : in std_logic"));
             }
+        } else if nl.registered {
+            decls.push("dcs_clk : in std_logic".to_string());
         }
         for (p, n) in nl.ports.iter().zip(ports) {
             let dir = match (p.role, nl.style) {
@@ -98,10 +103,24 @@ impl Backend for Vhdl {
             wires.push(w.clone());
             assigns.push((w, net(nl, ports, a.net)));
         }
+        let mut oregs = Vec::new();
+        let mut olatch = Vec::new();
         for (i, p) in nl.ports.iter().enumerate() {
             if p.role == PortRole::Control {
+                if nl.registered {
+                    oregs.push(Reg {
+                        name: format!("dcs_q{i}"),
+                        msb: p.width.saturating_sub(1),
+                        reset: String::new(),
+                    });
+                    assigns.push((ports[i].clone(), format!("dcs_q{i}")));
+                }
                 for b in 0..p.width {
-                    assigns.push((format!("{}({b})", ports[i]), format!("dcs_c{i}_{b}")));
+                    if nl.registered {
+                        olatch.push((format!("dcs_q{i}({b})"), format!("dcs_c{i}_{b}")));
+                    } else {
+                        assigns.push((format!("{}({b})", ports[i]), format!("dcs_c{i}_{b}")));
+                    }
                 }
             }
         }
@@ -151,6 +170,8 @@ impl Backend for Vhdl {
             muxes,
             assigns,
             next,
+            oregs,
+            olatch,
         };
         Ok(vec![OutFile {
             name: format!("{name}.vhd"),
@@ -181,6 +202,7 @@ impl Backend for Vhdl {
                 .join(" and ")
         };
         let view = TbView {
+            registered: nl.registered,
             name: name.to_string(),
             vectors: format!("{name}.vectors.hex"),
             layout: crate::verilog::layout(nl, ports, v),

@@ -5,8 +5,8 @@
 //! wrong interpreter cannot make both pass by accident.
 
 use hdl_gen::{
-    flatten, load, lower, pick_reset, testbench, Design, Limits, Net, Netlist, PortRole, Style,
-    Vectors,
+    compose_next, flatten, load, lower, lower_with, pick_reset, testbench, Design, Limits,
+    Lowering, Net, Netlist, PortRole, Style, Vectors,
 };
 use std::path::Path;
 use synth::Engine;
@@ -16,17 +16,18 @@ fn model(rel: &str) -> Design {
     load(&p, &Limits::default()).expect("loads")
 }
 
-fn netlist(d: &Design, style: Style, flat: bool) -> Netlist {
+fn netlist(d: &Design, style: Style, lowering: Lowering) -> Netlist {
     let reset = match style {
         Style::Comb => Vec::new(),
         Style::Seq => pick_reset(&d.game, Some(&d.winning)).expect("an initial state"),
     };
-    let ctl = if flat {
-        flatten(&d.game, &d.controller).expect("flattens")
-    } else {
-        d.controller.clone()
-    };
-    lower(&d.game, &ctl, style, &reset, &[]).expect("lowers")
+    if lowering == Lowering::Chained {
+        return lower(&d.game, &d.controller, style, &reset, &[]).expect("lowers");
+    }
+    let ctl = flatten(&d.game, &d.controller).expect("flattens");
+    let next = (lowering == Lowering::Direct && style == Style::Seq)
+        .then(|| compose_next(&d.game, &ctl).expect("composes"));
+    lower_with(&d.game, &ctl, style, &reset, &[], next.as_deref()).expect("lowers")
 }
 
 /// Port values, one bool per bit, indexed like `nl.ports`.
@@ -119,14 +120,31 @@ fn replay(nl: &Netlist, v: &Vectors) -> usize {
 
 fn check(rel: &str, style: Style) {
     let d = model(rel);
-    let v = testbench(&d, &netlist(&d, style, false)).expect("vectors");
+    let v = testbench(&d, &netlist(&d, style, Lowering::Chained)).expect("vectors");
     assert!(
         style == Style::Seq || v.exhaustive,
         "{rel}: small model expected"
     );
-    for flat in [false, true] {
-        let nl = netlist(&d, style, flat);
-        if flat {
+    for lowering in [Lowering::Chained, Lowering::Flat, Lowering::Direct] {
+        let nl = netlist(&d, style, lowering);
+        if lowering == Lowering::Direct {
+            // Nothing reads a controller bit: the next-state logic is a function of the
+            // state and inputs alone.
+            for (i, m) in nl.muxes.iter().enumerate() {
+                assert_ne!(
+                    nl.ports[m.sel.port].role,
+                    PortRole::Control,
+                    "{rel}: mux {i} of the direct netlist selects on a controller bit"
+                );
+            }
+            for a in &nl.next {
+                assert!(
+                    !matches!(a.net, Net::Bit(b) if nl.ports[b.port].role == PortRole::Control),
+                    "{rel}: a next-state bit is a controller bit"
+                );
+            }
+        }
+        if lowering == Lowering::Flat {
             // The controller cones come first; the next-state logic (seq) still reads the
             // controller outputs, once.
             let cone = nl.controls.last().map_or(0, |a| a.after);
@@ -180,8 +198,8 @@ fn flattened_functions_read_no_controller_bit() {
 #[test]
 fn replay_catches_a_swapped_mux() {
     let d = model("../models/uav_altitude.ctrln");
-    let v = testbench(&d, &netlist(&d, Style::Comb, false)).expect("vectors");
-    let nl = netlist(&d, Style::Comb, true);
+    let v = testbench(&d, &netlist(&d, Style::Comb, Lowering::Chained)).expect("vectors");
+    let nl = netlist(&d, Style::Comb, Lowering::Flat);
     for i in [0, nl.muxes.len() - 1] {
         let mut bad = nl.clone();
         let m = &mut bad.muxes[i];

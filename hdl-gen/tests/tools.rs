@@ -309,3 +309,100 @@ fn abc_rejects_the_aiger_of_a_corrupted_controller() {
         "abc found no counterexample: {log}"
     );
 }
+
+#[test]
+fn registered_comb_outputs_pass_and_latency_is_checked() {
+    // `--register-outputs`: the Verilog (lint-clean) and VHDL testbenches pass, and the
+    // Verilog testbench rejects a design whose output "register" is combinational.
+    if !have("verilator") || !have("iverilog") || !have("ghdl") {
+        return;
+    }
+    use hdl_gen::{generate_opts, GenOptions};
+    let d = model(RESERVED);
+    let opts = GenOptions {
+        register_outputs: true,
+        ..GenOptions::default()
+    };
+    let n = "dcs_reserved_comb";
+    let dir = tmp("reg-v");
+    let out = generate_opts(&d, Target::Verilog, Style::Comb, true, &opts).expect("gen");
+    write(&dir, &out.files);
+    write(&dir, &out.testbench);
+    let v = &out.files[0].text;
+    assert!(v.contains("input  wire dcs_clk") && v.contains("always @(posedge dcs_clk)"));
+    let (ok, log) = run(&dir, &format!("verilator --lint-only -Wall {n}.v"));
+    assert!(ok, "verilator lint: {log}");
+    let sim = format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim");
+    let (ok, log) = run(&dir, &sim);
+    assert!(ok && log.contains("PASS"), "iverilog: {log}");
+    // The mutant: the output "register" follows its input combinationally (on `counter`,
+    // whose outputs change between neighbouring vectors).
+    let dir = tmp("reg-v-mutant");
+    let n = "dcs_counter_comb";
+    let out = generate_opts(&model(COUNTER), Target::Verilog, Style::Comb, true, &opts)
+        .expect("gen");
+    write(&dir, &out.files);
+    write(&dir, &out.testbench);
+    let v = &out.files[0].text;
+    let sim = format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim");
+    let (ok, log) = run(&dir, &sim);
+    assert!(ok && log.contains("PASS"), "iverilog: {log}");
+    let comb = v.replace("always @(posedge dcs_clk)", "always @(*)");
+    assert_ne!(&comb, v);
+    std::fs::write(dir.join(format!("{n}.v")), comb).expect("write");
+    let (ok, log) = run(&dir, &sim);
+    assert!(!ok && log.contains("FAIL"), "unregistered outputs passed: {log}");
+
+    let n = "dcs_reserved_comb";
+    let dir = tmp("reg-vhd");
+    let out = generate_opts(&d, Target::Vhdl, Style::Comb, true, &opts).expect("gen");
+    write(&dir, &out.files);
+    write(&dir, &out.testbench);
+    let (ok, log) = run(
+        &dir,
+        &format!("ghdl -a --std=08 {n}.vhd {n}_tb.vhd && ghdl -e --std=08 {n}_tb && ghdl -r --std=08 {n}_tb --assert-level=error"),
+    );
+    assert!(ok && log.contains("PASS"), "ghdl: {log}");
+}
+
+#[test]
+fn aiger_controlled_system_checks_every_initial_state() {
+    // `multi_init` allows x <= 4 in any mode: the AIGER picks the initial state with extra
+    // inputs and ABC proves it safe from all of them. With `!initial` widened to every state
+    // (x = 6 already violates x <= 5) ABC must find the counterexample, which a controlled
+    // system that only starts in the reset state (x = 0) would miss.
+    if !have("yosys") || !have("berkeley-abc") {
+        return;
+    }
+    use synth::{encode, parse_model, synthesize, triangulate, Biodivine, Budget, Engine};
+    const MULTI: &str = "tests/models/multi_init.ctrln";
+    let check = |d: &hdl_gen::Design, dir: &str| -> String {
+        let out = generate(d, Target::Aiger, Style::Seq, false).expect("gen");
+        assert!(out.files[0].text.contains("dcs_initial_x[0]"));
+        let dir = tmp(dir);
+        write(&dir, &out.files);
+        let n = &out.files[0].name;
+        run(
+            &dir,
+            &format!("yosys -q -p 'read_aiger {n}; write_aiger x.aig' && berkeley-abc -c 'read_aiger x.aig; pdr'"),
+        )
+        .1
+    };
+    let log = check(&model(MULTI), "abc-multi");
+    assert!(log.contains("Property proved"), "abc: {log}");
+
+    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(MULTI))
+        .expect("model");
+    let m = parse_model("multi_init.ctrln", &src).expect("parse");
+    let mut g = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
+    let sol = synthesize(&g, &synth::SynthOptions::default()).expect("synth");
+    let ctl = triangulate(&g, &sol).expect("triangulate");
+    g.init = g.engine.tt();
+    let file = synth::ControllerFile::new(&g, &sol, &ctl);
+    let dir = tmp("abc-multi-mutant");
+    let json = dir.join("wide.json");
+    std::fs::write(&json, serde_json::to_string(&file).expect("json")).expect("write");
+    let d = load(&json, &Limits::default()).expect("loads");
+    let log = check(&d, "abc-multi-mutant-out");
+    assert!(log.contains("was asserted"), "abc found no counterexample: {log}");
+}

@@ -16,6 +16,9 @@ module {{ name }} (
 {% for r in regs %}
     reg  [{{ r.msb }}:0] {{ r.name }};
 {%- endfor %}
+{%- for r in oregs %}
+    reg  [{{ r.msb }}:0] {{ r.name }};
+{%- endfor %}
 {%- for w in wires %}
     wire {{ w }};
 {%- endfor %}
@@ -37,6 +40,14 @@ module {{ name }} (
             {{ a.0 }} <= {{ a.1 }};
 {%- endfor %}
         end
+    end
+{%- endif %}
+{%- if !olatch.is_empty() %}
+
+    always @(posedge dcs_clk) begin
+{%- for a in olatch %}
+        {{ a.0 }} <= {{ a.1 }};
+{%- endfor %}
     end
 {%- endif %}
 endmodule

@@ -12,6 +12,10 @@ module {{ name }}_tb;
     reg dcs_rst;
     reg dcs_tick;
 {%- endif %}
+{%- if registered %}
+    reg dcs_clk;
+    reg [{{ msb }}:0] dcs_p;
+{%- endif %}
 {%- for s in stim %}
     reg  [{{ s.msb }}:0] {{ s.name }};
 {%- endfor %}
@@ -27,6 +31,9 @@ module {{ name }}_tb;
 
     initial begin
         $readmemh("{{ vectors }}", dcs_mem);
+{%- if registered %}
+        dcs_clk = 1'b0;
+{%- endif %}
 {%- if seq %}
         dcs_clk = 1'b0;
         dcs_rst = 1'b1;
@@ -47,10 +54,23 @@ module {{ name }}_tb;
             {{ s.name }} = dcs_v[{{ s.hi }}:{{ s.lo }}];
 {%- endfor %}
             #1;
+{%- if registered %}
+            // Registered outputs: the edge captures the choice for these inputs; the inputs
+            // then go back to the previous vector's (the complement for the first), so
+            // outputs that still followed the inputs combinationally would show.
+            dcs_clk = 1'b1;
+            #1 dcs_clk = 1'b0;
+            if (dcs_i == 0) dcs_p = ~dcs_v;
+{%- for s in stim %}
+            {{ s.name }} = dcs_p[{{ s.hi }}:{{ s.lo }}];
+{%- endfor %}
+            dcs_p = dcs_v;
+            #1;
+{%- endif %}
             if ({{ cond }}) begin
                 $display("FAIL {{ name }}: first differing vector %0d (line %0d of {{ vectors }}): %h", dcs_i, dcs_i + 1, dcs_v);
 {%- for s in stim %}
-                $display("  input  {{ s.name }} = %0d", {{ s.name }});
+                $display("  input  {{ s.name }} = %0d", dcs_v[{{ s.hi }}:{{ s.lo }}]);
 {%- endfor %}
 {%- for c in checks %}
                 $display("  output {{ c.name }}: expected %0d, got %0d", dcs_v[{{ c.hi }}:{{ c.lo }}], {{ c.name }});

@@ -15,6 +15,9 @@ architecture rtl of {{ name }} is
 {%- for r in regs %}
     signal {{ r.name }} : std_logic_vector({{ r.msb }} downto 0);
 {%- endfor %}
+{%- for r in oregs %}
+    signal {{ r.name }} : std_logic_vector({{ r.msb }} downto 0);
+{%- endfor %}
 {%- for w in wires %}
     signal {{ w }} : std_logic;
 {%- endfor %}
@@ -41,5 +44,16 @@ begin
             end if;
         end if;
     end process dcs_state;
+{%- endif %}
+{%- if !olatch.is_empty() %}
+
+    dcs_outputs : process (dcs_clk)
+    begin
+        if rising_edge(dcs_clk) then
+{%- for a in olatch %}
+            {{ a.0 }} <= {{ a.1 }};
+{%- endfor %}
+        end if;
+    end process dcs_outputs;
 {%- endif %}
 end architecture rtl;

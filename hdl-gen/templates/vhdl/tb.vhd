@@ -16,6 +16,9 @@ architecture sim of {{ name }}_tb is
     signal dcs_rst : std_logic := '0';
     signal dcs_tick : std_logic := '0';
 {%- endif %}
+{%- if registered %}
+    signal dcs_clk : std_logic := '0';
+{%- endif %}
 {%- for s in stim %}
     signal {{ s.name }} : std_logic_vector({{ s.msb }} downto 0) := (others => '0');
 {%- endfor %}
@@ -35,6 +38,9 @@ begin
         variable dcs_l : line;
         variable dcs_v : std_logic_vector({{ msb }} downto 0);
         variable dcs_i : natural := 0;
+{%- if registered %}
+        variable dcs_p : std_logic_vector({{ msb }} downto 0);
+{%- endif %}
     begin
 {%- if seq %}
         dcs_rst <= '1';
@@ -54,11 +60,27 @@ begin
             {{ s.name }} <= dcs_v({{ s.hi }} downto {{ s.lo }});
 {%- endfor %}
             wait for 1 ns;
+{%- if registered %}
+            -- Registered outputs: the edge captures the choice for these inputs; the inputs
+            -- then go back to the previous vector's (the complement for the first), so
+            -- outputs that still followed the inputs combinationally would show.
+            dcs_clk <= '1';
+            wait for 1 ns;
+            dcs_clk <= '0';
+            if dcs_i = 0 then
+                dcs_p := not dcs_v;
+            end if;
+{%- for s in stim %}
+            {{ s.name }} <= dcs_p({{ s.hi }} downto {{ s.lo }});
+{%- endfor %}
+            dcs_p := dcs_v;
+            wait for 1 ns;
+{%- endif %}
             assert {{ cond }}
                 report "FAIL {{ name }}: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of {{ vectors }}): " & to_hstring(dcs_v)
 {%- for s in stim %} & LF &
-                    "  input  {{ s.name }} = " & to_hstring({{ s.name }})
+                    "  input  {{ s.name }} = " & to_hstring(dcs_v({{ s.hi }} downto {{ s.lo }}))
 {%- endfor %}
 {%- for c in checks %} & LF &
                     "  output {{ c.name }}: expected " & to_hstring(dcs_v({{ c.hi }} downto {{ c.lo }})) & ", got " & to_hstring({{ c.name }})

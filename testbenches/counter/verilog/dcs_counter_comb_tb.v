@@ -32,10 +32,10 @@ module dcs_counter_comb_tb;
             #1;
             if (flip !== dcs_v[6:6]) begin
                 $display("FAIL dcs_counter_comb: first differing vector %0d (line %0d of dcs_counter_comb.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  x = %0d", x);
-                $display("  input  mode = %0d", mode);
-                $display("  input  tick = %0d", tick);
-                $display("  input  double_v = %0d", double_v);
+                $display("  input  x = %0d", dcs_v[2:0]);
+                $display("  input  mode = %0d", dcs_v[3:3]);
+                $display("  input  tick = %0d", dcs_v[4:4]);
+                $display("  input  double_v = %0d", dcs_v[5:5]);
                 $display("  output flip: expected %0d, got %0d", dcs_v[6:6], flip);
                 $fatal(1, "dcs_counter_comb: testbench failed");
             end

@@ -45,8 +45,8 @@ module dcs_counter_seq_tb;
             #1;
             if (flip !== dcs_v[4:4] || x !== dcs_v[7:5] || mode !== dcs_v[8:8]) begin
                 $display("FAIL dcs_counter_seq: first differing vector %0d (line %0d of dcs_counter_seq.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  tick = %0d", tick);
-                $display("  input  double_v = %0d", double_v);
+                $display("  input  tick = %0d", dcs_v[2:2]);
+                $display("  input  double_v = %0d", dcs_v[3:3]);
                 $display("  output flip: expected %0d, got %0d", dcs_v[4:4], flip);
                 $display("  output x: expected %0d, got %0d", dcs_v[7:5], x);
                 $display("  output mode: expected %0d, got %0d", dcs_v[8:8], mode);

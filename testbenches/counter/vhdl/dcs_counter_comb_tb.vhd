@@ -43,10 +43,10 @@ begin
             assert flip = dcs_v(6 downto 6)
                 report "FAIL dcs_counter_comb: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_counter_comb.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  x = " & to_hstring(x) & LF &
-                    "  input  mode = " & to_hstring(mode) & LF &
-                    "  input  tick = " & to_hstring(tick) & LF &
-                    "  input  double = " & to_hstring(double) & LF &
+                    "  input  x = " & to_hstring(dcs_v(2 downto 0)) & LF &
+                    "  input  mode = " & to_hstring(dcs_v(3 downto 3)) & LF &
+                    "  input  tick = " & to_hstring(dcs_v(4 downto 4)) & LF &
+                    "  input  double = " & to_hstring(dcs_v(5 downto 5)) & LF &
                     "  output flip: expected " & to_hstring(dcs_v(6 downto 6)) & ", got " & to_hstring(flip)
                 severity error;
             dcs_i := dcs_i + 1;

@@ -54,8 +54,8 @@ begin
             assert flip = dcs_v(4 downto 4) and x = dcs_v(7 downto 5) and mode = dcs_v(8 downto 8)
                 report "FAIL dcs_counter_seq: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_counter_seq.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  tick = " & to_hstring(tick) & LF &
-                    "  input  double = " & to_hstring(double) & LF &
+                    "  input  tick = " & to_hstring(dcs_v(2 downto 2)) & LF &
+                    "  input  double = " & to_hstring(dcs_v(3 downto 3)) & LF &
                     "  output flip: expected " & to_hstring(dcs_v(4 downto 4)) & ", got " & to_hstring(flip) & LF &
                     "  output x: expected " & to_hstring(dcs_v(7 downto 5)) & ", got " & to_hstring(x) & LF &
                     "  output mode: expected " & to_hstring(dcs_v(8 downto 8)) & ", got " & to_hstring(mode)

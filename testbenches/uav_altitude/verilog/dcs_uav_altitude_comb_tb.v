@@ -29,9 +29,9 @@ module dcs_uav_altitude_comb_tb;
             #1;
             if (U1 !== dcs_v[15:12]) begin
                 $display("FAIL dcs_uav_altitude_comb: first differing vector %0d (line %0d of dcs_uav_altitude_comb.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  Vz = %0d", Vz);
-                $display("  input  Pz = %0d", Pz);
-                $display("  input  w = %0d", w);
+                $display("  input  Vz = %0d", dcs_v[4:0]);
+                $display("  input  Pz = %0d", dcs_v[9:5]);
+                $display("  input  w = %0d", dcs_v[11:10]);
                 $display("  output U1: expected %0d, got %0d", dcs_v[15:12], U1);
                 $fatal(1, "dcs_uav_altitude_comb: testbench failed");
             end

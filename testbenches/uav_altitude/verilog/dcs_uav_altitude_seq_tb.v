@@ -41,7 +41,7 @@ module dcs_uav_altitude_seq_tb;
             #1;
             if (U1 !== dcs_v[7:4] || Vz !== dcs_v[12:8] || Pz !== dcs_v[17:13]) begin
                 $display("FAIL dcs_uav_altitude_seq: first differing vector %0d (line %0d of dcs_uav_altitude_seq.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  w = %0d", w);
+                $display("  input  w = %0d", dcs_v[3:2]);
                 $display("  output U1: expected %0d, got %0d", dcs_v[7:4], U1);
                 $display("  output Vz: expected %0d, got %0d", dcs_v[12:8], Vz);
                 $display("  output Pz: expected %0d, got %0d", dcs_v[17:13], Pz);

@@ -40,9 +40,9 @@ begin
             assert U1 = dcs_v(15 downto 12)
                 report "FAIL dcs_uav_altitude_comb: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_altitude_comb.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  Vz = " & to_hstring(Vz) & LF &
-                    "  input  Pz = " & to_hstring(Pz) & LF &
-                    "  input  w = " & to_hstring(w) & LF &
+                    "  input  Vz = " & to_hstring(dcs_v(4 downto 0)) & LF &
+                    "  input  Pz = " & to_hstring(dcs_v(9 downto 5)) & LF &
+                    "  input  w = " & to_hstring(dcs_v(11 downto 10)) & LF &
                     "  output U1: expected " & to_hstring(dcs_v(15 downto 12)) & ", got " & to_hstring(U1)
                 severity error;
             dcs_i := dcs_i + 1;

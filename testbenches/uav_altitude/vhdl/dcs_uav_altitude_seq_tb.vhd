@@ -51,7 +51,7 @@ begin
             assert U1 = dcs_v(7 downto 4) and Vz = dcs_v(12 downto 8) and Pz = dcs_v(17 downto 13)
                 report "FAIL dcs_uav_altitude_seq: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_altitude_seq.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  w = " & to_hstring(w) & LF &
+                    "  input  w = " & to_hstring(dcs_v(3 downto 2)) & LF &
                     "  output U1: expected " & to_hstring(dcs_v(7 downto 4)) & ", got " & to_hstring(U1) & LF &
                     "  output Vz: expected " & to_hstring(dcs_v(12 downto 8)) & ", got " & to_hstring(Vz) & LF &
                     "  output Pz: expected " & to_hstring(dcs_v(17 downto 13)) & ", got " & to_hstring(Pz)

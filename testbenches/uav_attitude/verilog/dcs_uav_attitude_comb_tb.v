@@ -40,12 +40,12 @@ module dcs_uav_attitude_comb_tb;
             #1;
             if (U2 !== dcs_v[24:22] || U3 !== dcs_v[27:25]) begin
                 $display("FAIL dcs_uav_attitude_comb: first differing vector %0d (line %0d of dcs_uav_attitude_comb.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  Vx = %0d", Vx);
-                $display("  input  Vy = %0d", Vy);
-                $display("  input  Px = %0d", Px);
-                $display("  input  Py = %0d", Py);
-                $display("  input  wx = %0d", wx);
-                $display("  input  wy = %0d", wy);
+                $display("  input  Vx = %0d", dcs_v[3:0]);
+                $display("  input  Vy = %0d", dcs_v[7:4]);
+                $display("  input  Px = %0d", dcs_v[12:8]);
+                $display("  input  Py = %0d", dcs_v[17:13]);
+                $display("  input  wx = %0d", dcs_v[19:18]);
+                $display("  input  wy = %0d", dcs_v[21:20]);
                 $display("  output U2: expected %0d, got %0d", dcs_v[24:22], U2);
                 $display("  output U3: expected %0d, got %0d", dcs_v[27:25], U3);
                 $fatal(1, "dcs_uav_attitude_comb: testbench failed");

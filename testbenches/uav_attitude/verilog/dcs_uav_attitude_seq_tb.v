@@ -51,8 +51,8 @@ module dcs_uav_attitude_seq_tb;
             #1;
             if (U2 !== dcs_v[8:6] || U3 !== dcs_v[11:9] || Vx !== dcs_v[15:12] || Vy !== dcs_v[19:16] || Px !== dcs_v[24:20] || Py !== dcs_v[29:25]) begin
                 $display("FAIL dcs_uav_attitude_seq: first differing vector %0d (line %0d of dcs_uav_attitude_seq.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  wx = %0d", wx);
-                $display("  input  wy = %0d", wy);
+                $display("  input  wx = %0d", dcs_v[3:2]);
+                $display("  input  wy = %0d", dcs_v[5:4]);
                 $display("  output U2: expected %0d, got %0d", dcs_v[8:6], U2);
                 $display("  output U3: expected %0d, got %0d", dcs_v[11:9], U3);
                 $display("  output Vx: expected %0d, got %0d", dcs_v[15:12], Vx);

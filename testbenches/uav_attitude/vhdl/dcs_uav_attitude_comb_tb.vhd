@@ -51,12 +51,12 @@ begin
             assert U2 = dcs_v(24 downto 22) and U3 = dcs_v(27 downto 25)
                 report "FAIL dcs_uav_attitude_comb: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_attitude_comb.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  Vx = " & to_hstring(Vx) & LF &
-                    "  input  Vy = " & to_hstring(Vy) & LF &
-                    "  input  Px = " & to_hstring(Px) & LF &
-                    "  input  Py = " & to_hstring(Py) & LF &
-                    "  input  wx = " & to_hstring(wx) & LF &
-                    "  input  wy = " & to_hstring(wy) & LF &
+                    "  input  Vx = " & to_hstring(dcs_v(3 downto 0)) & LF &
+                    "  input  Vy = " & to_hstring(dcs_v(7 downto 4)) & LF &
+                    "  input  Px = " & to_hstring(dcs_v(12 downto 8)) & LF &
+                    "  input  Py = " & to_hstring(dcs_v(17 downto 13)) & LF &
+                    "  input  wx = " & to_hstring(dcs_v(19 downto 18)) & LF &
+                    "  input  wy = " & to_hstring(dcs_v(21 downto 20)) & LF &
                     "  output U2: expected " & to_hstring(dcs_v(24 downto 22)) & ", got " & to_hstring(U2) & LF &
                     "  output U3: expected " & to_hstring(dcs_v(27 downto 25)) & ", got " & to_hstring(U3)
                 severity error;

@@ -60,8 +60,8 @@ begin
             assert U2 = dcs_v(8 downto 6) and U3 = dcs_v(11 downto 9) and Vx = dcs_v(15 downto 12) and Vy = dcs_v(19 downto 16) and Px = dcs_v(24 downto 20) and Py = dcs_v(29 downto 25)
                 report "FAIL dcs_uav_attitude_seq: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_attitude_seq.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  wx = " & to_hstring(wx) & LF &
-                    "  input  wy = " & to_hstring(wy) & LF &
+                    "  input  wx = " & to_hstring(dcs_v(3 downto 2)) & LF &
+                    "  input  wy = " & to_hstring(dcs_v(5 downto 4)) & LF &
                     "  output U2: expected " & to_hstring(dcs_v(8 downto 6)) & ", got " & to_hstring(U2) & LF &
                     "  output U3: expected " & to_hstring(dcs_v(11 downto 9)) & ", got " & to_hstring(U3) & LF &
                     "  output Vx: expected " & to_hstring(dcs_v(15 downto 12)) & ", got " & to_hstring(Vx) & LF &

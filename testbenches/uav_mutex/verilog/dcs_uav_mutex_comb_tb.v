@@ -42,12 +42,12 @@ module dcs_uav_mutex_comb_tb;
             #1;
             if (c_0 !== dcs_v[14:12] || c_1 !== dcs_v[17:15] || c_2 !== dcs_v[20:18]) begin
                 $display("FAIL dcs_uav_mutex_comb: first differing vector %0d (line %0d of dcs_uav_mutex_comb.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  pos_0 = %0d", pos_0);
-                $display("  input  pos_1 = %0d", pos_1);
-                $display("  input  pos_2 = %0d", pos_2);
-                $display("  input  moves_0 = %0d", moves_0);
-                $display("  input  moves_1 = %0d", moves_1);
-                $display("  input  moves_2 = %0d", moves_2);
+                $display("  input  pos_0 = %0d", dcs_v[2:0]);
+                $display("  input  pos_1 = %0d", dcs_v[5:3]);
+                $display("  input  pos_2 = %0d", dcs_v[8:6]);
+                $display("  input  moves_0 = %0d", dcs_v[9:9]);
+                $display("  input  moves_1 = %0d", dcs_v[10:10]);
+                $display("  input  moves_2 = %0d", dcs_v[11:11]);
                 $display("  output c_0: expected %0d, got %0d", dcs_v[14:12], c_0);
                 $display("  output c_1: expected %0d, got %0d", dcs_v[17:15], c_1);
                 $display("  output c_2: expected %0d, got %0d", dcs_v[20:18], c_2);

@@ -55,9 +55,9 @@ module dcs_uav_mutex_seq_tb;
             #1;
             if (c_0 !== dcs_v[7:5] || c_1 !== dcs_v[10:8] || c_2 !== dcs_v[13:11] || pos_0 !== dcs_v[16:14] || pos_1 !== dcs_v[19:17] || pos_2 !== dcs_v[22:20]) begin
                 $display("FAIL dcs_uav_mutex_seq: first differing vector %0d (line %0d of dcs_uav_mutex_seq.vectors.hex): %h", dcs_i, dcs_i + 1, dcs_v);
-                $display("  input  moves_0 = %0d", moves_0);
-                $display("  input  moves_1 = %0d", moves_1);
-                $display("  input  moves_2 = %0d", moves_2);
+                $display("  input  moves_0 = %0d", dcs_v[2:2]);
+                $display("  input  moves_1 = %0d", dcs_v[3:3]);
+                $display("  input  moves_2 = %0d", dcs_v[4:4]);
                 $display("  output c_0: expected %0d, got %0d", dcs_v[7:5], c_0);
                 $display("  output c_1: expected %0d, got %0d", dcs_v[10:8], c_1);
                 $display("  output c_2: expected %0d, got %0d", dcs_v[13:11], c_2);

@@ -53,12 +53,12 @@ begin
             assert c_0 = dcs_v(14 downto 12) and c_1 = dcs_v(17 downto 15) and c_2 = dcs_v(20 downto 18)
                 report "FAIL dcs_uav_mutex_comb: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_mutex_comb.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  pos_0 = " & to_hstring(pos_0) & LF &
-                    "  input  pos_1 = " & to_hstring(pos_1) & LF &
-                    "  input  pos_2 = " & to_hstring(pos_2) & LF &
-                    "  input  moves_0 = " & to_hstring(moves_0) & LF &
-                    "  input  moves_1 = " & to_hstring(moves_1) & LF &
-                    "  input  moves_2 = " & to_hstring(moves_2) & LF &
+                    "  input  pos_0 = " & to_hstring(dcs_v(2 downto 0)) & LF &
+                    "  input  pos_1 = " & to_hstring(dcs_v(5 downto 3)) & LF &
+                    "  input  pos_2 = " & to_hstring(dcs_v(8 downto 6)) & LF &
+                    "  input  moves_0 = " & to_hstring(dcs_v(9 downto 9)) & LF &
+                    "  input  moves_1 = " & to_hstring(dcs_v(10 downto 10)) & LF &
+                    "  input  moves_2 = " & to_hstring(dcs_v(11 downto 11)) & LF &
                     "  output c_0: expected " & to_hstring(dcs_v(14 downto 12)) & ", got " & to_hstring(c_0) & LF &
                     "  output c_1: expected " & to_hstring(dcs_v(17 downto 15)) & ", got " & to_hstring(c_1) & LF &
                     "  output c_2: expected " & to_hstring(dcs_v(20 downto 18)) & ", got " & to_hstring(c_2)

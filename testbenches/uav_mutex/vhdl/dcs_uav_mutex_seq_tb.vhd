@@ -63,9 +63,9 @@ begin
             assert c_0 = dcs_v(7 downto 5) and c_1 = dcs_v(10 downto 8) and c_2 = dcs_v(13 downto 11) and pos_0 = dcs_v(16 downto 14) and pos_1 = dcs_v(19 downto 17) and pos_2 = dcs_v(22 downto 20)
                 report "FAIL dcs_uav_mutex_seq: first differing vector " & integer'image(dcs_i) &
                     " (line " & integer'image(dcs_i + 1) & " of dcs_uav_mutex_seq.vectors.hex): " & to_hstring(dcs_v) & LF &
-                    "  input  moves_0 = " & to_hstring(moves_0) & LF &
-                    "  input  moves_1 = " & to_hstring(moves_1) & LF &
-                    "  input  moves_2 = " & to_hstring(moves_2) & LF &
+                    "  input  moves_0 = " & to_hstring(dcs_v(2 downto 2)) & LF &
+                    "  input  moves_1 = " & to_hstring(dcs_v(3 downto 3)) & LF &
+                    "  input  moves_2 = " & to_hstring(dcs_v(4 downto 4)) & LF &
                     "  output c_0: expected " & to_hstring(dcs_v(7 downto 5)) & ", got " & to_hstring(c_0) & LF &
                     "  output c_1: expected " & to_hstring(dcs_v(10 downto 8)) & ", got " & to_hstring(c_1) & LF &
                     "  output c_2: expected " & to_hstring(dcs_v(13 downto 11)) & ", got " & to_hstring(c_2) & LF &
