@@ -48,14 +48,16 @@ void dcs_counter_seq_step(dcs_counter_seq_state *s, const dcs_counter_seq_in *in
     const unsigned dcs_n33 = ((unsigned)(s->x >> 1) & 1u) ? 1u : dcs_n19;
     const unsigned dcs_n34 = ((unsigned)(s->x >> 1) & 1u) ? dcs_n30 : 0u;
     const unsigned dcs_n35 = ((unsigned)(s->x >> 2) & 1u) ? dcs_n33 : dcs_n34;
-    const unsigned dcs_n36 = dcs_c4_0 ? 0u : 1u;
-    const unsigned dcs_n37 = dcs_c4_0 ? 1u : 0u;
-    const unsigned dcs_n38 = ((unsigned)(s->mode >> 0) & 1u) ? dcs_n36 : dcs_n37;
+    const unsigned dcs_n36 = ((unsigned)(s->mode >> 0) & 1u) ? 1u : 0u;
+    const unsigned dcs_n37 = ((unsigned)(s->mode >> 0) & 1u) ? 1u : dcs_n1;
+    const unsigned dcs_n38 = ((unsigned)(s->x >> 0) & 1u) ? dcs_n36 : dcs_n37;
+    const unsigned dcs_n39 = ((unsigned)(s->x >> 1) & 1u) ? dcs_n36 : dcs_n38;
+    const unsigned dcs_n40 = ((unsigned)(s->x >> 2) & 1u) ? dcs_n39 : dcs_n36;
     out->flip = (uint8_t)(((uint8_t)dcs_c4_0 << 0));
     const unsigned dcs_t0_0 = dcs_n18;
     const unsigned dcs_t0_1 = dcs_n32;
     const unsigned dcs_t0_2 = dcs_n35;
-    const unsigned dcs_t1_0 = dcs_n38;
+    const unsigned dcs_t1_0 = dcs_n40;
     s->x = (uint8_t)(((uint8_t)dcs_t0_0 << 0) | ((uint8_t)dcs_t0_1 << 1) | ((uint8_t)dcs_t0_2 << 2));
     s->mode = (uint8_t)(((uint8_t)dcs_t1_0 << 0));
 }
