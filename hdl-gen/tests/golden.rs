@@ -1,10 +1,11 @@
-//! Golden-file tests: every backend's output for two small models is compared with
-//! `tests/golden/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
+//! Golden-file tests: every backend's output for two small models (HDL `comb` also with
+//! registered outputs, in `<target>-registered/`) and the AIGER controlled system of a model
+//! with several initial states are compared with `tests/golden/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
 
-use hdl_gen::{generate, load, Limits, Style, Target};
+use hdl_gen::{generate_opts, load, GenOptions, Limits, Style, Target};
 use std::path::Path;
 
-fn check(model: &str) {
+fn check(model: &str, only_aiger: bool) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let path = root.join(model);
     let design = load(&path, &Limits::default()).expect("model loads");
@@ -17,18 +18,31 @@ fn check(model: &str) {
         Target::Rust,
         Target::Aiger,
     ] {
-        for style in [Style::Comb, Style::Seq] {
-            if target == Target::Aiger && style == Style::Comb {
+        // (style, registered outputs, folder suffix)
+        for (style, registered, suffix) in [
+            (Style::Comb, false, ""),
+            (Style::Seq, false, ""),
+            (Style::Comb, true, "-registered"),
+        ] {
+            let hdl = matches!(target, Target::Verilog | Target::Vhdl);
+            if (target == Target::Aiger && style == Style::Comb)
+                || (registered && !hdl)
+                || (only_aiger && target != Target::Aiger)
+            {
                 continue;
             }
-            let out = generate(&design, target, style, false).expect("generates");
+            let opts = GenOptions {
+                register_outputs: registered,
+                ..GenOptions::default()
+            };
+            let out = generate_opts(&design, target, style, false, &opts).expect("generates");
             for f in &out.files {
                 // The AIGER comment names the input path, which differs between machines.
                 let text = f.text.replace(&path.display().to_string(), model);
                 // One folder per target: the port maps of different targets share a name.
                 let dir = root
                     .join("tests/golden")
-                    .join(format!("{target:?}").to_lowercase());
+                    .join(format!("{target:?}{suffix}").to_lowercase());
                 let golden = dir.join(&f.name);
                 if update {
                     std::fs::create_dir_all(&dir).expect("golden dir");
@@ -52,10 +66,15 @@ fn check(model: &str) {
 
 #[test]
 fn golden_counter() {
-    check("../models/counter.ctrln");
+    check("../models/counter.ctrln", false);
+}
+
+#[test]
+fn golden_multi_init_aiger() {
+    check("tests/models/multi_init.ctrln", true);
 }
 
 #[test]
 fn golden_reserved_names() {
-    check("tests/models/reserved.ctrln");
+    check("tests/models/reserved.ctrln", false);
 }
