@@ -15,11 +15,11 @@
 
 use crate::backend::{OutFile, Output};
 use crate::load::Design;
-use crate::netlist::{lower, pick_reset, BitRef, Net, Netlist, PortRole, Step, Style};
+use crate::netlist::{flatten, lower, pick_reset, BitRef, Net, Netlist, PortRole, Step, Style};
 use crate::GenError;
 use std::collections::HashMap;
 use std::fmt::Write;
-use synth::{Aig, Engine, LatchReset};
+use synth::{Aig, Biodivine, Controller, Engine, LatchReset};
 
 /// An AIG under construction: literals are `2 * var + negated`, 0/1 the constants.
 struct Builder {
@@ -176,17 +176,36 @@ fn write(c: &Circuit) -> String {
 }
 
 /// Generate the AIGER output of a design.
+///
+/// The circuit is built twice, from the triangulated controller and from its flattened form
+/// ([`flatten`]), and the one with fewer AND gates is written (both compute the same
+/// controller; the report names the choice).
 pub fn generate(design: &Design) -> Result<Output, GenError> {
-    match &design.aig {
-        Some(aig) => game_circuit(design, aig),
-        None => controlled_system(design),
+    let flat = flatten(&design.game, &design.controller)?;
+    let mut best: Option<(usize, Output)> = None;
+    for (ctl, how) in [(&design.controller, "chained"), (&flat, "flattened")] {
+        let (ands, mut out) = match &design.aig {
+            Some(aig) => game_circuit(design, aig, ctl)?,
+            None => controlled_system(design, ctl)?,
+        };
+        if let Some(line) = out.report.first_mut() {
+            line.push_str(&format!(", {how} controller"));
+        }
+        if best.as_ref().is_none_or(|(n, _)| ands < *n) {
+            best = Some((ands, out));
+        }
     }
+    best.map(|(_, o)| o).ok_or(GenError::Dag)
 }
 
 /// SYNTCOMP output format for an AIGER game.
-fn game_circuit(design: &Design, aig: &Aig) -> Result<Output, GenError> {
+fn game_circuit(
+    design: &Design,
+    aig: &Aig,
+    controller: &Controller<Biodivine>,
+) -> Result<(usize, Output), GenError> {
     let game = &design.game;
-    let nl = lower(game, &design.controller, Style::Comb, &[], &[])?;
+    let nl = lower(game, controller, Style::Comb, &[], &[])?;
     let n_in = aig.inputs().len();
     let n_latch = aig.latches().len();
     if game.signals.len() != n_in + n_latch {
@@ -309,18 +328,24 @@ fn game_circuit(design: &Design, aig: &Aig) -> Result<Output, GenError> {
     };
     let text = write(&c);
     let name = format!("{}.aag", crate::design_name(&game.name, Style::Comb));
-    Ok(Output {
-        files: vec![OutFile { name, text }],
-        testbench: Vec::new(),
-        report: vec![format!(
-            "AND gates: {total} (controller {controller_gates}, {} muxes)",
-            nl.muxes.len()
-        )],
-    })
+    Ok((
+        total,
+        Output {
+            files: vec![OutFile { name, text }],
+            testbench: Vec::new(),
+            report: vec![format!(
+                "AND gates: {total} (controller {controller_gates}, {} muxes)",
+                nl.muxes.len()
+            )],
+        },
+    ))
 }
 
 /// The controlled system of a model, with "invariant violated" as the output.
-fn controlled_system(design: &Design) -> Result<Output, GenError> {
+fn controlled_system(
+    design: &Design,
+    controller: &Controller<Biodivine>,
+) -> Result<(usize, Output), GenError> {
     let game = &design.game;
     let e = &game.engine;
     let reset = pick_reset(game, Some(&design.winning))
@@ -335,7 +360,7 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
     if !single {
         extra.push(("init".to_string(), game.init.clone()));
     }
-    let nl = lower(game, &design.controller, Style::Seq, &reset, &extra)?;
+    let nl = lower(game, controller, Style::Seq, &reset, &extra)?;
     let mut inputs = Vec::new();
     let mut bit_lit: HashMap<BitRef, u32> = HashMap::new();
     let mut next_var = 1u32;
@@ -453,15 +478,18 @@ fn controlled_system(design: &Design) -> Result<Output, GenError> {
         ),
     };
     let name = format!("{}.aag", crate::design_name(&game.name, Style::Seq));
-    Ok(Output {
-        files: vec![OutFile {
-            name,
-            text: write(&c),
-        }],
-        testbench: Vec::new(),
-        report: vec![format!(
-            "AND gates: {total} (controller {controller_gates}, {} muxes)",
-            nl.muxes.len()
-        )],
-    })
+    Ok((
+        total,
+        Output {
+            files: vec![OutFile {
+                name,
+                text: write(&c),
+            }],
+            testbench: Vec::new(),
+            report: vec![format!(
+                "AND gates: {total} (controller {controller_gates}, {} muxes)",
+                nl.muxes.len()
+            )],
+        },
+    ))
 }
