@@ -312,7 +312,12 @@ fn game_circuit(
         let now = b.and(out_lit, held);
         out_lit = b.and(now, failed ^ 1);
         let next = b.or(failed, held ^ 1);
-        latches.push((failed, next, LatchReset::Zero, "dcs_constraint_failed".into()));
+        latches.push((
+            failed,
+            next,
+            LatchReset::Zero,
+            "dcs_constraint_failed".into(),
+        ));
     }
     let total = b.ands.len();
     let c = Circuit {

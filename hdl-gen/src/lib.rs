@@ -44,8 +44,8 @@ pub use backend::{
 pub use load::{load, Design, Limits};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
-    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
-    Style,
+    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, Net,
+    Netlist, Port, PortRole, Step, Style,
 };
 pub use portmap::PortMap;
 pub use vectors::{testbench, Vectors};

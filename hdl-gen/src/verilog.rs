@@ -72,8 +72,13 @@ pub(crate) fn header(nl: &Netlist, name: &str, ports: &[String]) -> Vec<String> 
     ];
     match nl.style {
         Style::Comb if nl.registered => {
-            h.push("Controllable outputs from state and uncontrollable inputs, registered: at".into());
-            h.push("each rising edge of dcs_clk the outputs take the controller's choice for the".into());
+            h.push(
+                "Controllable outputs from state and uncontrollable inputs, registered: at".into(),
+            );
+            h.push(
+                "each rising edge of dcs_clk the outputs take the controller's choice for the"
+                    .into(),
+            );
             h.push("inputs present at that edge (one cycle of latency, no reset).".into());
         }
         Style::Comb => h.push(

@@ -339,8 +339,8 @@ fn registered_comb_outputs_pass_and_latency_is_checked() {
     // whose outputs change between neighbouring vectors).
     let dir = tmp("reg-v-mutant");
     let n = "dcs_counter_comb";
-    let out = generate_opts(&model(COUNTER), Target::Verilog, Style::Comb, true, &opts)
-        .expect("gen");
+    let out =
+        generate_opts(&model(COUNTER), Target::Verilog, Style::Comb, true, &opts).expect("gen");
     write(&dir, &out.files);
     write(&dir, &out.testbench);
     let v = &out.files[0].text;
@@ -351,7 +351,10 @@ fn registered_comb_outputs_pass_and_latency_is_checked() {
     assert_ne!(&comb, v);
     std::fs::write(dir.join(format!("{n}.v")), comb).expect("write");
     let (ok, log) = run(&dir, &sim);
-    assert!(!ok && log.contains("FAIL"), "unregistered outputs passed: {log}");
+    assert!(
+        !ok && log.contains("FAIL"),
+        "unregistered outputs passed: {log}"
+    );
 
     let n = "dcs_reserved_comb";
     let dir = tmp("reg-vhd");
@@ -391,8 +394,8 @@ fn aiger_controlled_system_checks_every_initial_state() {
     let log = check(&model(MULTI), "abc-multi");
     assert!(log.contains("Property proved"), "abc: {log}");
 
-    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(MULTI))
-        .expect("model");
+    let src =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(MULTI)).expect("model");
     let m = parse_model("multi_init.ctrln", &src).expect("parse");
     let mut g = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
     let sol = synthesize(&g, &synth::SynthOptions::default()).expect("synth");
@@ -404,5 +407,8 @@ fn aiger_controlled_system_checks_every_initial_state() {
     std::fs::write(&json, serde_json::to_string(&file).expect("json")).expect("write");
     let d = load(&json, &Limits::default()).expect("loads");
     let log = check(&d, "abc-multi-mutant-out");
-    assert!(log.contains("was asserted"), "abc found no counterexample: {log}");
+    assert!(
+        log.contains("was asserted"),
+        "abc found no counterexample: {log}"
+    );
 }
