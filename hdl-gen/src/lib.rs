@@ -38,13 +38,16 @@ mod vectors;
 mod verilog;
 mod vhdl;
 
-pub use backend::{design_name, generate, generate_with, Backend, OutFile, Output, Target};
+pub use backend::{
+    design_name, generate, generate_opts, generate_with, Backend, GenOptions, OutFile, Output,
+    Target,
+};
 pub use load::{load, Design, Limits};
 pub use minimize::{minimize, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
-    flatten, lower, pick_reset, Assign, BitRef, Lowering, Mux, Net, Netlist, Port, PortRole, Step,
-    Style,
+    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, Net,
+    Netlist, Port, PortRole, Step, Style,
 };
 pub use portmap::PortMap;
 pub use vectors::{testbench, Vectors};
