@@ -29,6 +29,7 @@ pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
 }
 
 mod input;
+mod route_cmd;
 mod run;
 mod sim_cmd;
 mod synth_cmd;
@@ -153,6 +154,8 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Plan routes on a TSPLIB `.tsp`, CVRPLIB `.vrp` or `scenario.toml` instance.
+    Route(route_cmd::RouteArgs),
     /// Write the mission model a scenario generates (`.ctrln`).
     Model {
         /// Scenario file (`scenario.toml`).
@@ -203,6 +206,7 @@ fn main() -> ExitCode {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
         | Command::Run { limits, .. } => watchdog(limits),
+        Command::Route(a) => watchdog(&a.limits),
         Command::Sim { .. } | Command::Model { .. } => {}
     }
     let result = match cli.command {
@@ -239,6 +243,7 @@ fn main() -> ExitCode {
                 seed,
             }))
         }
+        Command::Route(a) => return route_cmd::run(&a),
         Command::Model { file, output, axis } => {
             return sim_exit(sim_cmd::model(&file, output.as_deref(), axis))
         }

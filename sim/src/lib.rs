@@ -11,6 +11,8 @@
 //!   controller (a sound abstraction: quantization, wind and lag are bounded inputs).
 //! - [`simulate`]: the closed loop with seeded wind, counting safety violations on the
 //!   continuous plant.
+//! - [`route`]: route planning (`dcs route`): TSPLIB/CVRPLIB/scenario instances,
+//!   baselines, the exact reference, the checker, the tables of the paper's Section 5.
 //! - [`plot`]: top view with arrows, altitude and thrust against time (SVG or PNG).
 //!
 //! See docs/sim.md for the abstraction argument and measurements.
@@ -22,6 +24,7 @@ mod control;
 mod gen;
 mod plant;
 mod plot;
+pub mod route;
 mod run;
 mod scenario;
 
