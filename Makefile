@@ -6,7 +6,7 @@ MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
 .PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
-	rtl rtl-check testbenches abc-check fpga
+	rtl rtl-check testbenches abc-check fpga tables
 
 all: build
 
@@ -72,3 +72,10 @@ abc-check: build
 ## fpga: yosys synth_ice40 + nextpnr-ice40 (HX8K) of every rtl/ Verilog design.
 fpga: build
 	scripts/fpga.sh rtl out/fpga
+
+## tables: the routing tables of the paper's Section 5 (Tables 2, 3, 4, 6 and the optimality
+## report on the shared instances) into README.md, the Table 4 plot into docs/img/. Manual:
+## it flies missions and runs every GA/ACO configuration 10 times; `make test` checks the
+## generator on small settings (route::tables::tests::quick_tables).
+tables:
+	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme README.md --shared $(SHARED)

@@ -94,12 +94,12 @@ pub(super) fn finish(
     name: &str,
 ) -> Result<RouteProblem, Error> {
     let d = &p.cvrp;
-    let at0 = Span::new(0, 0);
+    let at0 = p.kind.as_ref().map(|k| k.1).unwrap_or(Span::new(0, 0));
     let Some((cap, _)) = d.capacity else {
-        return Err(src.error(at0, "a CVRP instance needs CAPACITY", "here"));
+        return Err(src.error(at0, "a CVRP instance needs CAPACITY", "TYPE CVRP"));
     };
     let Some(dem) = &d.demand else {
-        return Err(src.error(at0, "a CVRP instance needs a DEMAND_SECTION", "here"));
+        return Err(src.error(at0, "a CVRP instance needs a DEMAND_SECTION", "TYPE CVRP"));
     };
     if let Some((_, sp)) = d.depots.get(1) {
         return Err(src.error(*sp, "only one depot is supported", "second depot"));

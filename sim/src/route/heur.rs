@@ -253,28 +253,30 @@ fn order_crossover(a: &[usize], b: &[usize], rng: &mut ChaCha8Rng, slot: &[usize
     child
 }
 
-fn mutate(t: &mut [usize], rng: &mut ChaCha8Rng) {
+fn mutate(t: &mut Vec<usize>, rng: &mut ChaCha8Rng) {
     let m = t.len();
     if m < 2 {
         return;
     }
-    if rng.gen_bool(0.3) {
-        let mut i = rng.gen_range(0..m);
-        let mut j = rng.gen_range(0..m);
+    let mut i = rng.gen_range(0..m);
+    let mut j = rng.gen_range(0..m);
+    let r = rng.gen::<f64>();
+    if r < 0.35 {
         if i > j {
             std::mem::swap(&mut i, &mut j);
         }
         t[i..=j].reverse();
-    }
-    if rng.gen_bool(0.1) {
-        let i = rng.gen_range(0..m);
-        let j = rng.gen_range(0..m);
+    } else if r < 0.7 {
+        let v = t.remove(i);
+        t.insert(j, v);
+    } else if r < 0.85 {
         t.swap(i, j);
     }
 }
 
 /// Genetic algorithm: permutation chromosomes, binary tournaments, order crossover (0.9),
-/// inversion (0.3) and swap (0.1) mutation, one elite; `iterations` generations.
+/// then one mutation (inversion 0.35, move of one customer 0.35, swap 0.15), one elite;
+/// `iterations` generations.
 pub(super) fn genetic(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     let mut rng = ChaCha8Rng::seed_from_u64(meta.seed);
     let n = s.customers.iter().copied().max().map_or(0, |x| x + 1);
@@ -330,24 +332,27 @@ pub(super) fn genetic(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     best.0
 }
 
-/// Ant colony optimization (elitist ant system): `population` ants per iteration build
+/// Ant colony optimization (MAX-MIN ant system): `population` ants per iteration build
 /// giant tours from the depot with probability `tau * (1/d)^3`; pheromone evaporates by
-/// 10% and every ant and the best-so-far tour deposit `1/length` on their edges.
+/// 10%, the iteration's best ant deposits `1/length` (the best-so-far tour every fifth
+/// iteration), and pheromone stays within `[tau_max / 2n, tau_max]`, `tau_max = 1 / (rho L*)`.
 pub(super) fn ant_colony(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     let mut rng = ChaCha8Rng::seed_from_u64(meta.seed);
     let p = s.p;
     let n = p.dist.len();
     let dep = p.depot;
     let rho = 0.1f64;
-    let l0 = s.fitness(&s.customers).0.max(1) as f64;
-    let tau0 = 1.0 / (n.max(1) as f64 * l0);
-    let mut tau = vec![vec![tau0; n]; n];
+    let mut best: (Vec<usize>, i64) = (s.customers.clone(), s.fitness(&s.customers).0);
+    let bounds = |len: i64| {
+        let hi = 1.0 / (rho * len.max(1) as f64);
+        (hi / (2.0 * n.max(1) as f64), hi)
+    };
+    let mut tau = vec![vec![bounds(best.1).1; n]; n];
     let eta: Vec<Vec<f64>> = p
         .dist
         .iter()
         .map(|r| r.iter().map(|&x| (1.0 / (x.max(1) as f64)).powi(3)).collect())
         .collect();
-    let mut best: (Vec<usize>, i64) = (s.customers.clone(), s.fitness(&s.customers).0);
     let deposit = |tau: &mut Vec<Vec<f64>>, t: &[usize], amount: f64| {
         let mut prev = dep;
         for &v in t.iter().chain(std::iter::once(&dep)) {
@@ -360,8 +365,8 @@ pub(super) fn ant_colony(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     let ants = meta.population.max(1);
     let mut w = vec![0.0f64; n];
     let get = |m: &Vec<Vec<f64>>, a: usize, b: usize| m.get(a).and_then(|r| r.get(b)).copied();
-    for _ in 0..meta.iterations {
-        let mut tours = Vec::with_capacity(ants);
+    for iter in 0..meta.iterations {
+        let mut it_best: Option<(Vec<usize>, i64)> = None;
         for _ in 0..ants {
             let mut left = s.customers.clone();
             let mut t = Vec::with_capacity(left.len());
@@ -386,20 +391,73 @@ pub(super) fn ant_colony(s: &Split<'_>, meta: Meta) -> Vec<usize> {
                 t.push(cur);
             }
             let f = s.fitness(&t).0;
-            tours.push((t, f));
+            if it_best.as_ref().is_none_or(|b| f < b.1) {
+                it_best = Some((t, f));
+            }
         }
         for row in tau.iter_mut() {
             for x in row.iter_mut() {
                 *x *= 1.0 - rho;
             }
         }
-        for (t, f) in &tours {
-            deposit(&mut tau, t, 1.0 / (*f).max(1) as f64);
-            if *f < best.1 {
-                best = (t.clone(), *f);
+        if let Some((t, f)) = it_best {
+            if f < best.1 {
+                best = (t.clone(), f);
+            }
+            if iter % 5 == 4 {
+                deposit(&mut tau, &best.0, 1.0 / best.1.max(1) as f64);
+            } else {
+                deposit(&mut tau, &t, 1.0 / f.max(1) as f64);
             }
         }
-        deposit(&mut tau, &best.0, 1.0 / best.1.max(1) as f64);
+        let (lo, hi) = bounds(best.1);
+        for row in tau.iter_mut() {
+            for x in row.iter_mut() {
+                *x = x.clamp(lo, hi);
+            }
+        }
     }
     best.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The split of the concatenated optimal routes is the optimum again.
+    #[test]
+    fn split_recovers_the_optimum() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        for case in 0..300 {
+            let m = rng.gen_range(1..=7);
+            let n = m + 1;
+            let dist: Vec<Vec<i64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| if i == j { 0 } else { rng.gen_range(1..50) })
+                        .collect()
+                })
+                .collect();
+            let mut demand: Vec<i64> = (0..n).map(|_| rng.gen_range(1..6)).collect();
+            demand[0] = 0;
+            let cvrp = case % 2 == 0;
+            let p = RouteProblem {
+                dist,
+                depot: 0,
+                demand,
+                capacity: cvrp.then_some(8),
+                vehicles: cvrp.then(|| rng.gen_range(2..=m.max(2))),
+            };
+            let Some((routes, opt)) = super::super::solve_exact(&p) else {
+                continue;
+            };
+            let tour: Vec<usize> = routes
+                .iter()
+                .flat_map(|r| r[1..r.len() - 1].to_vec())
+                .collect();
+            let s = Split::new(&p);
+            let (_, c) = s.routes(&tour).unwrap_or_else(|| panic!("case {case}: infeasible"));
+            assert_eq!(c, opt, "case {case}");
+        }
+    }
 }

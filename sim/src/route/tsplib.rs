@@ -387,6 +387,9 @@ fn keyword(
             p.kind = Some((text, vspan));
         }
         "DIMENSION" => {
+            if p.dim.is_some() {
+                return Err(c.err(kspan, "DIMENSION given twice", "second DIMENSION"));
+            }
             let n = positive("DIMENSION")?;
             if n as u64 > MAX_NODES as u64 {
                 return Err(c.err(

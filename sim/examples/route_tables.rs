@@ -1,0 +1,61 @@
+//! `make tables`: write the routing tables of the paper's Section 5 into the README.
+//!
+//! Usage: `route_tables [--readme README.md] [--shared ../shared/benchmarks] [--quick]`
+//! (run from the repository root). `--quick` uses small settings and does not fly.
+
+use sim::route::tables::{generate, TableConfig};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+fn main() -> ExitCode {
+    let mut readme = PathBuf::from("README.md");
+    let mut shared = Some(PathBuf::from("../shared/benchmarks"));
+    let mut quick = false;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--readme" => readme = args.next().map(PathBuf::from).unwrap_or(readme),
+            "--shared" => shared = args.next().map(PathBuf::from),
+            "--quick" => quick = true,
+            _ => {
+                eprintln!("usage: route_tables [--readme README.md] [--shared DIR] [--quick]");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let root = readme
+        .parent()
+        .map(|p| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() })
+        .unwrap_or_else(|| PathBuf::from("."));
+    let shared = shared.filter(|p| p.is_dir());
+    if shared.is_none() {
+        eprintln!("note: shared benchmarks not found; the optimality report stays empty");
+    }
+    let mut cfg = TableConfig::full(&root, shared);
+    if quick {
+        cfg.runs = 3;
+        cfg.grid = vec![(10, 5)];
+        cfg.max_waypoints = 4;
+        cfg.dcs_timeout = Duration::from_secs(5);
+        cfg.fly = false;
+        cfg.plot = None;
+    }
+    let run = || -> Result<(), Box<dyn std::error::Error>> {
+        let tables = generate(&cfg)?;
+        let text = std::fs::read_to_string(&readme)?;
+        let out = tables.apply(&text)?;
+        std::fs::write(&readme, out)?;
+        for (k, body) in &tables.sections {
+            println!("== {k}\n{body}");
+        }
+        Ok(())
+    };
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,5 @@
+NAME: t
+TYPE: TSP
+DIMENSION: 3
+COLOUR: red
+EOF
