@@ -31,7 +31,12 @@ fn first_line_routes_and_json() {
     let f = tmp("s.vrp", SMALL);
     for m in ["random", "left-to-right", "ga", "aco"] {
         let out = dcs(&[&f, "--method", m, "--seed", "4", "--json"]);
-        assert_eq!(out.status.code(), Some(0), "{m}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{m}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let text = String::from_utf8(out.stdout).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         let len: i64 = lines[0].strip_prefix("length: ").unwrap().parse().unwrap();
@@ -53,7 +58,10 @@ fn scenarios_in_metres() {
     let mut lines = text.lines();
     let l = lines.next().unwrap();
     assert!(l.starts_with("length: ") && l.contains('.'), "{l}");
-    assert_eq!(lines.next(), Some("route 1: H red blue yellow white black H"));
+    assert_eq!(
+        lines.next(),
+        Some("route 1: H red blue yellow white black H")
+    );
 }
 
 #[test]
@@ -61,8 +69,28 @@ fn seeded_runs_are_reproducible() {
     let f = root().join("scenarios/vrp10.toml");
     let f = f.to_str().unwrap();
     for m in ["ga", "aco", "random"] {
-        let a = dcs(&[f, "--method", m, "--seed", "7", "--population", "10", "--iterations", "50"]);
-        let b = dcs(&[f, "--method", m, "--seed", "7", "--population", "10", "--iterations", "50"]);
+        let a = dcs(&[
+            f,
+            "--method",
+            m,
+            "--seed",
+            "7",
+            "--population",
+            "10",
+            "--iterations",
+            "50",
+        ]);
+        let b = dcs(&[
+            f,
+            "--method",
+            m,
+            "--seed",
+            "7",
+            "--population",
+            "10",
+            "--iterations",
+            "50",
+        ]);
         assert_eq!(a.status.code(), Some(0));
         assert_eq!(a.stdout, b.stdout, "{m}");
     }

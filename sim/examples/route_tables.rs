@@ -26,7 +26,13 @@ fn main() -> ExitCode {
     }
     let root = readme
         .parent()
-        .map(|p| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() })
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                PathBuf::from(".")
+            } else {
+                p.to_path_buf()
+            }
+        })
         .unwrap_or_else(|| PathBuf::from("."));
     let shared = shared.filter(|p| p.is_dir());
     if shared.is_none() {

@@ -7,8 +7,8 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::route::{
-    check_routes, load_instance, parse_sol, parse_tour, parse_tsplib, solve, solve_exact,
-    Instance, Meta, Method, RouteError, RouteProblem, RouteViolation, SolveError,
+    check_routes, load_instance, parse_sol, parse_tour, parse_tsplib, solve, solve_exact, Instance,
+    Meta, Method, RouteError, RouteProblem, RouteViolation, SolveError,
 };
 use std::path::{Path, PathBuf};
 
@@ -50,17 +50,29 @@ fn budget() -> synth::Budget {
     synth::Budget::unlimited()
 }
 
+/// A layout name, which cells it lists (row-major), and a spare flag.
+type Layout = (&'static str, Box<dyn Fn(usize, usize) -> bool>, bool);
+
+/// A corrupted solution, a length claim, and the name of the corruption.
+type Mutation = (Vec<Vec<usize>>, Option<i64>, &'static str);
+
 #[test]
 fn every_explicit_layout_gives_the_same_matrix() {
     let n = 5;
     let m: Vec<Vec<i64>> = (0..n)
         .map(|i| {
             (0..n)
-                .map(|j| if i == j { 0 } else { (3 * (i + j) + i * j) as i64 })
+                .map(|j| {
+                    if i == j {
+                        0
+                    } else {
+                        (3 * (i + j) + i * j) as i64
+                    }
+                })
                 .collect()
         })
         .collect();
-    let layouts: [(&str, Box<dyn Fn(usize, usize) -> bool>, bool); 9] = [
+    let layouts: [Layout; 9] = [
         ("FULL_MATRIX", Box::new(|_, _| true), true),
         ("UPPER_ROW", Box::new(|i, j| j > i), true),
         ("LOWER_ROW", Box::new(|i, j| j < i), true),
@@ -130,7 +142,10 @@ fn cvrp_sections_and_fleet() {
     assert_eq!(routes.len(), 2);
     // VEHICLES overrides the name.
     let t2 = text.replace("CAPACITY : 10", "CAPACITY : 10\nVEHICLES : 3");
-    assert_eq!(parse_tsplib("a.vrp", &t2).unwrap().problem.vehicles, Some(3));
+    assert_eq!(
+        parse_tsplib("a.vrp", &t2).unwrap().problem.vehicles,
+        Some(3)
+    );
     let sol = parse_sol("a.sol", "Route #1: 1 3\nRoute #2: 2\nCost 27\n").unwrap();
     assert_eq!(sol.routes, vec![vec![1, 3], vec![2]]);
     assert_eq!(sol.cost, Some(27));
@@ -146,7 +161,12 @@ fn shared_check_values() {
         assert_eq!(tour_len(&inst.problem, &t), want, "{name}");
     }
     // The published optimal tours.
-    for (name, want) in [("att48", 10628), ("berlin52", 7542), ("eil51", 426), ("gr24", 1272)] {
+    for (name, want) in [
+        ("att48", 10628),
+        ("berlin52", 7542),
+        ("eil51", 426),
+        ("gr24", 1272),
+    ] {
         let inst = load(&s.join(format!("tsplib/{name}.tsp")));
         let path = s.join(format!("tsplib/{name}.opt.tour"));
         let t = parse_tour("t", &std::fs::read_to_string(path).unwrap()).unwrap();
@@ -156,8 +176,11 @@ fn shared_check_values() {
     for (name, want) in [("E-n13-k4", 247), ("P-n16-k8", 450), ("P-n22-k2", 216)] {
         let inst = load(&s.join(format!("cvrp/{name}.vrp")));
         let p = &inst.problem;
-        let sol = parse_sol("s", &std::fs::read_to_string(s.join(format!("cvrp/{name}.sol"))).unwrap())
-            .unwrap();
+        let sol = parse_sol(
+            "s",
+            &std::fs::read_to_string(s.join(format!("cvrp/{name}.sol"))).unwrap(),
+        )
+        .unwrap();
         assert_eq!(sol.cost, Some(want));
         let routes: Vec<Vec<usize>> = sol
             .routes
@@ -188,7 +211,11 @@ fn shared_optima_by_explicit_dp() {
 fn random_problem(rng: &mut ChaCha8Rng, m: usize, cvrp: bool) -> RouteProblem {
     let n = m + 1;
     let dist: Vec<Vec<i64>> = (0..n)
-        .map(|i| (0..n).map(|j| if i == j { 0 } else { rng.gen_range(1..50) }).collect())
+        .map(|i| {
+            (0..n)
+                .map(|j| if i == j { 0 } else { rng.gen_range(1..50) })
+                .collect()
+        })
         .collect();
     let mut demand: Vec<i64> = (0..n).map(|_| rng.gen_range(1..6)).collect();
     demand[0] = 0;
@@ -197,7 +224,11 @@ fn random_problem(rng: &mut ChaCha8Rng, m: usize, cvrp: bool) -> RouteProblem {
         depot: 0,
         demand,
         capacity: cvrp.then_some(8),
-        vehicles: if cvrp { Some(rng.gen_range(2..=m.max(2))) } else { None },
+        vehicles: if cvrp {
+            Some(rng.gen_range(2..=m.max(2)))
+        } else {
+            None
+        },
     }
 }
 
@@ -268,28 +299,51 @@ fn baselines_are_valid_reproducible_and_never_below_the_optimum() {
     for case in 0..40 {
         let m = rng.gen_range(2..=7);
         let p = random_problem(&mut rng, m, case % 2 == 1);
-        let Some((_, opt)) = solve_exact(&p) else { continue };
+        let Some((_, opt)) = solve_exact(&p) else {
+            continue;
+        };
         let coords: Vec<Option<[f64; 2]>> = vec![None; p.dist.len()];
         for method in [Method::Random, Method::LeftToRight, Method::Ga, Method::Aco] {
             let a = match solve(&p, &coords, method, meta(case), budget()) {
                 Ok(a) => a,
                 // Fixed orders may not fit the fleet; the search methods must.
-                Err(SolveError::Infeasible) if matches!(method, Method::LeftToRight | Method::Random) => continue,
+                Err(SolveError::Infeasible)
+                    if matches!(method, Method::LeftToRight | Method::Random) =>
+                {
+                    continue
+                }
                 Err(e) => panic!("case {case} {method:?}: {e}"),
             };
             let b = solve(&p, &coords, method, meta(case), budget()).unwrap();
-            assert_eq!(a.routes, b.routes, "case {case} {method:?} is not reproducible");
+            assert_eq!(
+                a.routes, b.routes,
+                "case {case} {method:?} is not reproducible"
+            );
             assert!(a.length >= opt, "case {case} {method:?} below the optimum");
             assert_eq!(check_routes(&p, &a.routes, Some(a.length)), Ok(a.length));
         }
         // On these tiny instances the searches nearly always reach the optimum.
         for m in [Method::Ga, Method::Aco] {
-            let r = solve(&p, &coords, m, Meta { seed: 1, population: 20, iterations: 100 }, budget()).unwrap();
+            let r = solve(
+                &p,
+                &coords,
+                m,
+                Meta {
+                    seed: 1,
+                    population: 20,
+                    iterations: 100,
+                },
+                budget(),
+            )
+            .unwrap();
             hits += usize::from(r.length == opt);
             tries += 1;
         }
     }
-    assert!(hits * 10 >= tries * 9, "GA/ACO reached the optimum in only {hits} of {tries} runs");
+    assert!(
+        hits * 10 >= tries * 9,
+        "GA/ACO reached the optimum in only {hits} of {tries} runs"
+    );
 }
 
 #[test]
@@ -298,7 +352,11 @@ fn seeds_change_the_search() {
     let p = random_problem(&mut rng, 12, false);
     let coords = vec![None; p.dist.len()];
     let runs: Vec<Vec<Vec<usize>>> = (0..5)
-        .map(|s| solve(&p, &coords, Method::Random, meta(s), budget()).unwrap().routes)
+        .map(|s| {
+            solve(&p, &coords, Method::Random, meta(s), budget())
+                .unwrap()
+                .routes
+        })
         .collect();
     assert!(runs.windows(2).any(|w| w[0] != w[1]));
 }
@@ -309,11 +367,13 @@ fn checker_rejects_every_mutation() {
     let mut checked = 0;
     for _ in 0..60 {
         let p = random_problem(&mut rng, 6, true);
-        let Some((routes, len)) = solve_exact(&p) else { continue };
+        let Some((routes, len)) = solve_exact(&p) else {
+            continue;
+        };
         assert_eq!(check_routes(&p, &routes, Some(len)), Ok(len));
         let n = p.dist.len();
         let r0 = routes[0].clone();
-        let mut muts: Vec<(Vec<Vec<usize>>, Option<i64>, &str)> = Vec::new();
+        let mut muts: Vec<Mutation> = Vec::new();
         // Drop a customer.
         let mut m = routes.clone();
         m[0].remove(1);
@@ -348,17 +408,27 @@ fn checker_rejects_every_mutation() {
         // A wrong length claim.
         muts.push((routes.clone(), Some(len + 1), "length"));
         // Everything on one route: over capacity (demands total more than 8 here?).
-        let all: Vec<usize> = routes.iter().flat_map(|r| r[1..r.len() - 1].to_vec()).collect();
+        let all: Vec<usize> = routes
+            .iter()
+            .flat_map(|r| r[1..r.len() - 1].to_vec())
+            .collect();
         let total: i64 = all.iter().map(|&v| p.demand[v]).sum();
         if total > 8 {
-            muts.push((vec![[vec![0], all.clone(), vec![0]].concat()], None, "overload"));
+            muts.push((
+                vec![[vec![0], all.clone(), vec![0]].concat()],
+                None,
+                "overload",
+            ));
         }
         // One route per customer: more routes than vehicles.
         if all.len() > p.vehicles.unwrap_or(usize::MAX) {
             muts.push((all.iter().map(|&v| vec![0, v, 0]).collect(), None, "fleet"));
         }
         for (m, claim, what) in muts {
-            assert!(check_routes(&p, &m, claim).is_err(), "checker accepted mutation `{what}`: {m:?}");
+            assert!(
+                check_routes(&p, &m, claim).is_err(),
+                "checker accepted mutation `{what}`: {m:?}"
+            );
             checked += 1;
         }
     }
@@ -373,20 +443,33 @@ fn checker_rejects_every_mutation() {
     };
     assert_eq!(
         check_routes(&p, &[vec![0, 1, 2, 0]], None),
-        Err(RouteViolation::Overload { route: 1, load: 10, capacity: 8 })
+        Err(RouteViolation::Overload {
+            route: 1,
+            load: 10,
+            capacity: 8
+        })
     );
     assert_eq!(
         check_routes(&p, &[vec![0, 1, 0], vec![0, 2, 0]], None),
-        Err(RouteViolation::Fleet { routes: 2, vehicles: 1 })
+        Err(RouteViolation::Fleet {
+            routes: 2,
+            vehicles: 1
+        })
     );
-    assert_eq!(check_routes(&p, &[vec![0, 1, 0]], None), Err(RouteViolation::Missing { node: 2 }));
+    assert_eq!(
+        check_routes(&p, &[vec![0, 1, 0]], None),
+        Err(RouteViolation::Missing { node: 2 })
+    );
 }
 
 #[test]
 fn scenario_instances() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let inst = load(&root.join("scenarios/delivery5.toml"));
-    assert_eq!(inst.labels, ["H", "red", "blue", "yellow", "white", "black"]);
+    assert_eq!(
+        inst.labels,
+        ["H", "red", "blue", "yellow", "white", "black"]
+    );
     let p = &inst.problem;
     // H (1.5, 1.5) -> red box (4, 3) -> red target (3, 9): the first leg and the job.
     let h_red = ((2.5f64).hypot(1.5) * 1000.0).round() as i64;
@@ -459,7 +542,8 @@ fn bad_instances_have_stable_diagnostics() {
             .and_then(|r| r.split_once(':'))
             .is_some_and(|(l, r)| {
                 l.parse::<usize>().is_ok()
-                    && r.split_once(':').is_some_and(|(c, _)| c.parse::<usize>().is_ok())
+                    && r.split_once(':')
+                        .is_some_and(|(c, _)| c.parse::<usize>().is_ok())
             });
         if !loc_ok {
             failures.push(format!("{name}: no file:line:col: {first}"));
@@ -494,7 +578,10 @@ fn fuzzed_instances_never_panic() {
             }
             1 => {
                 let k = rng.gen_range(0..t.len());
-                t[k] = ["-1", "0", "x", "99999999999", ":", "EOF", "1.5"].choose(&mut rng).unwrap().to_string();
+                t[k] = ["-1", "0", "x", "99999999999", ":", "EOF", "1.5"]
+                    .choose(&mut rng)
+                    .unwrap()
+                    .to_string();
             }
             2 => {
                 let k = rng.gen_range(0..t.len());

@@ -99,7 +99,11 @@ pub fn check_routes(
         let mut load: i64 = 0;
         for &v in &route[1..route.len() - 1] {
             if v >= n {
-                return Err(RouteViolation::NoSuchNode { route: rn, node: v, n });
+                return Err(RouteViolation::NoSuchNode {
+                    route: rn,
+                    node: v,
+                    n,
+                });
             }
             if v == p.depot {
                 return Err(RouteViolation::DepotInside { route: rn });
@@ -120,7 +124,12 @@ pub fn check_routes(
             }
         }
         for w in route.windows(2) {
-            total += p.dist.get(w[0]).and_then(|row| row.get(w[1])).copied().unwrap_or(0);
+            total += p
+                .dist
+                .get(w[0])
+                .and_then(|row| row.get(w[1]))
+                .copied()
+                .unwrap_or(0);
         }
     }
     if let Some(v) = (0..n).find(|&v| v != p.depot && !seen[v]) {

@@ -47,7 +47,11 @@ pub(super) fn demand_section(
         match x {
             Some(x) => out.push(x),
             None => {
-                return Err(c.err(kt.span(), format!("node {} has no demand", i + 1), "incomplete"))
+                return Err(c.err(
+                    kt.span(),
+                    format!("node {} has no demand", i + 1),
+                    "incomplete",
+                ))
             }
         }
     }
@@ -107,12 +111,19 @@ pub(super) fn finish(
     let depot = d.depots.first().map(|x| x.0).unwrap_or(0);
     for (i, (q, sp)) in dem.iter().enumerate() {
         if i == depot && *q != 0 {
-            return Err(src.error(*sp, format!("the depot (node {}) has demand {q}; it must be 0", i + 1), "depot demand"));
+            return Err(src.error(
+                *sp,
+                format!("the depot (node {}) has demand {q}; it must be 0", i + 1),
+                "depot demand",
+            ));
         }
         if *q > cap {
             return Err(src.error(
                 *sp,
-                format!("node {} has demand {q}, more than the capacity {cap}: no vehicle can serve it", i + 1),
+                format!(
+                    "node {} has demand {q}, more than the capacity {cap}: no vehicle can serve it",
+                    i + 1
+                ),
                 "exceeds capacity",
             ));
         }

@@ -87,7 +87,9 @@ pub fn solve_exact(p: &RouteProblem) -> Option<(Vec<Vec<usize>>, i64)> {
             let rest = set & !(1 << j);
             let want = g[set * m + j];
             let Some(i) = (0..m).find(|&i| {
-                rest & (1 << i) != 0 && g[rest * m + i] < INF && g[rest * m + i] + d(cs[i], cs[j]) == want
+                rest & (1 << i) != 0
+                    && g[rest * m + i] < INF
+                    && g[rest * m + i] + d(cs[i], cs[j]) == want
             }) else {
                 break;
             };

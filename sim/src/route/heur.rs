@@ -351,7 +351,11 @@ pub(super) fn ant_colony(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     let eta: Vec<Vec<f64>> = p
         .dist
         .iter()
-        .map(|r| r.iter().map(|&x| (1.0 / (x.max(1) as f64)).powi(3)).collect())
+        .map(|r| {
+            r.iter()
+                .map(|&x| (1.0 / (x.max(1) as f64)).powi(3))
+                .collect()
+        })
         .collect();
     let deposit = |tau: &mut Vec<Vec<f64>>, t: &[usize], amount: f64| {
         let mut prev = dep;
@@ -456,7 +460,9 @@ mod tests {
                 .flat_map(|r| r[1..r.len() - 1].to_vec())
                 .collect();
             let s = Split::new(&p);
-            let (_, c) = s.routes(&tour).unwrap_or_else(|| panic!("case {case}: infeasible"));
+            let (_, c) = s
+                .routes(&tour)
+                .unwrap_or_else(|| panic!("case {case}: infeasible"));
             assert_eq!(c, opt, "case {case}");
         }
     }

@@ -17,12 +17,14 @@ fn leg_mm(a: [f64; 2], b: [f64; 2]) -> i64 {
     ((a[0] - b[0]).hypot(a[1] - b[1]) * 1000.0).round() as i64
 }
 
+/// A job: label, start point, end point, the mission locations flown.
+type Job = (String, [f64; 2], [f64; 2], Vec<usize>);
+
 /// The routing instance of a parsed scenario.
 pub fn scenario_instance(sc: &Scenario) -> Instance {
     let loc = locations(sc);
     // (label, start point, end point, mission locations flown)
-    let mut jobs: Vec<(String, [f64; 2], [f64; 2], Vec<usize>)> =
-        vec![("H".to_string(), sc.home, sc.home, vec![0])];
+    let mut jobs: Vec<Job> = vec![("H".to_string(), sc.home, sc.home, vec![0])];
     for (b, item) in sc.boxes.iter().enumerate() {
         let t = sc
             .targets

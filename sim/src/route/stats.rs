@@ -148,7 +148,10 @@ mod tests {
             if mask.count_ones() as usize != x.len() {
                 continue;
             }
-            let s: f64 = (0..n).filter(|i| mask & (1 << i) != 0).map(|i| ranks[i]).sum();
+            let s: f64 = (0..n)
+                .filter(|i| mask & (1 << i) != 0)
+                .map(|i| ranks[i])
+                .sum();
             total += 1;
             if s <= w + 1e-9 {
                 le += 1;

@@ -8,8 +8,8 @@
 //! unavailable their cells say so and every other row is still produced.
 
 use super::{
-    fly_routes, load_instance, parse_scenario_instance, parse_sol, parse_tour, solve,
-    solve_exact, Instance, Meta, Method, RouteProblem, Solved, Unit, EXACT_MAX_CUSTOMERS,
+    fly_routes, load_instance, parse_scenario_instance, parse_sol, parse_tour, solve, solve_exact,
+    Instance, Meta, Method, RouteProblem, Solved, Unit, EXACT_MAX_CUSTOMERS,
 };
 use plotters::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -225,7 +225,15 @@ fn table2(cfg: &TableConfig) -> Result<String, TableError> {
 }
 
 /// Lengths and times of `runs` seeded runs.
-fn runs(p: &RouteProblem, inst: &Instance, m: Method, pop: usize, it: usize, n: usize, cfg: &TableConfig) -> Vec<(f64, f64)> {
+fn runs(
+    p: &RouteProblem,
+    inst: &Instance,
+    m: Method,
+    pop: usize,
+    it: usize,
+    n: usize,
+    cfg: &TableConfig,
+) -> Vec<(f64, f64)> {
     (1..=n as u64)
         .filter_map(|seed| {
             solve(p, &inst.coords, m, meta(seed, pop, it), budget(cfg))
@@ -283,7 +291,11 @@ fn table3_and_6(cfg: &TableConfig) -> Result<(String, String), TableError> {
         t3,
         "\nOptimum: explicit DP {}; DCS {}.",
         match &exact {
-            Some(s) => format!("{} m in {:.1} ms", inst.unit.show(s.length), s.seconds * 1e3),
+            Some(s) => format!(
+                "{} m in {:.1} ms",
+                inst.unit.show(s.length),
+                s.seconds * 1e3
+            ),
             None => "too large".into(),
         },
         match &dcs {
@@ -357,7 +369,12 @@ fn table4(cfg: &TableConfig) -> Result<String, TableError> {
             s,
             "| {n} | {} | {} | {} | {} | {} | {} |",
             cell(facts.as_ref().map(|f| format!("{:.3}", f.synth_seconds))),
-            cell(facts.as_ref().and_then(|f| f.peak_bytes).map(|b| format!("{:.1}", b as f64 / 1e6))),
+            cell(
+                facts
+                    .as_ref()
+                    .and_then(|f| f.peak_bytes)
+                    .map(|b| format!("{:.1}", b as f64 / 1e6))
+            ),
             cell(facts.as_ref().map(|f| f.bdd_nodes.to_string())),
             cell(dcs.as_ref().map(|x| Unit::Millimetre.show(x.length))),
             cell(dp.as_ref().map(|x| format!("{:.4}", x.seconds))),
@@ -380,7 +397,9 @@ fn table4(cfg: &TableConfig) -> Result<String, TableError> {
         let _ = writeln!(
             s,
             "\n![synthesis time against waypoints](docs/img/{})",
-            path.file_name().and_then(|f| f.to_str()).unwrap_or("route_scaling.svg")
+            path.file_name()
+                .and_then(|f| f.to_str())
+                .unwrap_or("route_scaling.svg")
         );
     }
     Ok(s)
@@ -449,7 +468,12 @@ pub fn published_optima(readme: &str) -> Vec<(String, i64)> {
     readme
         .lines()
         .filter_map(|l| {
-            let cells: Vec<&str> = l.trim().trim_matches('|').split('|').map(str::trim).collect();
+            let cells: Vec<&str> = l
+                .trim()
+                .trim_matches('|')
+                .split('|')
+                .map(str::trim)
+                .collect();
             let name = cells.first()?;
             let last = cells.last()?;
             let num: String = last.chars().take_while(|c| c.is_ascii_digit()).collect();
@@ -483,7 +507,11 @@ fn optimality(cfg: &TableConfig) -> Result<String, TableError> {
     for f in files {
         let inst = load(&f)?;
         let p = &inst.problem;
-        let stem = f.file_stem().and_then(|x| x.to_str()).unwrap_or("").to_string();
+        let stem = f
+            .file_stem()
+            .and_then(|x| x.to_str())
+            .unwrap_or("")
+            .to_string();
         let opt = optima.iter().find(|o| o.0 == stem).map(|o| o.1);
         let small = p.dist.len() <= EXACT_MAX_CUSTOMERS + 1;
         let dp = if small { exact_solved(p) } else { None };
@@ -501,19 +529,32 @@ fn optimality(cfg: &TableConfig) -> Result<String, TableError> {
         let ga = solve(p, &inst.coords, Method::Ga, meta(1, 20, 100), budget(cfg));
         let aco = solve(p, &inst.coords, Method::Aco, meta(1, 20, 100), budget(cfg));
         // The published solution, recomputed with our distances.
-        let sol = f.with_extension(if inst.format == super::Format::Cvrplib { "sol" } else { "opt.tour" });
+        let sol = f.with_extension(if inst.format == super::Format::Cvrplib {
+            "sol"
+        } else {
+            "opt.tour"
+        });
         let published = match read(&sol) {
-            Ok(text) if inst.format == super::Format::Cvrplib => parse_sol(&sol.display().to_string(), &text)
+            Ok(text) if inst.format == super::Format::Cvrplib => {
+                parse_sol(&sol.display().to_string(), &text)
+                    .ok()
+                    .and_then(|s| {
+                        let routes: Vec<Vec<usize>> = s
+                            .routes
+                            .iter()
+                            .map(|r| {
+                                std::iter::once(p.depot)
+                                    .chain(r.iter().copied())
+                                    .chain(std::iter::once(p.depot))
+                                    .collect()
+                            })
+                            .collect();
+                        super::check_routes(p, &routes, None).ok()
+                    })
+            }
+            Ok(text) => parse_tour(&sol.display().to_string(), &text)
                 .ok()
-                .and_then(|s| {
-                    let routes: Vec<Vec<usize>> = s
-                        .routes
-                        .iter()
-                        .map(|r| std::iter::once(p.depot).chain(r.iter().copied()).chain(std::iter::once(p.depot)).collect())
-                        .collect();
-                    super::check_routes(p, &routes, None).ok()
-                }),
-            Ok(text) => parse_tour(&sol.display().to_string(), &text).ok().map(|t| tour_length(p, &t)),
+                .map(|t| tour_length(p, &t)),
             Err(_) => None,
         };
         let _ = writeln!(
@@ -521,16 +562,23 @@ fn optimality(cfg: &TableConfig) -> Result<String, TableError> {
             "| {stem} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             p.dist.len(),
             opt.map(|o| o.to_string()).unwrap_or("-".into()),
-            dp.as_ref().map(|x| mark(x.length)).unwrap_or_else(|| "too large".into()),
-            dp.as_ref().map(|x| format!("{:.3}", x.seconds)).unwrap_or("-".into()),
+            dp.as_ref()
+                .map(|x| mark(x.length))
+                .unwrap_or_else(|| "too large".into()),
+            dp.as_ref()
+                .map(|x| format!("{:.3}", x.seconds))
+                .unwrap_or("-".into()),
             match &dcs {
                 Ok(x) => mark(x.length),
                 Err(e) if e.contains("not available") => "n/a".into(),
                 Err(e) => e.clone(),
             },
-            dcs.as_ref().map(|x| format!("{:.3}", x.seconds)).unwrap_or("-".into()),
+            dcs.as_ref()
+                .map(|x| format!("{:.3}", x.seconds))
+                .unwrap_or("-".into()),
             ga.map(|x| mark(x.length)).unwrap_or_else(|e| e.to_string()),
-            aco.map(|x| mark(x.length)).unwrap_or_else(|e| e.to_string()),
+            aco.map(|x| mark(x.length))
+                .unwrap_or_else(|e| e.to_string()),
             published.map(|x| x.to_string()).unwrap_or("-".into()),
         );
     }
@@ -602,12 +650,24 @@ mod tests {
         let keys: Vec<&str> = t.sections.iter().map(|s| s.0.as_str()).collect();
         assert_eq!(keys, ["table2", "table3", "table6", "table4", "optimality"]);
         let t2 = &t.sections[0].1;
-        assert!(t2.contains("| Left to right | red-blue-yellow-white-black |"), "{t2}");
+        assert!(
+            t2.contains("| Left to right | red-blue-yellow-white-black |"),
+            "{t2}"
+        );
         assert!(t2.contains("Explicit DP (optimum)"));
         let t3 = &t.sections[1].1;
-        assert!(t3.contains("| 10 | 5 |") && t3.contains("explicit DP"), "{t3}");
+        assert!(
+            t3.contains("| 10 | 5 |") && t3.contains("explicit DP"),
+            "{t3}"
+        );
         let t4 = &t.sections[3].1;
-        assert_eq!(t4.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| waypoints")).count() >= 4, true, "{t4}");
+        assert!(
+            t4.lines()
+                .filter(|l| l.starts_with("| ") && !l.starts_with("| waypoints"))
+                .count()
+                >= 4,
+            "{t4}"
+        );
         let readme: String = keys
             .iter()
             .map(|k| format!("<!-- tables:{k} -->\n<!-- /tables:{k} -->\n"))

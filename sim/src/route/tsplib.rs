@@ -155,6 +155,8 @@ pub fn nint(x: f64) -> i64 {
 }
 
 fn geo_rad(x: f64) -> f64 {
+    // The GEO rule's truncated pi, on purpose: the published optima depend on it.
+    #[allow(clippy::approx_constant)]
     const PI: f64 = 3.141592;
     let deg = x.trunc();
     let min = x - deg;
@@ -507,12 +509,7 @@ fn coord_section(
     Ok(v)
 }
 
-fn section<'a>(
-    c: &mut Cursor<'a>,
-    p: &mut Parsed,
-    key: &str,
-    kt: Tok<'a>,
-) -> Result<(), Error> {
+fn section<'a>(c: &mut Cursor<'a>, p: &mut Parsed, key: &str, kt: Tok<'a>) -> Result<(), Error> {
     match key {
         "NODE_COORD_SECTION" => {
             let n = need_dim(c, p, key, kt)?;
@@ -531,7 +528,9 @@ fn section<'a>(
                         "EDGE_WEIGHT_SECTION without an EDGE_WEIGHT_FORMAT before it",
                         "layout unknown",
                     )
-                    .with_help(format!("add e.g. `EDGE_WEIGHT_FORMAT: FULL_MATRIX` ({LAYOUTS})")));
+                    .with_help(format!(
+                        "add e.g. `EDGE_WEIGHT_FORMAT: FULL_MATRIX` ({LAYOUTS})"
+                    )));
             };
             let cells = layout.cells(n);
             let total = cells.len();
@@ -575,7 +574,11 @@ fn section<'a>(
                     break;
                 }
                 if v < 1 || v as u64 > n as u64 {
-                    return Err(c.err(t.span(), format!("node id {v} is out of range 1..{n}"), "no such node"));
+                    return Err(c.err(
+                        t.span(),
+                        format!("node id {v} is out of range 1..{n}"),
+                        "no such node",
+                    ));
                 }
                 tour.push((v - 1) as usize);
             }
@@ -588,7 +591,11 @@ fn section<'a>(
             }
         },
         _ => {
-            return Err(c.err(kt.span(), format!("unknown section `{key}`"), "unknown section"));
+            return Err(c.err(
+                kt.span(),
+                format!("unknown section `{key}`"),
+                "unknown section",
+            ));
         }
     }
     Ok(())
@@ -650,7 +657,11 @@ pub fn parse_tsplib(file: &str, text: &str) -> Result<Instance, Error> {
                     return Err(src
                         .error(
                             sp,
-                            format!("TYPE TSP but the matrix is asymmetric: d({},{}) = {x}", i + 1, j + 1),
+                            format!(
+                                "TYPE TSP but the matrix is asymmetric: d({},{}) = {x}",
+                                i + 1,
+                                j + 1
+                            ),
                             "asymmetric",
                         )
                         .with_help("declare TYPE: ATSP for asymmetric instances"));
@@ -677,7 +688,11 @@ pub fn parse_tsplib(file: &str, text: &str) -> Result<Instance, Error> {
         (pb, Format::Cvrplib)
     } else {
         if let Some((_, sp)) = p.cvrp.capacity {
-            return Err(src.error(sp, format!("CAPACITY in a {kind} instance (declare TYPE: CVRP)"), "CVRP keyword"));
+            return Err(src.error(
+                sp,
+                format!("CAPACITY in a {kind} instance (declare TYPE: CVRP)"),
+                "CVRP keyword",
+            ));
         }
         (
             RouteProblem {
