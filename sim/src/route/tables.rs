@@ -515,7 +515,9 @@ fn optimality(cfg: &TableConfig) -> Result<String, TableError> {
         let opt = optima.iter().find(|o| o.0 == stem).map(|o| o.1);
         let small = p.dist.len() <= EXACT_MAX_CUSTOMERS + 1;
         let dp = if small { exact_solved(p) } else { None };
-        let dcs = if small {
+        // The symbolic method is tried up to about 25 nodes (its target: ~20 nodes in a
+        // minute), within the configured budget.
+        let dcs = if p.dist.len() <= 25 {
             solve(p, &inst.coords, Method::Dcs, meta(0, 1, 1), budget(cfg))
                 .map_err(|e| e.to_string())
         } else {
