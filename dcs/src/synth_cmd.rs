@@ -9,8 +9,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    synthesize, triangulate, Biodivine, BitRole, ControllerFile, CounterTrace, Engine, Error,
-    Progress, SynthOptions,
+    optimize, parse_model_bytes, synthesize, triangulate, Biodivine, BitRole, ControllerFile,
+    CounterTrace, Engine, Error, Horizon, Model, Optimal, OptimalOptions, Progress, SynthOptions,
 };
 
 /// A spinner on stderr when stderr is a terminal.
@@ -102,6 +102,15 @@ fn go<E: Engine>(
     }
     let sol = sol?;
     let synth_s = t.elapsed().as_secs_f64();
+    // `!minimize`: restrict K to its cost-optimal choices before triangulating.
+    let optimal = match (sol.realizable, minimize_model(file)?) {
+        (true, Some(model)) => optimize(&model, &game, &sol, &OptimalOptions::default())?,
+        _ => None,
+    };
+    let sol = match &optimal {
+        Some(o) => o.restrict(&sol),
+        None => sol,
+    };
     let t = Instant::now();
     let ctl = if sol.realizable {
         Some(triangulate(&game, &sol)?)
@@ -131,6 +140,9 @@ fn go<E: Engine>(
             "UNREALIZABLE"
         }
     );
+    if let (Some(o), false) = (&optimal, json) {
+        say!("{}", optimal_line(o));
+    }
     let st = &sol.stats;
     if json {
         let report = json!({
@@ -156,6 +168,17 @@ fn go<E: Engine>(
             "iterations": st.iterations,
             "phase_seconds": st.seconds,
             "counter_trace": sol.counter,
+            "optimal": optimal.as_ref().map(|o| json!({
+                "initial_worst": o.initial_worst,
+                "initial_best": o.initial_best,
+                "horizon": o.horizon,
+                "iterations": o.stats.iterations,
+                "seconds": o.stats.seconds,
+                "value_nodes": o.stats.value_nodes,
+                "peak_value_nodes": o.stats.peak_nodes,
+                "controller_nodes": o.stats.controller_nodes,
+                "value_levels": o.stats.levels,
+            })),
         });
         say!("{report}");
     } else {
@@ -199,4 +222,41 @@ fn go<E: Engine>(
         }
         Ok(EXIT_UNREALIZABLE)
     }
+}
+
+/// The model of a `.ctrln` file when it has a `!minimize` section (read again: the loaded
+/// game does not keep its model).
+fn minimize_model(file: &Path) -> synth::Result<Option<Model>> {
+    let is_model = file
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ctrln"));
+    if !is_model {
+        return Ok(None);
+    }
+    let bytes = input::read(file)?;
+    let mut model = parse_model_bytes(&file.display().to_string(), &bytes)?;
+    if let Some(stem) = file.file_stem().and_then(|s| s.to_str()) {
+        model.name = stem.to_string();
+    }
+    Ok(model.minimize.is_some().then_some(model))
+}
+
+/// `optimal cost: V ...`: the line after the verdict.
+fn optimal_line<E: Engine>(o: &Optimal<E>) -> String {
+    let h = match o.horizon {
+        Horizon::Greedy => "greedy (one tick)".to_string(),
+        Horizon::Ticks(n) => format!("horizon {n} ticks"),
+        Horizon::UntilTarget => "until the target".to_string(),
+        Horizon::Auto => "auto".to_string(),
+    };
+    let spread = if o.initial_best == o.initial_worst {
+        String::new()
+    } else {
+        format!(" (best initial state {})", o.initial_best)
+    };
+    format!(
+        "optimal cost: {} from the initial states{spread}; {h}, {} iterations, {:.3} s",
+        o.initial_worst, o.stats.iterations, o.stats.seconds
+    )
 }

@@ -11,6 +11,8 @@
 //!    with deadlock-freedom.
 //! 4. [`triangulate`] turns it into deterministic functions, one per controllable bit: the
 //!    [`Controller`] IR that code generators lower.
+//!    With a `!minimize` cost, [`optimize`] first restricts the permissive controller to its
+//!    cost-optimal choices (docs/optimal.md).
 //! 5. [`verify`] re-checks the closed loop by forward reachability, independently of the
 //!    synthesis code.
 //!
@@ -61,6 +63,7 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    synthesize, triangulate, verify, Check, Controller, CounterTrace, Preimage, Progress, Solution,
-    Stats, SynthOptions, TraceStep, Verdict, VerifyReport,
+    optimize, resolve_horizon, synthesize, triangulate, verify, Check, Controller, CostValue,
+    CounterTrace, Horizon, Optimal, OptimalOptions, OptimalStats, Preimage, Progress,
+    Representation, Solution, Stats, SynthOptions, TraceStep, ValueFunction, Verdict, VerifyReport,
 };

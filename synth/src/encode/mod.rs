@@ -768,3 +768,68 @@ pub fn encode_with<E: Engine>(
         objectives,
     })
 }
+
+/// An integer model expression bit-blasted over an existing game's variables (for the
+/// `!minimize` cost of optimal control): two's-complement bits (least significant first),
+/// the static interval, and where the expression is defined.
+pub(crate) struct IntBits<B> {
+    /// Two's-complement bits, least significant first.
+    pub bits: Vec<B>,
+    /// Smallest possible value.
+    pub lo: i128,
+    /// Largest possible value.
+    pub hi: i128,
+    /// Where the expression is defined.
+    pub defined: B,
+}
+
+/// Encode the integer expression `expr` of `model` over the variables of `game`, which must
+/// have been encoded from `model` (the variable layout is read back from its signals).
+pub(crate) fn encode_int_expr<E: Engine>(
+    model: &Model,
+    game: &Game<E>,
+    expr: ExprId,
+) -> Result<IntBits<E::Bdd>> {
+    let mut vars = Vec::with_capacity(model.vars.len());
+    for (v, s) in model.vars.iter().zip(&game.signals) {
+        if v.name != s.name {
+            return Err(src(model).error(
+                v.span,
+                "the game was not encoded from this model",
+                "here",
+            ));
+        }
+        let next = s
+            .bits
+            .iter()
+            .filter_map(|b| game.latches.iter().find(|l| l.cur == *b).map(|l| l.next))
+            .collect();
+        vars.push(VarBits {
+            cur: s.bits.clone(),
+            next,
+            lo: s.offset,
+            hi: s.max,
+            boolean: v.domain == Domain::Bool,
+        });
+    }
+    if vars.len() != model.vars.len() || game.signals.len() != model.vars.len() {
+        return Err(src(model).error(
+            Span::default(),
+            "the game was not encoded from this model",
+            "here",
+        ));
+    }
+    let lay = Layout {
+        bits: game.bits.clone(),
+        vars,
+    };
+    let mut enc = Encoder::new(model, &game.engine, &lay);
+    enc.expr(expr)?;
+    let (v, d) = enc.int(expr)?;
+    Ok(IntBits {
+        bits: v.bits,
+        lo: v.lo,
+        hi: v.hi,
+        defined: d,
+    })
+}

@@ -4,11 +4,18 @@
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
 mod explain;
+mod optimal;
+mod optimal_add;
+mod optimal_levels;
 mod preimage;
 mod triangulate;
 mod types;
 mod verify;
 
+pub use optimal::{
+    optimize, resolve_horizon, CostValue, Horizon, Optimal, OptimalOptions, OptimalStats,
+    Representation, ValueFunction,
+};
 pub use triangulate::triangulate;
 pub use types::{
     Check, Controller, CounterTrace, Preimage, Progress, Solution, Stats, SynthOptions, TraceStep,

@@ -29,6 +29,32 @@ pub fn model(seed: u64) -> Model {
     g.m
 }
 
+/// The model of `seed` (unchanged: [`model`]) with a random `!minimize` cost drawn from a
+/// second, independent stream: a declared horizon of 1 to 4 ticks (or none: until the target
+/// when there is one, else greedy). Costs without a horizon are made non-negative (`abs`) so
+/// that the until-target fixpoint converges.
+pub fn model_with_cost(seed: u64) -> Model {
+    let mut g = Gen {
+        rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_7463_746c_0000),
+        m: model(seed),
+    };
+    let all = [Role::State, Role::Input, Role::Controllable];
+    let horizon = *[None, None, None, Some(1), Some(2), Some(3), Some(4)]
+        .choose(&mut g.rng)
+        .unwrap_or(&None);
+    let depth = g.rng.gen_range(1..=3);
+    let mut e = g.int_expr(depth, &all);
+    if horizon.is_none() {
+        e = g.push(Expr::Abs(e), Ty::Int);
+    }
+    g.m.minimize = Some(synth::Cost {
+        expr: e,
+        horizon,
+        span: Span::default(),
+    });
+    g.m
+}
+
 struct Gen {
     rng: ChaCha8Rng,
     m: Model,
@@ -656,6 +682,10 @@ pub fn dump(m: &Model) -> String {
         for c in cs {
             out += &format!("{kw} {};\n", show(m, c.expr));
         }
+    }
+    if let Some(c) = &m.minimize {
+        let h = c.horizon.map_or(String::new(), |h| format!(" horizon {h}"));
+        out += &format!("!minimize {}{h};\n", show(m, c.expr));
     }
     out
 }

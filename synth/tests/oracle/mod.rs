@@ -10,6 +10,8 @@
 
 #![allow(dead_code)]
 
+pub mod optimal;
+
 use synth::{Domain, ExprId, Goal, Model, Role, VarId};
 
 /// Largest model the oracle accepts.

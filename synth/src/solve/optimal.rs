@@ -1,0 +1,597 @@
+//! Optimal control for `!minimize` costs (docs/optimal.md): the paper's recursion
+//!
+//! ```text
+//! η₁     = if K then ζ else ∞
+//! ηᵢ₊₁   = if K then (Max_U ∘ Min_C(ηᵢ))[next] + ζ else ∞
+//! ```
+//!
+//! where `K` is the maximally permissive controller of [`crate::synthesize`] (so safety, the
+//! environment assumptions and every liveness section are already in it), `Max_U` ranges over
+//! admissible inputs only, and `[next]` substitutes the next-state functions. Three horizons:
+//! a declared `horizon N`, one step (greedy), and "until the target is reached" (least
+//! fixpoint with first-improvement ranks, so the controller cannot loop on zero-cost
+//! cycles). The result restricts `K` to the choices that attain the minimum: a subset of `K`,
+//! never a trade of safety for cost.
+//!
+//! Value functions are algebraic decision diagrams of our own ([`optimal_add`]); the
+//! alternative representation, BDDs partitioned by cost level ([`optimal_levels`]), is kept
+//! for the measurements of docs/optimal.md.
+
+use super::optimal_add::{AddError, AddId, Adds, Bin, INF, NEG_INF};
+use super::Solution;
+use crate::bdd::{Engine, Exhausted};
+use crate::error::{Error, Result, Source};
+use crate::game::{Game, Goal};
+use crate::model::Model;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Which horizon the recursion runs to.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum Horizon {
+    /// The model's declared `horizon N`; without one, until the target when the model has an
+    /// attractive (else reachable) section; otherwise one step.
+    #[default]
+    Auto,
+    /// One step: minimize the cost of the current tick only.
+    Greedy,
+    /// The worst-case cost of the next `N` ticks (receding horizon).
+    Ticks(u32),
+    /// The worst-case cost accumulated until the target is first reached.
+    UntilTarget,
+}
+
+/// How value functions are represented.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum Representation {
+    /// Our hash-consed algebraic decision diagram (the default; see docs/optimal.md).
+    #[default]
+    Add,
+    /// BDDs of the engine, one per cost level (bounded horizons only).
+    Levels,
+}
+
+/// Options of [`optimize`].
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct OptimalOptions {
+    /// The horizon.
+    pub horizon: Horizon,
+    /// The value-function representation.
+    pub representation: Representation,
+}
+
+/// A cost: a finite integer (raw units of the `!minimize` expression) or infinite.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub enum CostValue {
+    /// A finite cost.
+    Finite(i64),
+    /// No strategy avoids an infinite cost (a forbidden move, an undefined cost, or a target
+    /// the environment can keep away).
+    Infinite,
+}
+
+impl CostValue {
+    pub(crate) fn from_raw(v: i64) -> Self {
+        if v == INF {
+            CostValue::Infinite
+        } else {
+            CostValue::Finite(v)
+        }
+    }
+}
+
+impl std::fmt::Display for CostValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CostValue::Finite(v) => write!(f, "{v}"),
+            CostValue::Infinite => write!(f, "infinite"),
+        }
+    }
+}
+
+/// Where the optimization time and nodes went.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct OptimalStats {
+    /// Iterations of the recursion actually run (a bounded horizon stops early when the
+    /// value function is stationary).
+    pub iterations: usize,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Nodes of the final value function.
+    pub value_nodes: usize,
+    /// Largest number of value-function nodes alive at once (ADD arena or level BDDs).
+    pub peak_nodes: usize,
+    /// BDD nodes of the restricted controller.
+    pub controller_nodes: usize,
+    /// Number of distinct finite values of the final value function.
+    pub levels: usize,
+}
+
+/// The value function `V(X)` over current-state variables.
+pub struct ValueFunction {
+    adds: Adds,
+    root: AddId,
+}
+
+impl std::fmt::Debug for ValueFunction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ValueFunction")
+            .field("nodes", &self.adds.size(&[self.root]))
+            .finish()
+    }
+}
+
+impl ValueFunction {
+    /// The optimal worst-case cost from a state (a full assignment indexed by variable; only
+    /// the current-state bits are read).
+    pub fn eval(&self, assignment: &[bool]) -> CostValue {
+        CostValue::from_raw(self.adds.eval(self.root, assignment))
+    }
+}
+
+/// The result of [`optimize`].
+#[derive(Debug)]
+pub struct Optimal<E: Engine> {
+    /// The restricted controller `K_opt(X, U, C) ⊆ K`: the cost-optimal allowed choices.
+    pub permissive: E::Bdd,
+    /// The horizon that was used (never [`Horizon::Auto`]).
+    pub horizon: Horizon,
+    /// The optimal value from the worst initial state (what the controller guarantees from
+    /// every initial state).
+    pub initial_worst: CostValue,
+    /// The optimal value from the best initial state.
+    pub initial_best: CostValue,
+    /// The value function.
+    pub value: ValueFunction,
+    /// Statistics.
+    pub stats: OptimalStats,
+}
+
+impl<E: Engine> Optimal<E> {
+    /// The synthesis solution with its permissive controller replaced by the restricted one,
+    /// ready for [`crate::triangulate`].
+    pub fn restrict(&self, sol: &Solution<E>) -> Solution<E> {
+        let mut s = sol.clone();
+        s.permissive = self.permissive.clone();
+        s
+    }
+}
+
+fn src(model: &Model) -> Source {
+    Source::new(model.source.file.clone(), model.source.text.clone())
+}
+
+/// Resolve [`Horizon::Auto`] for a model and game.
+pub fn resolve_horizon<E: Engine>(model: &Model, game: &Game<E>, h: Horizon) -> Horizon {
+    match h {
+        Horizon::Auto => match model.minimize.as_ref().and_then(|c| c.horizon) {
+            Some(n) => Horizon::Ticks(n),
+            None if target(game).is_some() => Horizon::UntilTarget,
+            None => Horizon::Greedy,
+        },
+        other => other,
+    }
+}
+
+/// The target of [`Horizon::UntilTarget`]: the first attractive section, else the first
+/// reachable one.
+fn target<E: Engine>(game: &Game<E>) -> Option<&E::Bdd> {
+    let of = |g: Goal| {
+        game.objectives
+            .iter()
+            .find(|o| o.goal == g)
+            .map(|o| &o.target.bdd)
+    };
+    of(Goal::Attractive).or_else(|| of(Goal::Reachable))
+}
+
+/// Compute the cost-optimal restriction of `sol.permissive` for the model's `!minimize`
+/// cost. `game` must be the encoding of `model`, and `sol` its synthesis result. Returns
+/// `Ok(None)` when the model has no `!minimize` section.
+pub fn optimize<E: Engine>(
+    model: &Model,
+    game: &Game<E>,
+    sol: &Solution<E>,
+    opts: &OptimalOptions,
+) -> Result<Option<Optimal<E>>> {
+    let Some(cost) = &model.minimize else {
+        return Ok(None);
+    };
+    let horizon = resolve_horizon(model, game, opts.horizon);
+    let started = Instant::now();
+    let overflow = || {
+        src(model).error(
+            cost.span,
+            "the accumulated cost overflows 64-bit integers",
+            "this cost",
+        )
+    };
+    let lift = |e: AddError| match e {
+        AddError::Exhausted(x) => Error::Exhausted(x),
+        AddError::Overflow => overflow(),
+    };
+    if opts.representation == Representation::Levels {
+        let Horizon::Ticks(n) = (match horizon {
+            Horizon::Greedy => Horizon::Ticks(1),
+            h => h,
+        }) else {
+            return Err(src(model).error(
+                cost.span,
+                "the cost-level representation supports bounded horizons only",
+                "this cost",
+            ));
+        };
+        let bits = crate::encode::encode_int_expr(model, game, cost.expr)?;
+        let r = super::optimal_levels::run(game, sol, &bits, n).map_err(lift)?;
+        let mut adds = Adds::new(*game.engine.budget());
+        let root = r.value_add(&game.engine, &mut adds).map_err(lift)?;
+        let stats = OptimalStats {
+            iterations: r.iterations,
+            seconds: started.elapsed().as_secs_f64(),
+            value_nodes: r.value_nodes,
+            peak_nodes: r.peak_nodes,
+            controller_nodes: game.engine.node_count(&r.permissive),
+            levels: r.levels,
+        };
+        return Ok(Some(Optimal {
+            permissive: r.permissive,
+            horizon,
+            initial_worst: r.initial_worst,
+            initial_best: r.initial_best,
+            value: ValueFunction { adds, root },
+            stats,
+        }));
+    }
+    let bits = crate::encode::encode_int_expr(model, game, cost.expr)?;
+    let mut run = AddRun::new(game, sol, &bits).map_err(lift)?;
+    let (k_opt, iterations) =
+        match horizon {
+            Horizon::Greedy => run.bounded(1),
+            Horizon::Ticks(n) => run.bounded(n),
+            Horizon::UntilTarget => match target(game) {
+                Some(t) => run.until_target(t, model),
+                None => return Err(src(model).error(
+                    cost.span,
+                    "no horizon is declared and the model has no attractive or reachable target",
+                    "this cost",
+                )),
+            },
+            Horizon::Auto => run.bounded(1),
+        }
+        .map_err(|e| match e {
+            RunError::Add(a) => lift(a),
+            RunError::NoConvergence(n) => src(model).error(
+                cost.span,
+                format!(
+                    "the cost to the target did not converge after {n} iterations \
+                 (a negative-cost cycle?)"
+                ),
+                "this cost",
+            ),
+        })?;
+    let e = &game.engine;
+    let (worst, best) = run.initial_values().map_err(lift)?;
+    let levels = run.levels();
+    let value_nodes = run.adds.size(&[run.v]);
+    let mut adds = run.adds;
+    let mut roots = [run.v];
+    adds.compact(&mut roots).map_err(lift)?;
+    let peak = adds.peak_nodes();
+    let stats = OptimalStats {
+        iterations,
+        seconds: started.elapsed().as_secs_f64(),
+        value_nodes,
+        peak_nodes: peak,
+        controller_nodes: e.node_count(&k_opt),
+        levels,
+    };
+    Ok(Some(Optimal {
+        permissive: k_opt,
+        horizon,
+        initial_worst: worst,
+        initial_best: best,
+        value: ValueFunction {
+            adds,
+            root: roots[0],
+        },
+        stats,
+    }))
+}
+
+enum RunError {
+    Add(AddError),
+    NoConvergence(usize),
+}
+
+impl From<AddError> for RunError {
+    fn from(e: AddError) -> Self {
+        RunError::Add(e)
+    }
+}
+
+impl From<Exhausted> for RunError {
+    fn from(e: Exhausted) -> Self {
+        RunError::Add(AddError::Exhausted(e))
+    }
+}
+
+/// The ADD of a two's-complement bit-vector cost, `∞` where undefined.
+pub(crate) fn cost_add<E: Engine>(
+    e: &E,
+    adds: &mut Adds,
+    bits: &crate::encode::IntBits<E::Bdd>,
+) -> std::result::Result<AddId, AddError> {
+    if bits.lo < i128::from(i64::MIN) + 1 || bits.hi >= i128::from(i64::MAX) {
+        return Err(AddError::Overflow);
+    }
+    let w = bits.bits.len();
+    let mut acc = adds.term(0);
+    for (i, b) in bits.bits.iter().enumerate() {
+        let weight: i128 = if i + 1 == w && w > 0 {
+            -(1i128 << i)
+        } else {
+            1i128 << i
+        };
+        if e.is_const(b, false) {
+            continue;
+        }
+        let Ok(wt) = i64::try_from(weight) else {
+            return Err(AddError::Overflow);
+        };
+        let bit = adds.from_bdd(e, b, wt, 0)?;
+        // Partial sums may leave the final interval; they stay far from the infinities
+        // because every width here is at most 64 bits of an interval inside i64.
+        acc = adds.apply(Bin::Plus, acc, bit)?;
+    }
+    let inf = adds.term(INF);
+    let def = adds.from_bdd(e, &bits.defined, 1, 0)?;
+    adds.ite(def, acc, inf)
+}
+
+/// One ADD run: the fixed diagrams and the current value function.
+struct AddRun<'a, E: Engine> {
+    g: &'a Game<E>,
+    sol: &'a Solution<E>,
+    adds: Adds,
+    /// ζ (∞ where undefined).
+    cost: AddId,
+    /// 0 on K, ∞ elsewhere.
+    k_inf: AddId,
+    /// 0/1 of the assumption.
+    assume: AddId,
+    /// 0/1 of the winning region.
+    win: AddId,
+    /// Next-state functions as 0/1 diagrams, indexed by current-state variable.
+    subst: Vec<Option<AddId>>,
+    u_mask: Vec<bool>,
+    c_mask: Vec<bool>,
+    /// The current value function.
+    v: AddId,
+    live_after_gc: usize,
+}
+
+impl<'a, E: Engine> AddRun<'a, E> {
+    fn new(
+        g: &'a Game<E>,
+        sol: &'a Solution<E>,
+        bits: &crate::encode::IntBits<E::Bdd>,
+    ) -> std::result::Result<Self, AddError> {
+        let e = &g.engine;
+        let mut adds = Adds::new(*e.budget());
+        let cost = cost_add(e, &mut adds, bits)?;
+        let k_inf = adds.from_bdd(e, &sol.permissive, 0, INF)?;
+        let assume = adds.from_bdd(e, &g.assume, 1, 0)?;
+        let win = adds.from_bdd(e, &sol.winning, 1, 0)?;
+        let n = e.num_vars() as usize;
+        let mut subst = vec![None; n];
+        for l in &g.latches {
+            let f = adds.from_bdd(e, &l.func, 1, 0)?;
+            if let Some(slot) = subst.get_mut(l.cur.index()) {
+                *slot = Some(f);
+            }
+        }
+        let mut u_mask = vec![false; n];
+        for v in &g.inputs {
+            if let Some(m) = u_mask.get_mut(v.index()) {
+                *m = true;
+            }
+        }
+        let mut c_mask = vec![false; n];
+        for c in &g.controls {
+            if let Some(m) = c_mask.get_mut(c.var.index()) {
+                *m = true;
+            }
+        }
+        let zero = adds.term(0);
+        let inf = adds.term(INF);
+        let v = adds.ite(win, zero, inf)?;
+        Ok(AddRun {
+            g,
+            sol,
+            adds,
+            cost,
+            k_inf,
+            assume,
+            win,
+            subst,
+            u_mask,
+            c_mask,
+            v,
+            live_after_gc: 0,
+        })
+    }
+
+    /// `η = if K then ζ + V[next] else ∞`, and `V' = Max_U ∘ Min_C(η)` (∞ outside the winning
+    /// region; a winning state without admissible inputs has value 0).
+    fn step(&mut self, v: AddId) -> std::result::Result<(AddId, AddId), AddError> {
+        let a = &mut self.adds;
+        let pulled = a.compose(v, &self.subst)?;
+        let restricted = a.apply(Bin::Plus, self.k_inf, pulled)?;
+        let eta = a.apply(Bin::Plus, restricted, self.cost)?;
+        let m = a.abstract_vars(Bin::Min, eta, &self.c_mask)?;
+        let neg = a.term(NEG_INF);
+        let masked = a.ite(self.assume, m, neg)?;
+        let mx = a.abstract_vars(Bin::Max, masked, &self.u_mask)?;
+        let mx = a.map(mx, |x| if x == NEG_INF { 0 } else { x })?;
+        let inf = a.term(INF);
+        let out = a.ite(self.win, mx, inf)?;
+        Ok((eta, out))
+    }
+
+    /// Copying garbage collection when the arena has grown well past the live diagrams.
+    fn maybe_gc(&mut self, extra: &mut [AddId]) -> std::result::Result<(), AddError> {
+        let n = self.adds.arena_nodes();
+        if n < 1 << 20 || n < 3 * self.live_after_gc {
+            return Ok(());
+        }
+        let mut roots: Vec<AddId> = vec![self.cost, self.k_inf, self.assume, self.win, self.v];
+        let subst_at: Vec<usize> = (0..self.subst.len())
+            .filter(|i| self.subst[*i].is_some())
+            .collect();
+        roots.extend(subst_at.iter().filter_map(|i| self.subst[*i]));
+        let fixed = roots.len();
+        roots.extend(extra.iter().copied());
+        self.adds.compact(&mut roots)?;
+        self.cost = roots[0];
+        self.k_inf = roots[1];
+        self.assume = roots[2];
+        self.win = roots[3];
+        self.v = roots[4];
+        for (j, i) in subst_at.iter().enumerate() {
+            self.subst[*i] = Some(roots[5 + j]);
+        }
+        extra.copy_from_slice(&roots[fixed..]);
+        self.live_after_gc = self.adds.arena_nodes();
+        Ok(())
+    }
+
+    /// `K ∧ (η = Min_C η)`.
+    fn argmin(&mut self, eta: AddId) -> std::result::Result<E::Bdd, AddError> {
+        let m = self.adds.abstract_vars(Bin::Min, eta, &self.c_mask)?;
+        let eq = self.adds.apply(Bin::Eq, eta, m)?;
+        let e = &self.g.engine;
+        let best = self.adds.to_bdd(e, eq, |x| x != 0)?;
+        Ok(e.and(&self.sol.permissive, &best)?)
+    }
+
+    /// Bounded horizon `n` (stops early when `V` is stationary).
+    fn bounded(&mut self, n: u32) -> std::result::Result<(E::Bdd, usize), RunError> {
+        let mut eta = None;
+        let mut its = 0;
+        for _ in 0..n.max(1) {
+            self.g.engine.budget().check_time()?;
+            let (et, nv) = self.step(self.v)?;
+            its += 1;
+            let stationary = nv == self.v && eta.is_some();
+            self.v = nv;
+            eta = Some(et);
+            if stationary {
+                break;
+            }
+            let mut extra = [et];
+            self.maybe_gc(&mut extra)?;
+            eta = Some(extra[0]);
+        }
+        let eta = match eta {
+            Some(e) => e,
+            None => self.step(self.v)?.0,
+        };
+        Ok((self.argmin(eta)?, its))
+    }
+
+    /// Least fixpoint of the cost until `target`, with first-improvement ranks.
+    fn until_target(
+        &mut self,
+        target: &E::Bdd,
+        _model: &Model,
+    ) -> std::result::Result<(E::Bdd, usize), RunError> {
+        let e = &self.g.engine;
+        let t = self.adds.from_bdd(e, target, 1, 0)?;
+        let mut t = t;
+        let mut zero = self.adds.term(0);
+        let mut inf = self.adds.term(INF);
+        let tv = self.adds.ite(t, zero, inf)?;
+        self.v = self.adds.ite(self.win, tv, inf)?;
+        let cap = cap_iterations(self.g, &self.sol.winning);
+        // Q(s, u, c): η of the iteration at which V(s) last improved.
+        let mut q = inf;
+        let mut its = 0usize;
+        loop {
+            e.budget().check_time()?;
+            if its > cap {
+                return Err(RunError::NoConvergence(its));
+            }
+            let (eta, nv) = self.step(self.v)?;
+            its += 1;
+            let kept = self.adds.ite(t, zero, nv)?;
+            let nv = self.adds.ite(self.win, kept, inf)?;
+            let changed = self.adds.apply(Bin::Lt, nv, self.v)?;
+            if self.adds.value(changed) == Some(0) {
+                break;
+            }
+            q = self.adds.ite(changed, eta, q)?;
+            self.v = nv;
+            let mut extra = [q, t];
+            self.maybe_gc(&mut extra)?;
+            [q, t] = extra;
+            zero = self.adds.term(0);
+            inf = self.adds.term(INF);
+        }
+        // Outside the target: the choices that attain the first-improvement value.
+        let keep = self.argmin(q)?;
+        let tb = target.clone();
+        let ok = e.or(&keep, &e.and(&self.sol.permissive, &tb)?)?;
+        Ok((ok, its))
+    }
+
+    /// Worst and best value over the initial states.
+    fn initial_values(&mut self) -> std::result::Result<(CostValue, CostValue), AddError> {
+        let e = &self.g.engine;
+        let init = self.adds.from_bdd(e, &self.g.init, 1, 0)?;
+        let all: Vec<bool> = vec![true; e.num_vars() as usize];
+        let neg = self.adds.term(NEG_INF);
+        let inf = self.adds.term(INF);
+        let w = self.adds.ite(init, self.v, neg)?;
+        let w = self.adds.abstract_vars(Bin::Max, w, &all)?;
+        let b = self.adds.ite(init, self.v, inf)?;
+        let b = self.adds.abstract_vars(Bin::Min, b, &all)?;
+        let get = |x: Option<i64>| match x {
+            Some(NEG_INF) | None => CostValue::Infinite,
+            Some(v) => CostValue::from_raw(v),
+        };
+        Ok((get(self.adds.value(w)), get(self.adds.value(b))))
+    }
+
+    /// Distinct finite values of `V`.
+    fn levels(&mut self) -> usize {
+        let mut vals = std::collections::BTreeSet::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![self.v];
+        while let Some(x) = stack.pop() {
+            if let Some(v) = self.adds.value(x) {
+                if v != INF {
+                    vals.insert(v);
+                }
+                continue;
+            }
+            if !seen.insert(x) {
+                continue;
+            }
+            let (lo, hi) = self.adds.children(x);
+            stack.push(lo);
+            stack.push(hi);
+        }
+        vals.len()
+    }
+}
+
+/// An iteration cap for the until-target fixpoint: with non-negative costs it stabilizes
+/// within (number of winning states + 1) iterations.
+fn cap_iterations<E: Engine>(g: &Game<E>, winning: &E::Bdd) -> usize {
+    let n = g.count_states(winning);
+    if n.is_finite() && n < 1e9 {
+        n as usize + 2
+    } else {
+        usize::MAX / 2
+    }
+}

@@ -1,0 +1,651 @@
+//! A small hash-consed algebraic decision diagram (ADD, a.k.a. MTBDD) over the game's BDD
+//! variables, with integer terminals and two infinities: the value functions of optimal
+//! control (docs/optimal.md).
+//!
+//! Nodes live in one arena and are named by [`AddId`] (an index newtype; terminals have the top
+//! bit set and index the terminal table). The variable order is the engine's: variable index 0
+//! is the root-most level. Diagrams are converted from and to the [`Engine`]'s BDDs through
+//! the engine-neutral [`Dag`] (`Engine::to_dag` / `Engine::import_dag`).
+//!
+//! Every operation memoizes in a table local to the call and checks the budget (node limit
+//! of the whole arena, deadline) as it creates nodes.
+
+use crate::bdd::{Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Var};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// `+∞`: an impossible or forbidden move.
+pub(crate) const INF: i64 = i64::MAX;
+/// `−∞`: the unit of a maximum (used for inadmissible inputs only).
+pub(crate) const NEG_INF: i64 = i64::MIN;
+
+/// A node or terminal of an [`Adds`] arena.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct AddId(u32);
+
+const TERM: u32 = 1 << 31;
+
+impl AddId {
+    fn is_term(self) -> bool {
+        self.0 & TERM != 0
+    }
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+struct Node {
+    var: u32,
+    lo: AddId,
+    hi: AddId,
+}
+
+/// A fast, deterministic hasher for small keys (multiply–rotate, as in rustc's FxHash).
+#[derive(Default, Clone, Copy)]
+pub(crate) struct Fx(u64);
+
+impl Hasher for Fx {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(u64::from(i));
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+}
+
+/// A `HashMap` with the [`Fx`] hasher.
+pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<Fx>>;
+
+/// Binary operators on terminals.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Bin {
+    /// Sum; `∞ + x = ∞`, then `−∞ + x = −∞`.
+    Plus,
+    /// Minimum.
+    Min,
+    /// Maximum.
+    Max,
+    /// `1` when equal, else `0`.
+    Eq,
+    /// `1` when the left is smaller, else `0`.
+    Lt,
+}
+
+/// Why an ADD computation stopped.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub(crate) enum AddError {
+    /// Node limit or time budget.
+    #[error(transparent)]
+    Exhausted(#[from] Exhausted),
+    /// A finite sum left the 64-bit range.
+    #[error("a cost sum overflows 64 bits")]
+    Overflow,
+}
+
+type R<T> = Result<T, AddError>;
+
+fn bin(op: Bin, a: i64, b: i64) -> R<i64> {
+    Ok(match op {
+        Bin::Plus => {
+            if a == INF || b == INF {
+                INF
+            } else if a == NEG_INF || b == NEG_INF {
+                NEG_INF
+            } else {
+                match a.checked_add(b) {
+                    Some(s) if s != INF && s != NEG_INF => s,
+                    _ => return Err(AddError::Overflow),
+                }
+            }
+        }
+        Bin::Min => a.min(b),
+        Bin::Max => a.max(b),
+        Bin::Eq => i64::from(a == b),
+        Bin::Lt => i64::from(a < b),
+    })
+}
+
+/// An arena of ADD nodes.
+pub(crate) struct Adds {
+    nodes: Vec<Node>,
+    unique: FxMap<Node, AddId>,
+    terms: Vec<i64>,
+    term_ids: FxMap<i64, AddId>,
+    budget: Budget,
+    ticks: u32,
+    peak: usize,
+}
+
+impl Adds {
+    /// An empty arena with the given budget (its node limit bounds the whole arena).
+    pub(crate) fn new(budget: Budget) -> Self {
+        Adds {
+            nodes: Vec::new(),
+            unique: FxMap::default(),
+            terms: Vec::new(),
+            term_ids: FxMap::default(),
+            budget,
+            ticks: 0,
+            peak: 0,
+        }
+    }
+
+    /// Number of internal nodes in the arena.
+    pub(crate) fn arena_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Largest arena size seen (across compactions).
+    pub(crate) fn peak_nodes(&self) -> usize {
+        self.peak.max(self.nodes.len())
+    }
+
+    /// The terminal of a value.
+    pub(crate) fn term(&mut self, v: i64) -> AddId {
+        if let Some(id) = self.term_ids.get(&v) {
+            return *id;
+        }
+        let id = AddId(TERM | self.terms.len() as u32);
+        self.terms.push(v);
+        self.term_ids.insert(v, id);
+        id
+    }
+
+    /// The value of a terminal (`None` for an internal node).
+    pub(crate) fn value(&self, a: AddId) -> Option<i64> {
+        if a.is_term() {
+            self.terms.get((a.0 & !TERM) as usize).copied()
+        } else {
+            None
+        }
+    }
+
+    fn node(&self, a: AddId) -> Node {
+        self.nodes[a.0 as usize]
+    }
+
+    fn level(&self, a: AddId) -> u32 {
+        if a.is_term() {
+            u32::MAX
+        } else {
+            self.node(a).var
+        }
+    }
+
+    /// Cofactors of `a` with respect to variable `v` (which is at or above `a`'s level).
+    fn cof(&self, a: AddId, v: u32) -> (AddId, AddId) {
+        if a.is_term() {
+            return (a, a);
+        }
+        let n = self.node(a);
+        if n.var == v {
+            (n.lo, n.hi)
+        } else {
+            (a, a)
+        }
+    }
+
+    /// The reduced node `if var then hi else lo`.
+    fn mk(&mut self, var: u32, lo: AddId, hi: AddId) -> R<AddId> {
+        if lo == hi {
+            return Ok(lo);
+        }
+        let n = Node { var, lo, hi };
+        if let Some(id) = self.unique.get(&n) {
+            return Ok(*id);
+        }
+        self.ticks = self.ticks.wrapping_add(1);
+        if self.ticks % 4096 == 0 {
+            self.budget.check_time()?;
+        }
+        if let Some(limit) = self.budget.max_nodes {
+            if self.nodes.len() >= limit {
+                return Err(Exhausted::Nodes { limit }.into());
+            }
+        }
+        let id = AddId(self.nodes.len() as u32);
+        self.nodes.push(n);
+        self.unique.insert(n, id);
+        Ok(id)
+    }
+
+    /// The ADD of an engine BDD: `then` where it holds, `other` elsewhere.
+    pub(crate) fn from_bdd<E: Engine>(
+        &mut self,
+        e: &E,
+        b: &E::Bdd,
+        then: i64,
+        other: i64,
+    ) -> R<AddId> {
+        let dag = e.to_dag(std::slice::from_ref(b));
+        let (t, f) = (self.term(then), self.term(other));
+        let mut ids: Vec<AddId> = Vec::with_capacity(dag.nodes.len());
+        let get = |ids: &[AddId], r: NodeRef| match r {
+            NodeRef::False => f,
+            NodeRef::True => t,
+            NodeRef::Node(i) => ids[i as usize],
+        };
+        for n in &dag.nodes {
+            let lo = get(&ids, n.lo);
+            let hi = get(&ids, n.hi);
+            let id = self.mk(n.var.0, lo, hi)?;
+            ids.push(id);
+        }
+        Ok(match dag.roots.first() {
+            Some(r) => get(&ids, *r),
+            None => f,
+        })
+    }
+
+    /// The engine BDD of `pred(value)` over the leaves of `a`.
+    pub(crate) fn to_bdd<E: Engine>(
+        &mut self,
+        e: &E,
+        a: AddId,
+        pred: impl Fn(i64) -> bool,
+    ) -> R<E::Bdd> {
+        let m = self.map(a, |v| i64::from(pred(v)))?;
+        // Export the 0/1 diagram (children first) and import it.
+        let mut order: Vec<AddId> = Vec::new();
+        let mut index: FxMap<AddId, u32> = FxMap::default();
+        let mut stack = vec![(m, false)];
+        while let Some((x, done)) = stack.pop() {
+            if x.is_term() || index.contains_key(&x) {
+                continue;
+            }
+            let n = self.node(x);
+            if done {
+                index.insert(x, order.len() as u32);
+                order.push(x);
+            } else {
+                stack.push((x, true));
+                stack.push((n.hi, false));
+                stack.push((n.lo, false));
+            }
+        }
+        let r = |x: AddId| -> NodeRef {
+            if x.is_term() {
+                if self.value(x) == Some(1) {
+                    NodeRef::True
+                } else {
+                    NodeRef::False
+                }
+            } else {
+                NodeRef::Node(index.get(&x).copied().unwrap_or(0))
+            }
+        };
+        let dag = Dag {
+            nodes: order
+                .iter()
+                .map(|x| {
+                    let n = self.node(*x);
+                    DagNode {
+                        var: Var(n.var),
+                        lo: r(n.lo),
+                        hi: r(n.hi),
+                    }
+                })
+                .collect(),
+            roots: vec![r(m)],
+        };
+        let root = dag.roots[0];
+        Ok(e.import_dag(&dag, root)?)
+    }
+
+    /// Apply `f` to every terminal.
+    pub(crate) fn map(&mut self, a: AddId, f: impl Fn(i64) -> i64) -> R<AddId> {
+        let mut memo: FxMap<AddId, AddId> = FxMap::default();
+        self.map_rec(a, &f, &mut memo)
+    }
+
+    fn map_rec(
+        &mut self,
+        a: AddId,
+        f: &impl Fn(i64) -> i64,
+        memo: &mut FxMap<AddId, AddId>,
+    ) -> R<AddId> {
+        if let Some(v) = self.value(a) {
+            return Ok(self.term(f(v)));
+        }
+        if let Some(r) = memo.get(&a) {
+            return Ok(*r);
+        }
+        let n = self.node(a);
+        let lo = self.map_rec(n.lo, f, memo)?;
+        let hi = self.map_rec(n.hi, f, memo)?;
+        let r = self.mk(n.var, lo, hi)?;
+        memo.insert(a, r);
+        Ok(r)
+    }
+
+    /// `a op b` pointwise.
+    pub(crate) fn apply(&mut self, op: Bin, a: AddId, b: AddId) -> R<AddId> {
+        let mut memo: FxMap<(AddId, AddId), AddId> = FxMap::default();
+        self.apply_rec(op, a, b, &mut memo)
+    }
+
+    fn apply_rec(
+        &mut self,
+        op: Bin,
+        a: AddId,
+        b: AddId,
+        memo: &mut FxMap<(AddId, AddId), AddId>,
+    ) -> R<AddId> {
+        if let (Some(x), Some(y)) = (self.value(a), self.value(b)) {
+            let v = bin(op, x, y)?;
+            return Ok(self.term(v));
+        }
+        // Absorbing terminals.
+        match op {
+            Bin::Plus => {
+                if self.value(a) == Some(INF) && self.value(b).is_none() {
+                    return Ok(a);
+                }
+                if self.value(b) == Some(INF) && self.value(a).is_none() {
+                    return Ok(b);
+                }
+                if self.value(a) == Some(0) {
+                    return Ok(b);
+                }
+                if self.value(b) == Some(0) {
+                    return Ok(a);
+                }
+            }
+            Bin::Min | Bin::Max => {
+                if a == b {
+                    return Ok(a);
+                }
+                let (unit, zero) = if op == Bin::Min {
+                    (INF, NEG_INF)
+                } else {
+                    (NEG_INF, INF)
+                };
+                if self.value(a) == Some(unit) {
+                    return Ok(b);
+                }
+                if self.value(b) == Some(unit) {
+                    return Ok(a);
+                }
+                if self.value(a) == Some(zero) || self.value(b) == Some(zero) {
+                    return Ok(self.term(zero));
+                }
+            }
+            Bin::Eq | Bin::Lt => {}
+        }
+        let key = if matches!(op, Bin::Plus | Bin::Min | Bin::Max | Bin::Eq) && b < a {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        if let Some(r) = memo.get(&key) {
+            return Ok(*r);
+        }
+        let v = self.level(a).min(self.level(b));
+        let (a0, a1) = self.cof(a, v);
+        let (b0, b1) = self.cof(b, v);
+        let lo = self.apply_rec(op, a0, b0, memo)?;
+        let hi = self.apply_rec(op, a1, b1, memo)?;
+        let r = self.mk(v, lo, hi)?;
+        memo.insert(key, r);
+        Ok(r)
+    }
+
+    /// `if c then t else e`, where `c` is a 0/1 diagram (non-zero = true).
+    pub(crate) fn ite(&mut self, c: AddId, t: AddId, e: AddId) -> R<AddId> {
+        let mut memo: FxMap<(AddId, AddId, AddId), AddId> = FxMap::default();
+        self.ite_rec(c, t, e, &mut memo)
+    }
+
+    fn ite_rec(
+        &mut self,
+        c: AddId,
+        t: AddId,
+        e: AddId,
+        memo: &mut FxMap<(AddId, AddId, AddId), AddId>,
+    ) -> R<AddId> {
+        if let Some(v) = self.value(c) {
+            return Ok(if v != 0 { t } else { e });
+        }
+        if t == e {
+            return Ok(t);
+        }
+        if let Some(r) = memo.get(&(c, t, e)) {
+            return Ok(*r);
+        }
+        let v = self.level(c).min(self.level(t)).min(self.level(e));
+        let (c0, c1) = self.cof(c, v);
+        let (t0, t1) = self.cof(t, v);
+        let (e0, e1) = self.cof(e, v);
+        let lo = self.ite_rec(c0, t0, e0, memo)?;
+        let hi = self.ite_rec(c1, t1, e1, memo)?;
+        let r = self.mk(v, lo, hi)?;
+        memo.insert((c, t, e), r);
+        Ok(r)
+    }
+
+    /// Abstract the variables marked in `vars` (indexed by variable) with `op` (`Min` or
+    /// `Max`).
+    pub(crate) fn abstract_vars(&mut self, op: Bin, a: AddId, vars: &[bool]) -> R<AddId> {
+        let mut memo: FxMap<AddId, AddId> = FxMap::default();
+        self.abs_rec(op, a, vars, &mut memo)
+    }
+
+    fn abs_rec(
+        &mut self,
+        op: Bin,
+        a: AddId,
+        vars: &[bool],
+        memo: &mut FxMap<AddId, AddId>,
+    ) -> R<AddId> {
+        if a.is_term() {
+            return Ok(a);
+        }
+        if let Some(r) = memo.get(&a) {
+            return Ok(*r);
+        }
+        let n = self.node(a);
+        let lo = self.abs_rec(op, n.lo, vars, memo)?;
+        let hi = self.abs_rec(op, n.hi, vars, memo)?;
+        let r = if vars.get(n.var as usize).copied().unwrap_or(false) {
+            self.apply(op, lo, hi)?
+        } else {
+            self.mk(n.var, lo, hi)?
+        };
+        memo.insert(a, r);
+        Ok(r)
+    }
+
+    /// Vector compose: every variable `v` with `subst[v] = Some(f)` (a 0/1 diagram) is
+    /// replaced by `f`, all at once.
+    pub(crate) fn compose(&mut self, a: AddId, subst: &[Option<AddId>]) -> R<AddId> {
+        let mut memo: FxMap<AddId, AddId> = FxMap::default();
+        let mut ite_memo: FxMap<(AddId, AddId, AddId), AddId> = FxMap::default();
+        self.compose_rec(a, subst, &mut memo, &mut ite_memo)
+    }
+
+    fn compose_rec(
+        &mut self,
+        a: AddId,
+        subst: &[Option<AddId>],
+        memo: &mut FxMap<AddId, AddId>,
+        ite_memo: &mut FxMap<(AddId, AddId, AddId), AddId>,
+    ) -> R<AddId> {
+        if a.is_term() {
+            return Ok(a);
+        }
+        if let Some(r) = memo.get(&a) {
+            return Ok(*r);
+        }
+        let n = self.node(a);
+        let lo = self.compose_rec(n.lo, subst, memo, ite_memo)?;
+        let hi = self.compose_rec(n.hi, subst, memo, ite_memo)?;
+        let c = match subst.get(n.var as usize).copied().flatten() {
+            Some(f) => f,
+            None => {
+                let (zero, one) = (self.term(0), self.term(1));
+                self.mk(n.var, zero, one)?
+            }
+        };
+        let r = self.ite_rec(c, hi, lo, ite_memo)?;
+        memo.insert(a, r);
+        Ok(r)
+    }
+
+    /// The children `(lo, hi)` of an internal node (the node itself twice for a terminal).
+    pub(crate) fn children(&self, a: AddId) -> (AddId, AddId) {
+        if a.is_term() {
+            (a, a)
+        } else {
+            let n = self.node(a);
+            (n.lo, n.hi)
+        }
+    }
+
+    /// The value under a full assignment indexed by variable.
+    pub(crate) fn eval(&self, a: AddId, assignment: &[bool]) -> i64 {
+        let mut cur = a;
+        loop {
+            if let Some(v) = self.value(cur) {
+                return v;
+            }
+            let n = self.node(cur);
+            cur = if assignment.get(n.var as usize).copied().unwrap_or(false) {
+                n.hi
+            } else {
+                n.lo
+            };
+        }
+    }
+
+    /// Number of internal nodes reachable from `roots`.
+    pub(crate) fn size(&self, roots: &[AddId]) -> usize {
+        let mut seen: FxMap<AddId, ()> = FxMap::default();
+        let mut stack: Vec<AddId> = roots.to_vec();
+        while let Some(x) = stack.pop() {
+            if x.is_term() || seen.insert(x, ()).is_some() {
+                continue;
+            }
+            let n = self.node(x);
+            stack.push(n.lo);
+            stack.push(n.hi);
+        }
+        seen.len()
+    }
+
+    /// Garbage collection by copying: keep only the nodes reachable from `roots` (which are
+    /// rewritten in place).
+    pub(crate) fn compact(&mut self, roots: &mut [AddId]) -> R<()> {
+        self.peak = self.peak.max(self.nodes.len());
+        let old_nodes = std::mem::take(&mut self.nodes);
+        let old_terms = std::mem::take(&mut self.terms);
+        self.unique = FxMap::default();
+        self.term_ids = FxMap::default();
+        let mut map: FxMap<AddId, AddId> = FxMap::default();
+        for r in roots.iter_mut() {
+            *r = self.copy_from(*r, &old_nodes, &old_terms, &mut map)?;
+        }
+        Ok(())
+    }
+
+    fn copy_from(
+        &mut self,
+        a: AddId,
+        nodes: &[Node],
+        terms: &[i64],
+        map: &mut FxMap<AddId, AddId>,
+    ) -> R<AddId> {
+        if a.is_term() {
+            let v = terms.get((a.0 & !TERM) as usize).copied().unwrap_or(INF);
+            return Ok(self.term(v));
+        }
+        if let Some(r) = map.get(&a) {
+            return Ok(*r);
+        }
+        let n = nodes[a.0 as usize];
+        let lo = self.copy_from(n.lo, nodes, terms, map)?;
+        let hi = self.copy_from(n.hi, nodes, terms, map)?;
+        let r = self.mk(n.var, lo, hi)?;
+        map.insert(a, r);
+        Ok(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bdd::Biodivine;
+
+    fn all(n: usize) -> Vec<Vec<bool>> {
+        (0..1usize << n)
+            .map(|m| (0..n).map(|i| (m >> i) & 1 == 1).collect())
+            .collect()
+    }
+
+    #[test]
+    fn ops_match_pointwise() {
+        let e = Biodivine::new(3, Budget::unlimited());
+        let mut m = Adds::new(Budget::unlimited());
+        let x0 = e.var(Var(0));
+        let x1 = e.var(Var(1));
+        let x2 = e.var(Var(2));
+        let f = e.or(&x0, &e.and(&x1, &x2).unwrap()).unwrap();
+        let a = m.from_bdd(&e, &f, 3, 7).unwrap();
+        let b = m.from_bdd(&e, &x2, INF, -2).unwrap();
+        let s = m.apply(Bin::Plus, a, b).unwrap();
+        let mn = m.apply(Bin::Min, a, b).unwrap();
+        let mx = m.abstract_vars(Bin::Max, s, &[false, true, false]).unwrap();
+        let back = m.to_bdd(&e, a, |v| v == 3).unwrap();
+        assert_eq!(back, f);
+        for asg in all(3) {
+            let av = if e.eval(&f, &asg) { 3 } else { 7 };
+            let bv = if asg[2] { INF } else { -2 };
+            assert_eq!(m.eval(s, &asg), bin(Bin::Plus, av, bv).unwrap());
+            assert_eq!(m.eval(mn, &asg), av.min(bv));
+            let mut a0 = asg.clone();
+            a0[1] = false;
+            let mut a1 = asg.clone();
+            a1[1] = true;
+            assert_eq!(m.eval(mx, &asg), m.eval(s, &a0).max(m.eval(s, &a1)));
+        }
+        // compose x0 := x1 & x2 into a
+        let one = m.term(1);
+        let zero = m.term(0);
+        let c = m.from_bdd(&e, &e.and(&x1, &x2).unwrap(), 1, 0).unwrap();
+        let comp = m.compose(a, &[Some(c), None, None]).unwrap();
+        for asg in all(3) {
+            let mut sub = asg.clone();
+            sub[0] = asg[1] && asg[2];
+            assert_eq!(m.eval(comp, &asg), m.eval(a, &sub));
+        }
+        let mut roots = [s, comp, one, zero];
+        let before: Vec<Vec<i64>> = all(3)
+            .iter()
+            .map(|asg| roots.iter().map(|r| m.eval(*r, asg)).collect())
+            .collect();
+        m.compact(&mut roots).unwrap();
+        for (asg, want) in all(3).iter().zip(before) {
+            let got: Vec<i64> = roots.iter().map(|r| m.eval(*r, asg)).collect();
+            assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn overflow_is_an_error() {
+        let mut m = Adds::new(Budget::unlimited());
+        let a = m.term(i64::MAX - 5);
+        let b = m.term(10);
+        assert_eq!(m.apply(Bin::Plus, a, b), Err(AddError::Overflow));
+    }
+}

@@ -1,0 +1,215 @@
+//! Optimal control against the explicit min-max dynamic program (synth/tests/oracle/optimal.rs)
+//! on 600 seeded random models with a `!minimize` cost: the value of every state (so in
+//! particular of every initial state) and the restricted controller, move by move; the
+//! restricted controller is a subset of K; the triangulated optimal controller passes the
+//! oracle's explicit closed-loop check (it never leaves the safe set) and `verify`.
+
+mod gen;
+mod oracle;
+
+use oracle::optimal::OHorizon;
+use oracle::{Layout, Oracle};
+use synth::{
+    encode, optimize, synthesize, triangulate, verify, Biodivine, Budget, CostValue, Engine, Game,
+    Horizon, Model, OptimalOptions, Representation, SynthOptions,
+};
+
+#[derive(Default, Debug)]
+struct Tally {
+    models: usize,
+    realizable: usize,
+    finite_initial: usize,
+    greedy: usize,
+    bounded: usize,
+    until_target: usize,
+    levels_checked: usize,
+    closed_loops: usize,
+}
+
+fn to_oracle(v: CostValue) -> Option<i64> {
+    match v {
+        CostValue::Finite(x) => Some(x),
+        CostValue::Infinite => None,
+    }
+}
+
+fn compare(m: &Model, t: &mut Tally) -> Result<(), String> {
+    let o = Oracle::new(m);
+    let want_sol = o.solve();
+    let game: Game<Biodivine> =
+        encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode: {e}"))?;
+    let sol = synthesize(&game, &SynthOptions::default()).map_err(|e| format!("synth: {e}"))?;
+    let h = synth::resolve_horizon(m, &game, Horizon::Auto);
+    let oh = match h {
+        Horizon::Greedy => {
+            t.greedy += 1;
+            OHorizon::Ticks(1)
+        }
+        Horizon::Ticks(n) => {
+            t.bounded += 1;
+            OHorizon::Ticks(n)
+        }
+        Horizon::UntilTarget => {
+            t.until_target += 1;
+            OHorizon::UntilTarget
+        }
+        Horizon::Auto => return Err("Auto was not resolved".into()),
+    };
+    let want = o
+        .optimal(&want_sol, oh)
+        .ok_or("the oracle found no cost or target")?;
+    let opt = optimize(m, &game, &sol, &OptimalOptions::default())
+        .map_err(|e| format!("optimize: {e}"))?
+        .ok_or("no !minimize")?;
+    let lay = Layout::new(m, &game)?;
+    let e = &game.engine;
+    let mut errs = vec![];
+    for s in 0..o.ns() {
+        let a = lay.assignment(&game, &o, s, None, None);
+        let got = to_oracle(opt.value.eval(&a));
+        if got != want.value[s] && errs.len() < 6 {
+            errs.push(format!(
+                "V({}) = {got:?} by optimize, {:?} by the oracle{}",
+                o.show_state(s),
+                want.value[s],
+                if o.init[s] { " (initial)" } else { "" }
+            ));
+        }
+    }
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            for c in 0..o.nc() {
+                let a = lay.assignment(&game, &o, s, Some(u), Some(c));
+                let got = e.eval(&opt.permissive, &a);
+                let i = o.idx(s, u, c);
+                if got && !e.eval(&sol.permissive, &a) {
+                    errs.push(format!(
+                        "K_opt allows {} / {} / {} outside K",
+                        o.show_state(s),
+                        o.show_input(u),
+                        o.show_control(c)
+                    ));
+                }
+                if got != want.k[i] && errs.len() < 6 {
+                    errs.push(format!(
+                        "K_opt({} / {} / {}) is {got} by optimize, {} by the oracle",
+                        o.show_state(s),
+                        o.show_input(u),
+                        o.show_control(c),
+                        want.k[i]
+                    ));
+                }
+            }
+        }
+    }
+    // Values from the initial states.
+    let inits: Vec<Option<i64>> = (0..o.ns())
+        .filter(|s| o.init[*s])
+        .map(|s| want.value[s])
+        .collect();
+    let worst = if inits.iter().any(|v| v.is_none()) {
+        None
+    } else {
+        inits.iter().flatten().max().copied()
+    };
+    if !inits.is_empty() && to_oracle(opt.initial_worst) != worst {
+        errs.push(format!(
+            "worst initial value {:?}, oracle {worst:?}",
+            opt.initial_worst
+        ));
+    }
+    if worst.is_some() && !inits.is_empty() {
+        t.finite_initial += 1;
+    }
+    // The other representation on bounded horizons.
+    if let OHorizon::Ticks(n) = oh {
+        let lv = optimize(
+            m,
+            &game,
+            &sol,
+            &OptimalOptions {
+                horizon: Horizon::Ticks(n),
+                representation: Representation::Levels,
+            },
+        )
+        .map_err(|e| format!("optimize (levels): {e}"))?
+        .ok_or("no !minimize")?;
+        if lv.permissive != opt.permissive {
+            errs.push("the cost-level representation gives another K_opt".into());
+        }
+        for s in 0..o.ns() {
+            let a = lay.assignment(&game, &o, s, None, None);
+            if lv.value.eval(&a) != opt.value.eval(&a) && errs.len() < 8 {
+                errs.push(format!(
+                    "levels: V({}) = {:?}, ADD {:?}",
+                    o.show_state(s),
+                    lv.value.eval(&a),
+                    opt.value.eval(&a)
+                ));
+            }
+        }
+        t.levels_checked += 1;
+    }
+    // The optimal controller in the explicit closed loop.
+    if sol.realizable {
+        t.realizable += 1;
+        let restricted = opt.restrict(&sol);
+        let ctl = triangulate(&game, &restricted).map_err(|e| format!("triangulate: {e}"))?;
+        let mut ch = vec![None; o.ns() * o.nu()];
+        for s in 0..o.ns() {
+            for u in 0..o.nu() {
+                let mut a = lay.assignment(&game, &o, s, Some(u), None);
+                ctl.apply(e, &mut a);
+                let c = lay.read_controls(&game, &o, &a);
+                if let Some(c) = c {
+                    let reach = want_sol.region[s] && o.assume[s * o.nu() + u];
+                    if reach && !want.k[o.idx(s, u, c)] {
+                        errs.push(format!(
+                            "the triangulated controller picks a non-optimal move at {} / {}",
+                            o.show_state(s),
+                            o.show_input(u)
+                        ));
+                    }
+                }
+                ch[s * o.nu() + u] = c;
+            }
+        }
+        let f = o.closed_loop(&|s, u| ch[s * o.nu() + u]);
+        if !f.is_empty() {
+            errs.push(format!("the optimal closed loop violates: {f:?}"));
+        }
+        let rep = verify(&game, &ctl).map_err(|e| format!("verify: {e}"))?;
+        if !rep.ok() {
+            errs.push(format!(
+                "verify rejects the optimal controller: {:?}",
+                rep.checks
+            ));
+        }
+        t.closed_loops += 1;
+    }
+    t.models += 1;
+    if errs.is_empty() {
+        Ok(())
+    } else {
+        Err(errs.join("\n"))
+    }
+}
+
+#[test]
+fn optimal_values_and_controllers_match_the_oracle_on_600_models() {
+    let mut t = Tally::default();
+    for seed in 0..600u64 {
+        let m = gen::model_with_cost(seed);
+        if let Err(e) = compare(&m, &mut t) {
+            panic!("seed {seed}:\n{e}\n{}", gen::dump(&m));
+        }
+    }
+    eprintln!("{t:?}");
+    assert_eq!(t.models, 600);
+    // The sample must exercise every horizon and the closed loop.
+    assert!(
+        t.greedy > 20 && t.bounded > 100 && t.until_target > 50,
+        "{t:?}"
+    );
+    assert!(t.realizable > 100 && t.finite_initial > 100, "{t:?}");
+}
