@@ -22,6 +22,7 @@ mod control;
 mod gen;
 mod plant;
 mod plot;
+mod route;
 mod run;
 mod scenario;
 
@@ -32,6 +33,7 @@ pub use control::{
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
 pub use plot::plot;
+pub use route::dcs::{routing_model, solve_dcs, DcsRoute, RouteError, RouteProblem};
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };

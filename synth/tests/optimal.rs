@@ -118,6 +118,30 @@ fn compare(m: &Model, t: &mut Tally) -> Result<(), String> {
             opt.initial_worst
         ));
     }
+    // Values on the reachable states only: the same from the initial states, still inside K.
+    let ro = optimize(
+        m,
+        &game,
+        &sol,
+        &OptimalOptions {
+            reachable_only: true,
+            ..OptimalOptions::default()
+        },
+    )
+    .map_err(|e| format!("optimize (reachable only): {e}"))?
+    .ok_or("no !minimize")?;
+    if ro.initial_worst != opt.initial_worst || ro.initial_best != opt.initial_best {
+        errs.push(format!(
+            "reachable-only initial values {:?}/{:?}, full {:?}/{:?}",
+            ro.initial_worst, ro.initial_best, opt.initial_worst, opt.initial_best
+        ));
+    }
+    if !e
+        .implies(&ro.permissive, &sol.permissive)
+        .map_err(|e| e.to_string())?
+    {
+        errs.push("reachable-only K_opt is not inside K".into());
+    }
     if worst.is_some() && !inits.is_empty() {
         t.finite_initial += 1;
     }
@@ -130,6 +154,7 @@ fn compare(m: &Model, t: &mut Tally) -> Result<(), String> {
             &OptimalOptions {
                 horizon: Horizon::Ticks(n),
                 representation: Representation::Levels,
+                ..OptimalOptions::default()
             },
         )
         .map_err(|e| format!("optimize (levels): {e}"))?

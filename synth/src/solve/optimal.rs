@@ -58,6 +58,11 @@ pub struct OptimalOptions {
     pub horizon: Horizon,
     /// The value-function representation.
     pub representation: Representation,
+    /// Compute values only on the states reachable from the initial states under `K`
+    /// (`∞` elsewhere, where the restricted controller then keeps all of `K`): exact from the
+    /// initial states, and much smaller diagrams when most of the winning region is
+    /// unreachable (routing models).
+    pub reachable_only: bool,
 }
 
 /// A cost: a finite integer (raw units of the `!minimize` expression) or infinite.
@@ -243,13 +248,18 @@ pub fn optimize<E: Engine>(
         }));
     }
     let bits = crate::encode::encode_int_expr(model, game, cost.expr)?;
-    let mut run = AddRun::new(game, sol, &bits).map_err(lift)?;
+    let domain = if opts.reachable_only {
+        reachable(game, sol)?
+    } else {
+        sol.winning.clone()
+    };
+    let mut run = AddRun::new(game, sol, &bits, &domain).map_err(lift)?;
     let (k_opt, iterations) =
         match horizon {
             Horizon::Greedy => run.bounded(1),
             Horizon::Ticks(n) => run.bounded(n),
             Horizon::UntilTarget => match target(game) {
-                Some(t) => run.until_target(t, model),
+                Some(t) => run.until_target(t, &domain),
                 None => return Err(src(model).error(
                     cost.span,
                     "no horizon is declared and the model has no attractive or reachable target",
@@ -375,13 +385,14 @@ impl<'a, E: Engine> AddRun<'a, E> {
         g: &'a Game<E>,
         sol: &'a Solution<E>,
         bits: &crate::encode::IntBits<E::Bdd>,
+        domain: &E::Bdd,
     ) -> std::result::Result<Self, AddError> {
         let e = &g.engine;
         let mut adds = Adds::new(*e.budget());
         let cost = cost_add(e, &mut adds, bits)?;
         let k_inf = adds.from_bdd(e, &sol.permissive, 0, INF)?;
         let assume = adds.from_bdd(e, &g.assume, 1, 0)?;
-        let win = adds.from_bdd(e, &sol.winning, 1, 0)?;
+        let win = adds.from_bdd(e, domain, 1, 0)?;
         let n = e.num_vars() as usize;
         let mut subst = vec![None; n];
         for l in &g.latches {
@@ -503,16 +514,27 @@ impl<'a, E: Engine> AddRun<'a, E> {
     fn until_target(
         &mut self,
         target: &E::Bdd,
-        _model: &Model,
+        domain: &E::Bdd,
     ) -> std::result::Result<(E::Bdd, usize), RunError> {
-        let e = &self.g.engine;
+        let g = self.g;
+        let e = &g.engine;
         let t = self.adds.from_bdd(e, target, 1, 0)?;
-        let mut t = t;
-        let mut zero = self.adds.term(0);
-        let mut inf = self.adds.term(INF);
+        let zero = self.adds.term(0);
+        let inf = self.adds.term(INF);
         let tv = self.adds.ite(t, zero, inf)?;
         self.v = self.adds.ite(self.win, tv, inf)?;
-        let cap = cap_iterations(self.g, &self.sol.winning);
+        let cap = cap_iterations(g, &self.sol.winning);
+        // Frontier: only states with a move into a state whose value changed can change
+        // (V_k = F(V_{k-1}) and V_{k-1} = F(V_{k-2}) agree wherever no successor changed), and
+        // their values only read the values of their successors.
+        let rel = g.relation(&self.sol.permissive)?;
+        let mut from_next: Vec<crate::bdd::Var> = g.inputs.clone();
+        from_next.extend(g.control_vars());
+        let mut from_cur = from_next.clone();
+        from_next.extend(g.next_vars());
+        from_cur.extend(g.state_vars());
+        let outside = e.apply(crate::bdd::Op::AndNot, domain, target)?;
+        let mut changed = e.and(target, domain)?;
         // Q(s, u, c): η of the iteration at which V(s) last improved.
         let mut q = inf;
         let mut its = 0usize;
@@ -521,26 +543,35 @@ impl<'a, E: Engine> AddRun<'a, E> {
             if its > cap {
                 return Err(RunError::NoConvergence(its));
             }
-            let (eta, nv) = self.step(self.v)?;
-            its += 1;
-            let kept = self.adds.ite(t, zero, nv)?;
-            let nv = self.adds.ite(self.win, kept, inf)?;
-            let changed = self.adds.apply(Bin::Lt, nv, self.v)?;
-            if self.adds.value(changed) == Some(0) {
+            let cn = g.to_next(&changed)?;
+            let pre = e.apply_exists(crate::bdd::Op::And, &rel, &cn, &from_next)?;
+            let cand = e.and(&pre, &outside)?;
+            if e.is_const(&cand, false) {
                 break;
             }
-            q = self.adds.ite(changed, eta, q)?;
+            let img = e.apply_exists(crate::bdd::Op::And, &cand, &rel, &from_cur)?;
+            let succ = g.to_cur(&img)?;
+            let succ_a = self.adds.from_bdd(e, &succ, 1, 0)?;
+            let cand_a = self.adds.from_bdd(e, &cand, 1, 0)?;
+            let inf = self.adds.term(INF);
+            let vr = self.adds.ite(succ_a, self.v, inf)?;
+            let (eta, nv) = self.step(vr)?;
+            its += 1;
+            let nv = self.adds.ite(cand_a, nv, self.v)?;
+            let ch = self.adds.apply(Bin::Lt, nv, self.v)?;
+            if self.adds.value(ch) == Some(0) {
+                break;
+            }
+            q = self.adds.ite(ch, eta, q)?;
             self.v = nv;
-            let mut extra = [q, t];
+            changed = self.adds.to_bdd(e, ch, |x| x != 0)?;
+            let mut extra = [q];
             self.maybe_gc(&mut extra)?;
-            [q, t] = extra;
-            zero = self.adds.term(0);
-            inf = self.adds.term(INF);
+            [q] = extra;
         }
         // Outside the target: the choices that attain the first-improvement value.
         let keep = self.argmin(q)?;
-        let tb = target.clone();
-        let ok = e.or(&keep, &e.and(&self.sol.permissive, &tb)?)?;
+        let ok = e.or(&keep, &e.and(&self.sol.permissive, target)?)?;
         Ok((ok, its))
     }
 
@@ -582,6 +613,26 @@ impl<'a, E: Engine> AddRun<'a, E> {
             stack.push(hi);
         }
         vals.len()
+    }
+}
+
+/// The states reachable from the initial winning states under `K` (forward images).
+fn reachable<E: Engine>(g: &Game<E>, sol: &Solution<E>) -> Result<E::Bdd> {
+    let e = &g.engine;
+    let rel = g.relation(&sol.permissive)?;
+    let mut quant = g.state_vars();
+    quant.extend(g.inputs.iter().copied());
+    quant.extend(g.control_vars());
+    let mut r = e.and(&g.init, &sol.winning)?;
+    loop {
+        e.budget().check_time()?;
+        let img = e.apply_exists(crate::bdd::Op::And, &r, &rel, &quant)?;
+        let img = g.to_cur(&img)?;
+        let nr = e.or(&r, &img)?;
+        if nr == r {
+            return Ok(r);
+        }
+        r = nr;
     }
 }
 

@@ -1,0 +1,645 @@
+//! The `dcs` routing method: route planning as optimal discrete controller synthesis.
+//!
+//! [`solve_dcs`] writes the routing model as a `.ctrln` text ([`routing_model`]): the vehicle's
+//! position, the set of visited customers, the load (CVRP) and the number of completed routes
+//! (fixed fleet); the controller picks the next node; safety forbids revisits, overloads and
+//! a premature return; the attractive target is "every customer served, back at the depot"
+//! and the cost is the distance table, `!minimize dist[pos][go]` (until the target). It then
+//! synthesizes the permissive controller, restricts it to its cost-optimal choices
+//! ([`synth::optimize`]), triangulates it and runs the closed loop from the initial state:
+//! the route is what the controller does. See docs/optimal.md.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+use synth::{
+    encode, optimize, parse_model, synthesize, triangulate, Biodivine, BitRole, CostValue, Engine,
+    Horizon, OptimalOptions, SynthOptions,
+};
+
+/// A routing instance: a full distance matrix, the depot, demands and the fleet.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RouteProblem {
+    /// `dist[i][j]`: the cost of going from node `i` to node `j` (non-negative).
+    pub dist: Vec<Vec<i64>>,
+    /// The depot's node index.
+    pub depot: usize,
+    /// Demand of each node (the depot's is ignored); empty for a TSP.
+    pub demand: Vec<i64>,
+    /// Vehicle capacity (CVRP), `None` for no capacity.
+    pub capacity: Option<i64>,
+    /// Exact number of routes, `None` for one route without capacity (TSP) or any number
+    /// with a capacity.
+    pub vehicles: Option<usize>,
+}
+
+/// What the synthesized routing controller did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DcsRoute {
+    /// The routes, each from the depot back to the depot (both ends included), in node
+    /// indices of the problem.
+    pub routes: Vec<Vec<usize>>,
+    /// Total length of the routes, in the distance matrix's units.
+    pub length: i64,
+    /// Seconds spent building, synthesizing and optimizing the controller.
+    pub synth_seconds: f64,
+    /// Largest BDD (engine) or value-function (ADD) diagram, in nodes.
+    pub bdd_nodes: usize,
+    /// Peak resident memory of the process (Linux `VmHWM`), when known.
+    pub peak_bytes: Option<u64>,
+    /// The optimal value the synthesis computed from the initial state (equals `length`).
+    pub optimum: i64,
+}
+
+/// Why routing failed.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum RouteError {
+    /// The instance is malformed.
+    #[error("bad routing problem: {0}")]
+    Problem(&'static str),
+    /// A node's demand exceeds the capacity, or the fleet cannot serve every customer.
+    #[error("the routing problem has no solution (demand, capacity or fleet size)")]
+    Infeasible,
+    /// Synthesis failed (resource limit, or an internal model error).
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Synth(#[from] synth::Error),
+    /// The closed loop did not reach the target (a bug; never expected).
+    #[error("the synthesized controller did not complete the routes: {0}")]
+    ClosedLoop(String),
+}
+
+fn check(p: &RouteProblem) -> Result<(), RouteError> {
+    let n = p.dist.len();
+    if n < 2 {
+        return Err(RouteError::Problem("at least two nodes are needed"));
+    }
+    if n > 40 {
+        return Err(RouteError::Problem("at most 40 nodes are supported"));
+    }
+    if p.dist.iter().any(|r| r.len() != n) {
+        return Err(RouteError::Problem("the distance matrix is not square"));
+    }
+    if p.dist.iter().flatten().any(|d| *d < 0 || *d > 1 << 40) {
+        return Err(RouteError::Problem("distances must be in 0..2^40"));
+    }
+    if p.depot >= n {
+        return Err(RouteError::Problem("the depot is not a node"));
+    }
+    if p.capacity.is_some() && p.demand.len() != n {
+        return Err(RouteError::Problem("one demand per node is needed"));
+    }
+    if p.demand.iter().any(|d| *d < 0) || p.capacity.is_some_and(|c| c <= 0 || c > 1 << 20) {
+        return Err(RouteError::Problem(
+            "demands and capacity must be non-negative",
+        ));
+    }
+    if p.vehicles == Some(0) || p.vehicles.is_some_and(|k| k > 64) {
+        return Err(RouteError::Problem("the fleet size must be in 1..=64"));
+    }
+    Ok(())
+}
+
+/// The nodes in model order: the depot first, then the others in increasing index.
+fn model_order(p: &RouteProblem) -> Vec<usize> {
+    let mut order = vec![p.depot];
+    order.extend((0..p.dist.len()).filter(|i| *i != p.depot));
+    order
+}
+
+/// The routing model as `.ctrln` text (node 0 of the model is the depot; model node `m` is
+/// problem node `model_order[m]`).
+pub fn routing_model(p: &RouteProblem) -> Result<String, RouteError> {
+    check(p)?;
+    let order = model_order(p);
+    let n = order.len();
+    let mut t = String::new();
+    let w = |t: &mut String, s: &str| {
+        t.push_str(s);
+        t.push('\n');
+    };
+    w(
+        &mut t,
+        "// Generated by sim::route::routing_model (the `dcs` routing method).",
+    );
+    w(&mut t, "!constant");
+    let _ = writeln!(t, "  N = {n};");
+    let rows: Vec<String> = order
+        .iter()
+        .map(|i| {
+            let r: Vec<String> = order.iter().map(|j| p.dist[*i][*j].to_string()).collect();
+            format!("[{}]", r.join(", "))
+        })
+        .collect();
+    let _ = writeln!(t, "  dist : int[{n}][{n}] = [{}];", rows.join(",\n    "));
+    // Loads are counted in units of the gcd of the demands and the capacity.
+    let unit = p.capacity.map_or(1, |q| {
+        order[1..].iter().map(|i| p.demand[*i]).fold(q, gcd).max(1)
+    });
+    let cap = p.capacity.map(|q| q / unit);
+    if cap.is_some() {
+        let d: Vec<String> = order
+            .iter()
+            .enumerate()
+            .map(|(m, i)| {
+                if m == 0 {
+                    "0".to_string()
+                } else {
+                    (p.demand[*i] / unit).to_string()
+                }
+            })
+            .collect();
+        let _ = writeln!(t, "  demand = [{}];", d.join(", "));
+    }
+    w(&mut t, "!state");
+    let _ = writeln!(t, "  pos : int[0..{}];", n - 1);
+    w(&mut t, "  v[i] : bool for i in 1..N;");
+    if let Some(q) = cap {
+        let _ = writeln!(t, "  load : int[0..{q}];");
+    }
+    if let Some(k) = p.vehicles {
+        let _ = writeln!(t, "  k : int[0..{k}];");
+    }
+    w(&mut t, "!controllable");
+    let _ = writeln!(t, "  go : int[0..{}];", n - 1);
+    w(&mut t, "!definition");
+    w(&mut t, "  done = forall i in 1..N : v[i];");
+    w(&mut t, "!transition");
+    w(&mut t, "  pos := go;");
+    w(&mut t, "  v[i] := v[i] or go = i for i in 1..N;");
+    if cap.is_some() {
+        w(&mut t, "  load := if go = 0 then 0 else load + demand[go];");
+    }
+    if p.vehicles.is_some() {
+        w(&mut t, "  k := if go = 0 and pos != 0 then k + 1 else k;");
+    }
+    w(&mut t, "!initial");
+    w(&mut t, "  pos = 0;");
+    w(&mut t, "  not v[i] for i in 1..N;");
+    if cap.is_some() {
+        w(&mut t, "  load = 0;");
+    }
+    if p.vehicles.is_some() {
+        w(&mut t, "  k = 0;");
+    }
+    w(&mut t, "!invariant");
+    w(&mut t, "  forall i in 1..N : go = i -> not v[i];");
+    w(&mut t, "  go = 0 and pos = 0 -> done;");
+    if cap.is_none() {
+        // One tour: the depot only at the end.
+        w(&mut t, "  go = 0 -> done;");
+    }
+    w(&mut t, "!attractive");
+    match p.vehicles {
+        Some(k) => {
+            let _ = writeln!(t, "  pos = 0 and done and k = {k};");
+        }
+        None => w(&mut t, "  pos = 0 and done;"),
+    }
+    w(&mut t, "!minimize");
+    w(&mut t, "  dist[pos][go];");
+    Ok(t)
+}
+
+fn gcd(a: i64, b: i64) -> i64 {
+    if b == 0 {
+        a.abs()
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// Peak resident memory of this process (Linux), in bytes.
+fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Synthesize the cost-optimal routing controller and return the routes it drives.
+pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, RouteError> {
+    let started = Instant::now();
+    let text = routing_model(p)?;
+    let model = parse_model("route.ctrln", &text)?;
+    let game = encode::<Biodivine>(&model, budget)?;
+    let sol = synthesize(&game, &SynthOptions::default()).map_err(synth::Error::from)?;
+    if !sol.realizable {
+        return Err(RouteError::Infeasible);
+    }
+    let opts = OptimalOptions {
+        horizon: Horizon::UntilTarget,
+        reachable_only: true,
+        ..OptimalOptions::default()
+    };
+    let opt = optimize(&model, &game, &sol, &opts)?
+        .ok_or(RouteError::Problem("the routing model has no cost"))?;
+    let optimum = match opt.initial_worst {
+        CostValue::Finite(v) => v,
+        CostValue::Infinite => return Err(RouteError::Infeasible),
+    };
+    let restricted = opt.restrict(&sol);
+    let ctl = triangulate(&game, &restricted).map_err(synth::Error::from)?;
+    let synth_seconds = started.elapsed().as_secs_f64();
+    let e = &game.engine;
+    let bdd_nodes = e.peak_nodes().max(opt.stats.peak_nodes);
+
+    // The closed loop from the initial state.
+    let sig = |name: &str| {
+        game.signals
+            .iter()
+            .find(|s| s.name == name && s.role != BitRole::Next)
+            .ok_or(RouteError::ClosedLoop(format!("no signal {name}")))
+    };
+    let pos = sig("pos")?;
+    let n = p.dist.len();
+    let mut a = vec![false; e.num_vars() as usize];
+    let init = e
+        .pick_cube(&game.init)
+        .ok_or(RouteError::ClosedLoop("no initial state".into()))?;
+    for (v, b) in init {
+        if let Some(slot) = a.get_mut(v.index()) {
+            *slot = b;
+        }
+    }
+    let order = model_order(p);
+    let mut seq = vec![0usize];
+    let limit = 2 * n + p.vehicles.unwrap_or(0) + 2;
+    let target = game
+        .objectives
+        .first()
+        .map(|o| o.target.bdd.clone())
+        .ok_or(RouteError::ClosedLoop("no target".into()))?;
+    for _ in 0..limit {
+        if e.eval(&target, &a) {
+            break;
+        }
+        ctl.apply(e, &mut a);
+        let next = game.step_bits(&a);
+        for (l, b) in game.latches.iter().zip(next) {
+            if let Some(slot) = a.get_mut(l.cur.index()) {
+                *slot = b;
+            }
+        }
+        let at = pos.decode(&a);
+        seq.push(usize::try_from(at).unwrap_or(0));
+    }
+    if !e.eval(&target, &a) {
+        return Err(RouteError::ClosedLoop(format!(
+            "stopped after {limit} ticks at {seq:?}"
+        )));
+    }
+    // Split into routes at the depot, in problem node indices.
+    let mut routes: Vec<Vec<usize>> = Vec::new();
+    let mut cur = vec![p.depot];
+    let mut length = 0i64;
+    for w in seq.windows(2) {
+        let (i, j) = (order[w[0]], order[w[1]]);
+        length += p.dist[i][j];
+        cur.push(j);
+        if w[1] == 0 {
+            routes.push(std::mem::replace(&mut cur, vec![p.depot]));
+        }
+    }
+    if length != optimum {
+        return Err(RouteError::ClosedLoop(format!(
+            "the closed loop drove {length}, the value function promised {optimum}"
+        )));
+    }
+    Ok(DcsRoute {
+        routes,
+        length,
+        synth_seconds,
+        bdd_nodes,
+        peak_bytes: peak_rss(),
+        optimum,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force over every permutation (and split) of the customers: the oracle.
+    fn brute(p: &RouteProblem) -> i64 {
+        let order = model_order(p);
+        let cust: Vec<usize> = order[1..].to_vec();
+        let mut best = i64::MAX;
+        let mut perm = cust.clone();
+        permute(&mut perm, 0, &mut |seq| {
+            // Insert depot returns by DP over the fixed sequence: routes are contiguous blocks.
+            let m = seq.len();
+            let k_max = p
+                .vehicles
+                .unwrap_or(if p.capacity.is_some() { m } else { 1 });
+            // f[i][k]: best cost serving seq[..i] with k closed routes.
+            let inf = i64::MAX / 4;
+            let mut f = vec![vec![inf; k_max + 1]; m + 1];
+            f[0][0] = 0;
+            for i in 0..m {
+                for k in 0..k_max {
+                    if f[i][k] >= inf {
+                        continue;
+                    }
+                    let mut load = 0;
+                    let mut c = p.dist[p.depot][seq[i]];
+                    for j in i..m {
+                        if j > i {
+                            c += p.dist[seq[j - 1]][seq[j]];
+                        }
+                        load += p.demand.get(seq[j]).copied().unwrap_or(0);
+                        if p.capacity.is_some_and(|q| load > q) {
+                            break;
+                        }
+                        let total = c + p.dist[seq[j]][p.depot];
+                        if f[i][k] + total < f[j + 1][k + 1] {
+                            f[j + 1][k + 1] = f[i][k] + total;
+                        }
+                    }
+                }
+            }
+            let v = match p.vehicles {
+                Some(k) => f[m][k],
+                None => f[m].iter().copied().min().unwrap_or(inf),
+            };
+            best = best.min(v);
+        });
+        best
+    }
+
+    fn permute(a: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+        if k == a.len() {
+            f(a);
+            return;
+        }
+        for i in k..a.len() {
+            a.swap(k, i);
+            permute(a, k + 1, f);
+            a.swap(k, i);
+        }
+    }
+
+    fn random_problem(seed: u64, n: usize, cvrp: bool) -> RouteProblem {
+        use rand::{Rng, SeedableRng};
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let pts: Vec<(i64, i64)> = (0..n)
+            .map(|_| (r.gen_range(0..30), r.gen_range(0..30)))
+            .collect();
+        let dist = pts
+            .iter()
+            .map(|a| {
+                pts.iter()
+                    .map(|b| {
+                        let d = (((a.0 - b.0).pow(2) + (a.1 - b.1).pow(2)) as f64).sqrt();
+                        (d + 0.5) as i64
+                    })
+                    .collect()
+            })
+            .collect();
+        let depot = r.gen_range(0..n);
+        if cvrp {
+            let demand: Vec<i64> = (0..n).map(|_| r.gen_range(1..=4)).collect();
+            RouteProblem {
+                dist,
+                depot,
+                demand,
+                capacity: Some(6),
+                vehicles: if r.gen_bool(0.5) { Some(3) } else { None },
+            }
+        } else {
+            RouteProblem {
+                dist,
+                depot,
+                demand: vec![],
+                capacity: None,
+                vehicles: None,
+            }
+        }
+    }
+
+    fn valid(p: &RouteProblem, r: &DcsRoute) {
+        let mut seen = vec![0; p.dist.len()];
+        let mut len = 0;
+        for route in &r.routes {
+            assert_eq!(route.first(), Some(&p.depot));
+            assert_eq!(route.last(), Some(&p.depot));
+            assert!(route.len() >= 3, "empty route {route:?}");
+            let load: i64 = route[1..route.len() - 1]
+                .iter()
+                .map(|i| p.demand.get(*i).copied().unwrap_or(0))
+                .sum();
+            if let Some(q) = p.capacity {
+                assert!(load <= q, "overloaded route {route:?}");
+            }
+            for w in route.windows(2) {
+                len += p.dist[w[0]][w[1]];
+            }
+            for i in &route[1..route.len() - 1] {
+                seen[*i] += 1;
+            }
+        }
+        for (i, s) in seen.iter().enumerate() {
+            assert_eq!(*s, usize::from(i != p.depot), "node {i} served {s} times");
+        }
+        assert_eq!(len, r.length);
+        if let Some(k) = p.vehicles {
+            assert_eq!(r.routes.len(), k);
+        }
+    }
+
+    #[test]
+    fn small_tsp_instances_are_solved_exactly() {
+        for seed in 0..12 {
+            let n = 3 + (seed as usize % 5);
+            let p = random_problem(seed, n, false);
+            let r = solve_dcs(&p, synth::Budget::unlimited()).expect("solves");
+            valid(&p, &r);
+            assert_eq!(r.length, brute(&p), "seed {seed}: {p:?}");
+        }
+    }
+
+    #[test]
+    fn small_cvrp_instances_are_solved_exactly() {
+        let mut solved = 0;
+        for seed in 100..112 {
+            let n = 3 + (seed as usize % 4);
+            let p = random_problem(seed, n, true);
+            let want = brute(&p);
+            match solve_dcs(&p, synth::Budget::unlimited()) {
+                Ok(r) => {
+                    valid(&p, &r);
+                    assert_eq!(r.length, want, "seed {seed}: {p:?}");
+                    solved += 1;
+                }
+                Err(RouteError::Infeasible) => assert!(want >= i64::MAX / 4, "seed {seed}"),
+                Err(e) => panic!("seed {seed}: {e}"),
+            }
+        }
+        assert!(solved >= 6);
+    }
+
+    // ----- Shared instances (read from ../shared at run time; skipped when absent) -----------
+
+    fn shared(rel: &str) -> Option<String> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks");
+        match std::fs::read_to_string(root.join(rel)) {
+            Ok(t) => Some(t),
+            Err(_) => {
+                eprintln!("skipped: ../shared/benchmarks/{rel} is not there");
+                None
+            }
+        }
+    }
+
+    /// A deliberately small TSPLIB/CVRPLIB reader for the four test instances only (the real
+    /// parsers live beside this file).
+    fn load(text: &str) -> RouteProblem {
+        let mut n = 0usize;
+        let (mut kind, mut format) = (String::new(), String::new());
+        let mut capacity = None;
+        let mut coords: Vec<(f64, f64)> = vec![];
+        let mut weights: Vec<i64> = vec![];
+        let mut demand: Vec<i64> = vec![];
+        let mut section = "";
+        for line in text.lines() {
+            let l = line.trim();
+            if let Some((k, v)) = l.split_once(':') {
+                let (k, v) = (k.trim(), v.trim());
+                match k {
+                    "DIMENSION" => n = v.parse().unwrap(),
+                    "EDGE_WEIGHT_TYPE" => kind = v.to_string(),
+                    "EDGE_WEIGHT_FORMAT" => format = v.to_string(),
+                    "CAPACITY" => capacity = Some(v.parse().unwrap()),
+                    _ => {}
+                }
+                continue;
+            }
+            match l {
+                "NODE_COORD_SECTION"
+                | "EDGE_WEIGHT_SECTION"
+                | "DEMAND_SECTION"
+                | "DEPOT_SECTION" => {
+                    section = if l == "NODE_COORD_SECTION" {
+                        "coord"
+                    } else if l == "EDGE_WEIGHT_SECTION" {
+                        "weight"
+                    } else if l == "DEMAND_SECTION" {
+                        "demand"
+                    } else {
+                        "depot"
+                    };
+                    continue;
+                }
+                "EOF" | "" => continue,
+                _ => {}
+            }
+            let f: Vec<&str> = l.split_whitespace().collect();
+            match section {
+                "coord" => coords.push((f[1].parse().unwrap(), f[2].parse().unwrap())),
+                "weight" => weights.extend(f.iter().map(|x| x.parse::<i64>().unwrap())),
+                "demand" => demand.push(f[1].parse().unwrap()),
+                _ => {}
+            }
+        }
+        let mut dist = vec![vec![0i64; n]; n];
+        match kind.as_str() {
+            "EUC_2D" => {
+                for i in 0..n {
+                    for j in 0..n {
+                        let (dx, dy) = (coords[i].0 - coords[j].0, coords[i].1 - coords[j].1);
+                        dist[i][j] = ((dx * dx + dy * dy).sqrt() + 0.5) as i64;
+                    }
+                }
+            }
+            "GEO" => {
+                let rad = |x: f64| {
+                    let pi = 3.141592;
+                    let deg = x.trunc();
+                    pi * (deg + 5.0 * (x - deg) / 3.0) / 180.0
+                };
+                for i in 0..n {
+                    for j in 0..n {
+                        if i == j {
+                            continue;
+                        }
+                        let (la1, lo1) = (rad(coords[i].0), rad(coords[i].1));
+                        let (la2, lo2) = (rad(coords[j].0), rad(coords[j].1));
+                        let q1 = (lo1 - lo2).cos();
+                        let q2 = (la1 - la2).cos();
+                        let q3 = (la1 + la2).cos();
+                        let d = 6378.388 * (0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3)).acos() + 1.0;
+                        dist[i][j] = d as i64;
+                    }
+                }
+            }
+            _ => {
+                let mut it = weights.into_iter();
+                for i in 0..n {
+                    let row: Vec<usize> = match format.as_str() {
+                        "LOWER_DIAG_ROW" => (0..=i).collect(),
+                        _ => (0..i).collect(), // LOWER_ROW
+                    };
+                    for j in row {
+                        let w = it.next().unwrap();
+                        dist[i][j] = w;
+                        dist[j][i] = w;
+                    }
+                }
+            }
+        }
+        RouteProblem {
+            dist,
+            depot: 0,
+            demand,
+            capacity,
+            vehicles: None,
+        }
+    }
+
+    fn shared_case(rel: &str, vehicles: Option<usize>, optimum: i64) {
+        let Some(text) = shared(rel) else { return };
+        let mut p = load(&text);
+        p.vehicles = vehicles;
+        let r = solve_dcs(&p, synth::Budget::unlimited()).expect("solves");
+        valid(&p, &r);
+        eprintln!(
+            "{rel}: length {} (optimum {optimum}), {:.2} s, {} nodes",
+            r.length, r.synth_seconds, r.bdd_nodes
+        );
+        assert_eq!(r.length, optimum);
+    }
+
+    #[test]
+    fn burma14_optimum() {
+        shared_case("tsplib/burma14.tsp", None, 3323);
+    }
+
+    #[test]
+    fn gr17_optimum() {
+        shared_case("tsplib/gr17.tsp", None, 2085);
+    }
+
+    #[test]
+    fn e_n13_k4_optimum() {
+        shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
+    }
+
+    #[test]
+    fn p_n16_k8_optimum() {
+        shared_case("cvrp/P-n16-k8.vrp", Some(8), 450);
+    }
+
+    #[test]
+    fn bad_problems_are_errors() {
+        let p = RouteProblem {
+            dist: vec![vec![0, 1], vec![1]],
+            depot: 0,
+            demand: vec![],
+            capacity: None,
+            vehicles: None,
+        };
+        assert!(matches!(
+            solve_dcs(&p, synth::Budget::unlimited()),
+            Err(RouteError::Problem(_))
+        ));
+    }
+}
