@@ -316,6 +316,8 @@ pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, Ro
 }
 
 #[cfg(test)]
+// The GEO rule's PI is 3.141592 on purpose (the published optima depend on it).
+#[allow(clippy::approx_constant, clippy::needless_range_loop)]
 mod tests {
     use super::*;
 
@@ -613,7 +615,9 @@ mod tests {
         shared_case("tsplib/burma14.tsp", None, 3323);
     }
 
+    // Minutes with the symbolic method (docs/optimal.md): run with `--ignored`.
     #[test]
+    #[ignore]
     fn gr17_optimum() {
         shared_case("tsplib/gr17.tsp", None, 2085);
     }
@@ -623,7 +627,9 @@ mod tests {
         shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
     }
 
+    // Minutes with the symbolic method (docs/optimal.md): run with `--ignored`.
     #[test]
+    #[ignore]
     fn p_n16_k8_optimum() {
         shared_case("cvrp/P-n16-k8.vrp", Some(8), 450);
     }

@@ -348,13 +348,13 @@ pub(crate) fn cost_add<E: Engine>(
         let Ok(wt) = i64::try_from(weight) else {
             return Err(AddError::Overflow);
         };
-        let bit = adds.from_bdd(e, b, wt, 0)?;
+        let bit = adds.of_bdd(e, b, wt, 0)?;
         // Partial sums may leave the final interval; they stay far from the infinities
         // because every width here is at most 64 bits of an interval inside i64.
         acc = adds.apply(Bin::Plus, acc, bit)?;
     }
     let inf = adds.term(INF);
-    let def = adds.from_bdd(e, &bits.defined, 1, 0)?;
+    let def = adds.of_bdd(e, &bits.defined, 1, 0)?;
     adds.ite(def, acc, inf)
 }
 
@@ -390,13 +390,13 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let e = &g.engine;
         let mut adds = Adds::new(*e.budget());
         let cost = cost_add(e, &mut adds, bits)?;
-        let k_inf = adds.from_bdd(e, &sol.permissive, 0, INF)?;
-        let assume = adds.from_bdd(e, &g.assume, 1, 0)?;
-        let win = adds.from_bdd(e, domain, 1, 0)?;
+        let k_inf = adds.of_bdd(e, &sol.permissive, 0, INF)?;
+        let assume = adds.of_bdd(e, &g.assume, 1, 0)?;
+        let win = adds.of_bdd(e, domain, 1, 0)?;
         let n = e.num_vars() as usize;
         let mut subst = vec![None; n];
         for l in &g.latches {
-            let f = adds.from_bdd(e, &l.func, 1, 0)?;
+            let f = adds.of_bdd(e, &l.func, 1, 0)?;
             if let Some(slot) = subst.get_mut(l.cur.index()) {
                 *slot = Some(f);
             }
@@ -481,7 +481,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let m = self.adds.abstract_vars(Bin::Min, eta, &self.c_mask)?;
         let eq = self.adds.apply(Bin::Eq, eta, m)?;
         let e = &self.g.engine;
-        let best = self.adds.to_bdd(e, eq, |x| x != 0)?;
+        let best = self.adds.bdd_of(e, eq, |x| x != 0)?;
         Ok(e.and(&self.sol.permissive, &best)?)
     }
 
@@ -518,7 +518,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
     ) -> std::result::Result<(E::Bdd, usize), RunError> {
         let g = self.g;
         let e = &g.engine;
-        let t = self.adds.from_bdd(e, target, 1, 0)?;
+        let t = self.adds.of_bdd(e, target, 1, 0)?;
         let zero = self.adds.term(0);
         let inf = self.adds.term(INF);
         let tv = self.adds.ite(t, zero, inf)?;
@@ -551,8 +551,8 @@ impl<'a, E: Engine> AddRun<'a, E> {
             }
             let img = e.apply_exists(crate::bdd::Op::And, &cand, &rel, &from_cur)?;
             let succ = g.to_cur(&img)?;
-            let succ_a = self.adds.from_bdd(e, &succ, 1, 0)?;
-            let cand_a = self.adds.from_bdd(e, &cand, 1, 0)?;
+            let succ_a = self.adds.of_bdd(e, &succ, 1, 0)?;
+            let cand_a = self.adds.of_bdd(e, &cand, 1, 0)?;
             let inf = self.adds.term(INF);
             let vr = self.adds.ite(succ_a, self.v, inf)?;
             let (eta, nv) = self.step(vr)?;
@@ -564,7 +564,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
             }
             q = self.adds.ite(ch, eta, q)?;
             self.v = nv;
-            changed = self.adds.to_bdd(e, ch, |x| x != 0)?;
+            changed = self.adds.bdd_of(e, ch, |x| x != 0)?;
             let mut extra = [q];
             self.maybe_gc(&mut extra)?;
             [q] = extra;
@@ -578,7 +578,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
     /// Worst and best value over the initial states.
     fn initial_values(&mut self) -> std::result::Result<(CostValue, CostValue), AddError> {
         let e = &self.g.engine;
-        let init = self.adds.from_bdd(e, &self.g.init, 1, 0)?;
+        let init = self.adds.of_bdd(e, &self.g.init, 1, 0)?;
         let all: Vec<bool> = vec![true; e.num_vars() as usize];
         let neg = self.adds.term(NEG_INF);
         let inf = self.adds.term(INF);

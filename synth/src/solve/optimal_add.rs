@@ -222,7 +222,7 @@ impl Adds {
     }
 
     /// The ADD of an engine BDD: `then` where it holds, `other` elsewhere.
-    pub(crate) fn from_bdd<E: Engine>(
+    pub(crate) fn of_bdd<E: Engine>(
         &mut self,
         e: &E,
         b: &E::Bdd,
@@ -250,7 +250,7 @@ impl Adds {
     }
 
     /// The engine BDD of `pred(value)` over the leaves of `a`.
-    pub(crate) fn to_bdd<E: Engine>(
+    pub(crate) fn bdd_of<E: Engine>(
         &mut self,
         e: &E,
         a: AddId,
@@ -601,12 +601,12 @@ mod tests {
         let x1 = e.var(Var(1));
         let x2 = e.var(Var(2));
         let f = e.or(&x0, &e.and(&x1, &x2).unwrap()).unwrap();
-        let a = m.from_bdd(&e, &f, 3, 7).unwrap();
-        let b = m.from_bdd(&e, &x2, INF, -2).unwrap();
+        let a = m.of_bdd(&e, &f, 3, 7).unwrap();
+        let b = m.of_bdd(&e, &x2, INF, -2).unwrap();
         let s = m.apply(Bin::Plus, a, b).unwrap();
         let mn = m.apply(Bin::Min, a, b).unwrap();
         let mx = m.abstract_vars(Bin::Max, s, &[false, true, false]).unwrap();
-        let back = m.to_bdd(&e, a, |v| v == 3).unwrap();
+        let back = m.bdd_of(&e, a, |v| v == 3).unwrap();
         assert_eq!(back, f);
         for asg in all(3) {
             let av = if e.eval(&f, &asg) { 3 } else { 7 };
@@ -622,7 +622,7 @@ mod tests {
         // compose x0 := x1 & x2 into a
         let one = m.term(1);
         let zero = m.term(0);
-        let c = m.from_bdd(&e, &e.and(&x1, &x2).unwrap(), 1, 0).unwrap();
+        let c = m.of_bdd(&e, &e.and(&x1, &x2).unwrap(), 1, 0).unwrap();
         let comp = m.compose(a, &[Some(c), None, None]).unwrap();
         for asg in all(3) {
             let mut sub = asg.clone();

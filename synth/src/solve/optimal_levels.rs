@@ -16,6 +16,12 @@ use std::collections::BTreeMap;
 
 type R<T> = Result<T, AddError>;
 
+/// Cost levels: `(value, set)` pairs.
+type Levels<B> = Vec<(i64, B)>;
+
+/// The η levels and the `Min_C` levels of the last iteration.
+type LastStep<B> = Option<(Levels<B>, Levels<B>)>;
+
 /// What one run computed.
 pub(crate) struct LevelsRun<E: Engine> {
     pub permissive: E::Bdd,
@@ -33,7 +39,7 @@ impl<E: Engine> LevelsRun<E> {
     pub(crate) fn value_add(&self, e: &E, adds: &mut Adds) -> R<AddId> {
         let mut acc = adds.term(INF);
         for (v, b) in &self.value {
-            let mask = adds.from_bdd(e, b, 1, 0)?;
+            let mask = adds.of_bdd(e, b, 1, 0)?;
             let t = adds.term(*v);
             acc = adds.ite(mask, t, acc)?;
         }
@@ -71,7 +77,7 @@ pub(crate) fn run<E: Engine>(
     }
     let mut zeta: Vec<(i64, E::Bdd)> = Vec::new();
     for v in values {
-        let b = adds.to_bdd(e, cost, |x| x == v)?;
+        let b = adds.bdd_of(e, cost, |x| x == v)?;
         let b = e.and(&b, &sol.permissive)?;
         if !e.is_const(&b, false) {
             zeta.push((v, b));
@@ -83,7 +89,7 @@ pub(crate) fn run<E: Engine>(
     let mut value: Vec<(i64, E::Bdd)> = vec![(0, sol.winning.clone())];
     let mut peak = 0usize;
     let mut iterations = 0;
-    let mut last: Option<(Vec<(i64, E::Bdd)>, Vec<(i64, E::Bdd)>)> = None;
+    let mut last: LastStep<E::Bdd> = None;
     for _ in 0..n.max(1) {
         e.budget().check_time()?;
         iterations += 1;

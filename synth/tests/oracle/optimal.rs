@@ -1,7 +1,7 @@
 //! The explicit min-max dynamic program of optimal control (docs/optimal.md), on the oracle's
 //! enumerated game: plain loops over states, inputs and controls, `None` for `∞`.
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use super::{Oracle, OracleSolution};
 use synth::Goal;
