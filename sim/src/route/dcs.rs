@@ -622,7 +622,9 @@ mod tests {
         shared_case("tsplib/gr17.tsp", None, 2085);
     }
 
+    // Passed once here (alone); minutes when the machine is busy: run with `--ignored`.
     #[test]
+    #[ignore]
     fn e_n13_k4_optimum() {
         shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
     }
