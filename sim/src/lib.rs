@@ -35,6 +35,7 @@ pub use control::{
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
 pub use plot::plot;
+pub use route::dcs::{routing_model, solve_dcs, DcsRoute, RouteError, RouteProblem};
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };

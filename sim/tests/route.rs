@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::route::{
     check_routes, load_instance, parse_sol, parse_tour, parse_tsplib, solve, solve_exact, Instance,
-    Meta, Method, RouteError, RouteProblem, RouteViolation, SolveError,
+    Meta, Method, RouteProblem, RouteViolation, SolveError,
 };
 use std::path::{Path, PathBuf};
 
@@ -488,19 +488,20 @@ fn scenario_instances() {
     assert_eq!(vrp.unit.show(197_400), "197.400");
 }
 
+/// The symbolic method (optimal controller in the closed loop) against the explicit dynamic
+/// program on random TSP and CVRP instances; its routes pass the independent checker.
 #[test]
-fn dcs_stub_reports_unavailable() {
-    let p = RouteProblem {
-        dist: vec![vec![0, 1], vec![1, 0]],
-        depot: 0,
-        demand: vec![0, 0],
-        capacity: None,
-        vehicles: None,
-    };
-    match solve(&p, &[], Method::Dcs, meta(0), budget()) {
-        Err(SolveError::Dcs(RouteError::Unavailable)) => {}
-        Err(e) => eprintln!("dcs method present: {e}"),
-        Ok(s) => assert_eq!(s.length, 2),
+fn dcs_method_matches_the_explicit_optimum() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0xDC5);
+    for k in 0..16 {
+        let p = random_problem(&mut rng, 3 + k % 4, k % 2 == 1);
+        let Some((_, want)) = solve_exact(&p) else {
+            assert!(solve(&p, &[], Method::Dcs, meta(0), budget()).is_err());
+            continue;
+        };
+        let s = solve(&p, &[], Method::Dcs, meta(0), budget()).expect("dcs solves");
+        assert_eq!(s.length, want, "instance {k}: {p:?}");
+        assert_eq!(check_routes(&p, &s.routes, Some(s.length)), Ok(want));
     }
 }
 

@@ -5,11 +5,18 @@
 
 mod care;
 mod explain;
+mod optimal;
+mod optimal_add;
+mod optimal_levels;
 mod preimage;
 mod triangulate;
 mod types;
 mod verify;
 
+pub use optimal::{
+    optimize, resolve_horizon, CostValue, Horizon, Optimal, OptimalOptions, OptimalStats,
+    Representation, ValueFunction,
+};
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
     Check, Controller, CounterTrace, Preimage, Progress, Solution, Stats, SynthOptions, TraceStep,
