@@ -23,6 +23,7 @@ pub fn budget(limits: &Limits) -> Budget {
         Some(limits.max_nodes),
         limits.timeout.map(Duration::from_secs_f64),
     )
+    .with_threads(limits.threads)
 }
 
 /// Read a file's bytes.

@@ -51,8 +51,22 @@ struct Cli {
 /// The BDD engine to build diagrams with.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum EngineChoice {
-    /// biodivine-lib-bdd.
+    /// biodivine-lib-bdd: array-based BDDs, one fresh node array per operation.
     Biodivine,
+    /// oxidd: complement-edge BDDs in one shared manager with an apply cache.
+    Oxidd,
+}
+
+/// Run `$go::<E>($args)` with the engine type `E` that `$choice` names: the one place a
+/// command-line engine choice turns into a type.
+#[macro_export]
+macro_rules! with_engine {
+    ($choice:expr, $go:ident ( $($arg:expr),* $(,)? )) => {
+        match $choice {
+            $crate::EngineChoice::Biodivine => $go::<synth::Biodivine>($($arg),*),
+            $crate::EngineChoice::Oxidd => $go::<synth::Oxidd>($($arg),*),
+        }
+    };
 }
 
 /// How the controllable pre-image is computed.
@@ -90,6 +104,9 @@ pub struct Limits {
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// Worker threads for one BDD operation (oxidd's parallel apply; biodivine ignores it).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub threads: usize,
     /// Pre-image computation (both are exact; they differ in speed).
     #[arg(long, value_enum, default_value = "partitioned")]
     pub preimage: PreimageChoice,

@@ -1,15 +1,13 @@
 //! `dcs run`: simulate the closed loop on inputs from a CSV file, print the trace as CSV.
 
 use crate::input::{self, Loaded};
-use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
+use crate::{Limits, EXIT_UNREALIZABLE};
 use std::path::Path;
-use synth::{synthesize, triangulate, Biodivine, BitRole, Engine, Signal, Source, Span, View};
+use synth::{synthesize, triangulate, BitRole, Engine, Signal, Source, Span, View};
 
 /// Run `dcs run`.
 pub fn run(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
-    match limits.engine {
-        EngineChoice::Biodivine => go::<Biodivine>(file, inputs, limits),
-    }
+    crate::with_engine!(limits.engine, go(file, inputs, limits))
 }
 
 /// Parse one value as the model writes it (true/false, integers, enum variants, decimals).

@@ -1,7 +1,7 @@
 //! `dcs synth`.
 
 use crate::input::{self, Loaded};
-use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
+use crate::{Limits, EXIT_UNREALIZABLE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    synthesize, triangulate, Biodivine, BitRole, ControllerFile, CounterTrace, Engine, Error,
+    synthesize, triangulate, BitRole, ControllerFile, CounterTrace, Engine, Error,
     Progress, SynthOptions,
 };
 
@@ -33,9 +33,7 @@ pub fn progress() -> (Option<Progress>, Option<ProgressBar>) {
 
 /// Run `dcs synth`.
 pub fn run(file: &Path, json: bool, output: Option<&Path>, limits: &Limits) -> synth::Result<u8> {
-    match limits.engine {
-        EngineChoice::Biodivine => go::<Biodivine>(file, json, output, limits),
-    }
+    crate::with_engine!(limits.engine, go(file, json, output, limits))
 }
 
 fn count(loaded_game: &synth::Game<impl Engine>, role: BitRole) -> usize {

@@ -1,11 +1,11 @@
 //! `dcs verify`: the independent closed-loop check.
 
 use crate::input::{self, Loaded};
-use crate::{EngineChoice, Limits};
+use crate::{Limits};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
-use synth::{synthesize, triangulate, verify, Biodivine, Controller, Engine, Game, Source, Span};
+use synth::{synthesize, triangulate, verify, Controller, Engine, Game, Source, Span};
 
 /// Run `dcs verify`.
 pub fn run(
@@ -14,9 +14,7 @@ pub fn run(
     json: bool,
     limits: &Limits,
 ) -> synth::Result<u8> {
-    match limits.engine {
-        EngineChoice::Biodivine => go::<Biodivine>(file, controller, json, limits),
-    }
+    crate::with_engine!(limits.engine, go(file, controller, json, limits))
 }
 
 /// Bring a controller file's functions into the model's own game, after checking that the

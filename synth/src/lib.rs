@@ -47,7 +47,9 @@ pub use aiger::{
     aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice, AigLatch,
     AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
-pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
+pub use bdd::{
+    Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd, Var,
+};
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use export::{

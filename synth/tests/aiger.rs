@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use synth::{
-    aiger_game, aiger_game_with, parse_aiger, Aig, AigOrder, Biodivine, BitRole, Budget, Engine,
+    aiger_game, aiger_game_with, parse_aiger, Aig, AigOrder, Biodivine, BitRole, Budget, Engine, Oxidd,
     Error, Game, LatchReset,
 };
 
@@ -324,13 +324,17 @@ fn parses_hand_written_files() {
 
 #[test]
 fn games_match_simulation_on_hand_written_files() {
-    for f in DATA_FILES {
-        let aig = parse_data(f);
-        for order in ALL_ORDERS {
-            let game = aiger_game_with::<Biodivine>(&aig, order, Budget::unlimited()).unwrap();
-            check_game_against_simulation(&aig, &game);
+    fn on<E: Engine>() {
+        for f in DATA_FILES {
+            let aig = parse_data(f);
+            for order in ALL_ORDERS {
+                let game = aiger_game_with::<E>(&aig, order, Budget::unlimited()).unwrap();
+                check_game_against_simulation(&aig, &game);
+            }
         }
     }
+    on::<Biodivine>();
+    on::<Oxidd>();
 }
 
 #[test]
@@ -404,6 +408,8 @@ fn random_games_match_simulation() {
         let aig = parse_aiger("random.aag", text.as_bytes()).unwrap();
         for order in ALL_ORDERS {
             let game = aiger_game_with::<Biodivine>(&aig, order, Budget::unlimited()).unwrap();
+            check_game_against_simulation(&aig, &game);
+            let game = aiger_game_with::<Oxidd>(&aig, order, Budget::unlimited()).unwrap();
             check_game_against_simulation(&aig, &game);
         }
         // Writer round trip and binary encoding give the same structure.
@@ -533,10 +539,14 @@ fn budget_exhaustion_is_reported() {
     s.push_str(&format!("{acc}\n"));
     s.push_str(&gates);
     let aig = parse_aiger("parity.aag", s.as_bytes()).unwrap();
-    let ok = aiger_game::<Biodivine>(&aig, Budget::unlimited());
-    assert!(ok.is_ok());
-    let err = aiger_game::<Biodivine>(&aig, Budget::new(Some(3), None)).unwrap_err();
-    assert!(matches!(err, Error::Exhausted(_)), "{err}");
+    fn on<E: Engine>(aig: &Aig) {
+        let ok = aiger_game::<E>(aig, Budget::unlimited());
+        assert!(ok.is_ok());
+        let err = aiger_game::<E>(aig, Budget::new(Some(3), None)).unwrap_err();
+        assert!(matches!(err, Error::Exhausted(_)), "{} {err}", E::NAME);
+    }
+    on::<Biodivine>(&aig);
+    on::<Oxidd>(&aig);
 }
 
 /// Each malformed file gives an error located at `name:line:col` with a telling message.

@@ -1,22 +1,24 @@
 //! Differential test: the BDD synthesis against the explicit-state oracle on 1000 seeded random
 //! models. Verdict, winning region (state by state) and the permissive controller (move by
-//! move) must agree exactly with `docs/semantics.md` as the oracle implements it.
+//! move) must agree exactly with `docs/semantics.md` as the oracle implements it. The test runs
+//! once per BDD engine (`compare` and `run` are generic over [`Engine`]).
 
 mod gen;
 mod oracle;
 
 use oracle::{Layout, Oracle};
 use synth::{
-    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Preimage, SynthOptions, Verdict,
+    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, SynthOptions,
+    Verdict,
 };
 
 /// Compare one model; `Ok((realizable, counter-trace checked))`, or `Err` with the first
 /// disagreements.
-fn compare(m: &Model, preimage: Preimage) -> Result<(bool, bool), String> {
+fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), String> {
     let o = Oracle::new(m);
     let want = o.solve();
-    let game: Game<Biodivine> =
-        encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
+    let game: Game<E> =
+        encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
     let opts = SynthOptions {
         preimage,
         ..SynthOptions::default()
@@ -210,7 +212,16 @@ fn check_safety_trace(
 }
 
 #[test]
-fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
+fn synthesis_agrees_with_the_oracle_on_1000_random_models_biodivine() {
+    run::<Biodivine>();
+}
+
+#[test]
+fn synthesis_agrees_with_the_oracle_on_1000_random_models_oxidd() {
+    run::<Oxidd>();
+}
+
+fn run<E: Engine>() {
     let (mut real, mut unreal, mut traces) = (0, 0, 0);
     let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
     let mut failures: Vec<(u64, String)> = vec![];
@@ -222,7 +233,7 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
             .count();
         kinds[sections] += 1;
         // Both pre-image computations must agree with the oracle.
-        match compare(&m, Preimage::Partitioned) {
+        match compare::<E>(&m, Preimage::Partitioned) {
             Ok((r, t)) => {
                 real += usize::from(r);
                 unreal += usize::from(!r);
@@ -230,14 +241,15 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
             }
             Err(e) => failures.push((seed, e)),
         }
-        if let Err(e) = compare(&m, Preimage::Substituted) {
+        if let Err(e) = compare::<E>(&m, Preimage::Substituted) {
             failures.push((seed, format!("(substituted pre-image) {e}")));
         }
     }
     println!(
-        "differential: {real} realizable, {unreal} unrealizable, {} mismatches; \
+        "differential ({}): {real} realizable, {unreal} unrealizable, {} mismatches; \
          {traces} safety counter-traces checked; \
          sections: {} safety only, {} one liveness, {} two",
+        E::NAME,
         failures.len(),
         kinds[0],
         kinds[1],
@@ -251,7 +263,8 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models() {
     }
     assert!(
         failures.is_empty(),
-        "{} of 1000 models disagree with the oracle; seeds: {:?}",
+        "{}: {} of 1000 models disagree with the oracle; seeds: {:?}",
+        E::NAME,
         failures.len(),
         failures.iter().map(|f| f.0).collect::<Vec<_>>()
     );

@@ -7,6 +7,8 @@
 //! * the oracle's explicit closed-loop check accepts it, and so does `verify`;
 //! * mutants (one controller function negated) that the oracle rejects are rejected by
 //!   `verify` too, and vice versa.
+//!
+//! Every check runs once per BDD engine.
 
 mod gen;
 mod oracle;
@@ -14,16 +16,16 @@ mod oracle;
 use oracle::{Layout, Oracle, OracleSolution};
 use synth::{
     encode, synthesize, triangulate, verify, Biodivine, BitRole, Budget, Controller, Engine, Game,
-    Model, Role, SynthOptions, Var,
+    Model, Oxidd, Role, SynthOptions, Var,
 };
 
 /// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
 /// (`None` when outside the control domains) and the raw control bits in triangulation order.
-fn choices(
-    game: &Game<Biodivine>,
+fn choices<E: Engine>(
+    game: &Game<E>,
     lay: &Layout,
     o: &Oracle,
-    ctl: &Controller<Biodivine>,
+    ctl: &Controller<E>,
 ) -> Vec<(Option<usize>, Vec<bool>)> {
     let mut out = Vec::with_capacity(o.ns() * o.nu());
     for s in 0..o.ns() {
@@ -40,7 +42,7 @@ fn choices(
 }
 
 /// The bits (in triangulation order) of control valuation `c`.
-fn control_bits(game: &Game<Biodivine>, lay: &Layout, o: &Oracle, c: usize) -> Vec<bool> {
+fn control_bits<E: Engine>(game: &Game<E>, lay: &Layout, o: &Oracle, c: usize) -> Vec<bool> {
     let mut a = vec![false; lay.nvars];
     lay.write(game, &o.cvars, &o.controls[c], &mut a);
     game.controls.iter().map(|x| a[x.var.index()]).collect()
@@ -64,7 +66,7 @@ fn greedy(allowed: &[Vec<bool>], prefer: &[bool]) -> Vec<bool> {
 }
 
 /// Static facts about the control bits: triangulation order and preferred values.
-fn check_control_order(m: &Model, game: &Game<Biodivine>, lay: &Layout) -> Result<(), String> {
+fn check_control_order<E: Engine>(m: &Model, game: &Game<E>, lay: &Layout) -> Result<(), String> {
     let mut expected: Vec<(Var, Option<bool>)> = vec![];
     for (i, v) in m.vars.iter().enumerate() {
         if v.role != Role::Controllable {
@@ -108,9 +110,9 @@ struct Tally {
     verify_rejects: usize,
 }
 
-fn check_model(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> Result<(), String> {
-    let game: Game<Biodivine> =
-        encode::<Biodivine>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
+fn check_model<E: Engine>(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> Result<(), String> {
+    let game: Game<E> =
+        encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
     let sol = synthesize(&game, &SynthOptions::default())
         .map_err(|e| format!("synthesize failed: {e}"))?;
     if !sol.realizable {
@@ -183,7 +185,7 @@ fn check_model(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> R
     // Mutants: negate one function at a time.
     for i in 0..ctl.funcs.len() {
         // (`Controller` is not `Clone` for engines that are not, so rebuild it.)
-        let mu = Controller::<Biodivine> {
+        let mu = Controller::<E> {
             funcs: ctl
                 .funcs
                 .iter()
@@ -225,7 +227,16 @@ fn check_model(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> R
 }
 
 #[test]
-fn triangulated_controllers_follow_the_oracle_on_300_realizable_models() {
+fn triangulated_controllers_follow_the_oracle_on_300_realizable_models_biodivine() {
+    run::<Biodivine>();
+}
+
+#[test]
+fn triangulated_controllers_follow_the_oracle_on_300_realizable_models_oxidd() {
+    run::<Oxidd>();
+}
+
+fn run<E: Engine>() {
     let mut t = Tally::default();
     let mut failures: Vec<(u64, String)> = vec![];
     let mut seed = 0u64;
@@ -234,7 +245,7 @@ fn triangulated_controllers_follow_the_oracle_on_300_realizable_models() {
         let o = Oracle::new(&m);
         let want = o.solve();
         if want.realizable {
-            if let Err(e) = check_model(&m, &want, &o, &mut t) {
+            if let Err(e) = check_model::<E>(&m, &want, &o, &mut t) {
                 failures.push((seed, e));
             }
         }

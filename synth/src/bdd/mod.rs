@@ -2,7 +2,8 @@
 //!
 //! Synthesis, verification and code generation never touch a BDD library directly: they are
 //! generic over [`Engine`]. Engines are interchangeable (in the spirit of the Python `dd`
-//! package); the first one is [`Biodivine`], on `biodivine-lib-bdd`.
+//! package): [`Biodivine`] on `biodivine-lib-bdd` and [`Oxidd`] on `oxidd` (complement-edge
+//! BDDs in one shared manager). Generic tests run on both.
 //!
 //! Variables are small index newtypes ([`Var`]); their index *is* their position in the static
 //! variable order (index 0 is the root-most level).
@@ -13,7 +14,11 @@
 
 mod biodivine;
 mod dag;
+mod oxidd;
+#[cfg(test)]
+mod tests;
 
+pub use self::oxidd::{Oxidd, OxiddBdd};
 pub use biodivine::Biodivine;
 pub use dag::{Dag, DagNode, NodeRef};
 
@@ -65,12 +70,20 @@ pub struct Budget {
     pub timeout: Option<Duration>,
     /// When the clock started.
     pub start: Option<Instant>,
+    /// Worker threads an engine may use for one operation (0 or 1: single-threaded).
+    /// Engines without parallel operations ignore it.
+    pub threads: usize,
 }
 
 impl Budget {
-    /// No limits at all.
+    /// No limits at all (single-threaded).
     pub fn unlimited() -> Self {
         Budget::default()
+    }
+
+    /// The same limits with `threads` worker threads.
+    pub fn with_threads(self, threads: usize) -> Self {
+        Budget { threads, ..self }
     }
 
     /// A budget with the given limits whose clock starts now.
@@ -79,6 +92,7 @@ impl Budget {
             max_nodes,
             timeout,
             start: Some(Instant::now()),
+            threads: 1,
         }
     }
 
