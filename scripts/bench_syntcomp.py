@@ -1,19 +1,24 @@
 #!/usr/bin/env python3
 """Run `dcs synth` on the SYNTCOMP safety games of INDEX.tsv and compare with the known answers.
 
-For every game listed in INDEX.tsv (in --dir) this runs
+For every game listed in INDEX.tsv (in --dir) and every engine of --engines this runs
 
-    target/release/dcs synth GAME --json --timeout T [--engine NAME]
+    target/release/dcs synth GAME --json --timeout T --engine NAME -o CTL.json
 
-with a hard wall-clock kill at T + 5 s, measures the child's wall time and peak RSS, checks the
-verdict against INDEX.tsv and prints a Markdown table next to AbsSynthe's times from
-ABSSYNTHE_20s.tsv. Exit status: 0 when no verdict is wrong (timeouts and resource limits are not
+with a hard wall-clock kill at T + 5 s, measures the child's wall time and peak RSS (getrusage of
+the child), checks the verdict against INDEX.tsv and, for realizable games, lowers the controller
+to a SYNTCOMP AIGER file with `hdlgen --target aiger CTL.json` to count its AND gates (the whole
+output circuit: the game's gates plus the controller's, as SYNTCOMP and AbsSynthe count them). It
+prints a Markdown table with one column group per engine next to AbsSynthe's row from
+ABSSYNTHE_20s.tsv, with totals. Exit status: 0 when no verdict is wrong (timeouts and resource limits are not
 wrong), 1 when some verdict is wrong, 2 on a setup problem (no index, no binary).
 
 The `dcs` contract: the first stdout line is REALIZABLE or UNREALIZABLE; the exit status is 0
 (realizable), 20 (unrealizable) or 3 (resource limit); with --json one JSON object follows (or is
 the whole output); the last JSON object in stdout is read for `verdict`, `seconds` and
 `peak_nodes`.
+
+Games run --jobs at a time (each game's engines one after the other).
 
 Python 3 standard library only.
 """
@@ -23,10 +28,12 @@ import concurrent.futures
 import csv
 import json
 import os
+import shutil
 import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -76,7 +83,8 @@ def find_key(obj, key):
 
 
 def run_game(cmd, hard_limit):
-    """Run `cmd`; return (exit status or None when killed, wall s, peak RSS MB, stdout, stderr)."""
+    """Run `cmd`; return (exit status or None when killed, wall s, peak RSS MB, stdout, stderr,
+    CPU s (user + system))."""
     start = time.monotonic()
     proc = subprocess.Popen(
         cmd,
@@ -120,7 +128,8 @@ def run_game(cmd, hard_limit):
     code = None if killed else proc.returncode
     out = b"".join(out_chunks).decode("utf-8", "replace")
     err = b"".join(err_chunks).decode("utf-8", "replace")
-    return code, wall, peak_mb, out, err
+    cpu = rusage.ru_utime + rusage.ru_stime
+    return code, wall, peak_mb, out, err, cpu
 
 
 def classify(code, out):
@@ -149,6 +158,66 @@ def fmt_time(x):
     return "" if x is None else "%.2f" % x
 
 
+def aag_ands(path):
+    """The A field of an AIGER header (ASCII or binary), or None."""
+    try:
+        with open(path, "rb") as f:
+            fields = f.readline().split()
+        return int(fields[5])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def summarize(name, results, key, peer):
+    """Totals for one engine (`key` into each result's `runs`)."""
+    solved = wrong = errors = 0
+    ours, theirs, ours_cpu = [], [], []
+    faster = smaller = compared = 0
+    max_mb = 0.0
+    for r in results:
+        run = r["runs"][key]
+        expected = r["row"].get("status", "").strip().upper()
+        max_mb = max(max_mb, run["mb"])
+        if run["verdict"] in VERDICTS:
+            solved += 1
+            if expected in VERDICTS and run["verdict"] != expected:
+                wrong += 1
+        elif run["verdict"].startswith("ERROR"):
+            errors += 1
+        p = peer.get(r["row"]["file"])
+        if p is None or run["verdict"] not in VERDICTS:
+            continue
+        pv = p.get("verdict", "").strip().upper()
+        if pv not in VERDICTS:
+            continue
+        try:
+            pt = float(p.get("wall_s", ""))
+        except ValueError:
+            continue
+        ours.append(run["wall"])
+        ours_cpu.append(run["cpu"])
+        theirs.append(pt)
+        faster += int(run["wall"] <= pt)
+        try:
+            pa = int(p.get("out_ands", ""))
+        except ValueError:
+            pa = None
+        if pa is not None and run["ands"] is not None:
+            compared += 1
+            smaller += int(run["ands"] <= pa)
+    line = ("**%s**: solved %d of %d, wrong %d, errors %d, peak memory max %.0f MB"
+            % (name, solved, len(results), wrong, errors, max_mb))
+    if ours:
+        line += ("; on the %d games AbsSynthe also solves: median %.2f s (cpu %.2f s) vs "
+                 "AbsSynthe %.2f s, at least as fast on %d"
+                 % (len(ours), statistics.median(ours), statistics.median(ours_cpu),
+                    statistics.median(theirs), faster))
+    if compared:
+        line += "; controller ANDs at most AbsSynthe's on %d of %d" % (smaller, compared)
+    line += "."
+    return line, wrong
+
+
 def main():
     root = repo_root()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -156,12 +225,19 @@ def main():
                     help="folder with INDEX.tsv, ABSSYNTHE_20s.tsv and the games")
     ap.add_argument("--dcs", default=os.path.join(root, "target", "release", "dcs"),
                     help="the dcs binary (default: target/release/dcs)")
+    ap.add_argument("--hdlgen", default=os.path.join(root, "target", "release", "hdlgen"),
+                    help="the hdlgen binary, for controller AND counts (skipped when missing)")
     ap.add_argument("--timeout", type=float, default=20.0, help="per-game timeout in seconds")
     ap.add_argument("--jobs", type=int, default=1, help="games run in parallel")
-    ap.add_argument("--engine", default=None, help="passed as --engine NAME when given")
+    ap.add_argument("--engines", default="biodivine,oxidd",
+                    help="comma-separated engines, one column group each")
+    ap.add_argument("--engine", default=None, help="one engine only (same as --engines NAME)")
+    ap.add_argument("--extra", default="", help="more dcs synth arguments, space-separated")
+    ap.add_argument("--no-ands", action="store_true", help="skip the hdlgen AND counts")
     ap.add_argument("--out", default=None, help="also write the table to this file")
     ap.add_argument("games", nargs="*", help="only games whose file name contains one of these")
     args = ap.parse_args()
+    engines = [args.engine] if args.engine else [e for e in args.engines.split(",") if e]
 
     index_path = os.path.join(args.dir, "INDEX.tsv")
     if not os.path.exists(index_path):
@@ -170,6 +246,7 @@ def main():
     if not os.access(args.dcs, os.X_OK):
         print("no executable dcs at %s (cargo build --release)" % args.dcs, file=sys.stderr)
         return 2
+    count_ands = not args.no_ands and os.access(args.hdlgen, os.X_OK)
     index = read_tsv(index_path)
     if args.games:
         index = [r for r in index if any(g in r["file"] for g in args.games)]
@@ -180,99 +257,93 @@ def main():
             peer[r["file"]] = r
 
     timeout_arg = ("%g" % args.timeout)
+    scratch = tempfile.mkdtemp(prefix="bench-syntcomp-")
 
-    def job(row):
+    def run_one(row, engine):
         game = os.path.join(args.dir, row["file"])
-        cmd = [args.dcs, "synth", game, "--json", "--timeout", timeout_arg]
-        if args.engine:
-            cmd += ["--engine", args.engine]
-        code, wall, mb, out, err = run_game(cmd, args.timeout + 5)
+        stem = "%s.%s" % (row["file"], engine)
+        ctl = os.path.join(scratch, stem + ".json")
+        cmd = [args.dcs, "synth", game, "--json", "--timeout", timeout_arg, "--engine", engine,
+               "-o", ctl] + [a for a in args.extra.split(" ") if a]
+        code, wall, mb, out, err, cpu = run_game(cmd, args.timeout + 5)
         verdict, obj = classify(code, out)
-        res = {
-            "row": row,
-            "verdict": verdict,
-            "wall": wall,
-            "mb": mb,
+        ands = None
+        if count_ands and verdict == "REALIZABLE" and os.path.exists(ctl):
+            aag = os.path.join(scratch, stem + ".aag")
+            c2 = run_game([args.hdlgen, "--target", "aiger", ctl, "-o", aag,
+                                       "--timeout", timeout_arg], args.timeout + 5)[0]
+            if c2 == 0:
+                ands = aag_ands(aag)
+        print("%-40s %-10s %-14s %7.2fs (cpu %6.2fs) %7.1f MB"
+              % (row["file"], engine, verdict, wall, cpu, mb), file=sys.stderr, flush=True)
+        return {
+            "verdict": verdict, "wall": wall, "cpu": cpu, "mb": mb, "ands": ands,
             "peak_nodes": find_key(obj, "peak_nodes") if obj else None,
             "stderr": err.strip().splitlines()[-1:] if err.strip() else [],
         }
-        print("%-40s %-14s %7.2fs" % (row["file"], verdict, wall), file=sys.stderr, flush=True)
-        return res
+
+    def job(row):
+        return {"row": row, "runs": {e: run_one(row, e) for e in engines}}
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
         results = list(ex.map(job, index))
 
-    header = ["game", "latches", "ands", "expected", "ours", "ok?", "our time (s)",
-              "peak nodes", "peak MB", "AbsSynthe (s)"]
+    header = ["game", "latches", "ands", "expected"]
+    for e in engines:
+        header += ["%s" % e, "s", "cpu s", "MB", "ctl ANDs"]
+    header += ["AbsSynthe", "s", "MB", "ctl ANDs"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    solved = wrong = errors = limits = 0
-    both_ours, both_peer = [], []
-    faster = 0
     for r in results:
         row = r["row"]
         expected = row.get("status", "").strip().upper()
-        ours = r["verdict"]
-        if ours in VERDICTS:
-            solved += 1
-            if expected in VERDICTS and ours != expected:
-                ok = "WRONG"
-                wrong += 1
-            elif expected in VERDICTS:
-                ok = "yes"
+        cells = [row["file"], row.get("latches", ""), row.get("ands", ""), expected.lower()]
+        for e in engines:
+            run = r["runs"][e]
+            v = run["verdict"]
+            if v in VERDICTS:
+                mark = "WRONG " if expected in VERDICTS and v != expected else ""
+                shown = mark + ("real" if v == "REALIZABLE" else "unreal")
             else:
-                ok = "?"
-        elif ours.startswith("ERROR"):
-            ok = "error"
-            errors += 1
-        else:
-            ok = "-"
-            limits += 1
+                shown = v.lower()
+            cells += [shown, fmt_time(run["wall"]), fmt_time(run["cpu"]), "%.0f" % run["mb"],
+                      "" if run["ands"] is None else str(run["ands"])]
         p = peer.get(row["file"])
-        peer_time = None
-        peer_cell = ""
-        if p is not None:
+        if p is None:
+            cells += ["", "", "", ""]
+        else:
             pv = p.get("verdict", "").strip().upper()
-            try:
-                peer_time = float(p.get("wall_s", ""))
-            except ValueError:
-                peer_time = None
-            if pv in VERDICTS:
-                peer_cell = fmt_time(peer_time)
-            else:
-                peer_cell = pv.lower() or "?"
-                peer_time = None
-        if ok == "yes" and peer_time is not None:
-            both_ours.append(r["wall"])
-            both_peer.append(peer_time)
-            if r["wall"] <= peer_time:
-                faster += 1
-        our_time = fmt_time(r["wall"])
-        pn = r["peak_nodes"]
-        cells = [row["file"], row.get("latches", ""), row.get("ands", ""),
-                 expected.lower(), ours if ours not in VERDICTS else ours.lower(), ok,
-                 our_time, "" if pn is None else str(pn), "%.1f" % r["mb"], peer_cell]
+            shown = {"REALIZABLE": "real", "UNREALIZABLE": "unreal"}.get(pv, pv.lower() or "?")
+            cells += [shown, p.get("wall_s", "") if pv in VERDICTS else "",
+                      p.get("peak_mb", ""), p.get("out_ands", "")]
         lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    any_wrong = 0
+    for e in engines:
+        line, wrong = summarize(e, results, e, peer)
+        any_wrong += wrong
+        lines.append(line)
     peer_solved = sum(1 for r in results
                       if peer.get(r["row"]["file"], {}).get("verdict", "").upper() in VERDICTS)
+    lines.append("**AbsSynthe**: solved %d of %d." % (peer_solved, len(results)))
     lines.append("")
-    lines.append("Solved %d of %d (AbsSynthe: %d), wrong %d, timeouts/limits %d, errors %d."
-                 % (solved, len(results), peer_solved, wrong, limits, errors))
-    if both_ours:
-        lines.append("On the %d games both solved: median time ours %.2f s, AbsSynthe %.2f s; "
-                     "ours at least as fast on %d."
-                     % (len(both_ours), statistics.median(both_ours),
-                        statistics.median(both_peer), faster))
-    engine = args.engine or "default"
-    lines.append("(timeout %s s, jobs %d, engine %s)" % (timeout_arg, args.jobs, engine))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    lines.append("(timeout %s s wall, %d games in parallel, engines %s, load average %.1f at "
+                 "the end on %d cores%s)"
+                 % (timeout_arg, args.jobs, ", ".join(engines), load, os.cpu_count() or 0,
+                    (", extra: " + args.extra) if args.extra else ""))
     table = "\n".join(lines) + "\n"
     print(table, end="")
     if args.out:
+        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
         with open(args.out, "w", encoding="utf-8") as f:
             f.write(table)
+    shutil.rmtree(scratch, ignore_errors=True)
     for r in results:
-        if r["verdict"].startswith("ERROR") and r["stderr"]:
-            print("%s: %s" % (r["row"]["file"], r["stderr"][0]), file=sys.stderr)
-    return 1 if wrong else 0
+        for e in engines:
+            run = r["runs"][e]
+            if run["verdict"].startswith("ERROR") and run["stderr"]:
+                print("%s (%s): %s" % (r["row"]["file"], e, run["stderr"][0]), file=sys.stderr)
+    return 1 if any_wrong else 0
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 use crate::Limits;
 use std::path::Path;
 use std::time::Duration;
-use synth::{load_input, Budget, Controller, Engine, Game};
+use synth::{load_input_with, Budget, Controller, Engine, Game};
 
 /// What a file turned into.
 pub struct Loaded<E: Engine> {
@@ -32,8 +32,8 @@ pub fn read(path: &Path) -> synth::Result<Vec<u8>> {
 }
 
 /// Load any supported input.
-pub fn load<E: Engine>(path: &Path, budget: Budget) -> synth::Result<Loaded<E>> {
-    let input = load_input::<E>(path, budget)?;
+pub fn load<E: Engine>(path: &Path, limits: &Limits) -> synth::Result<Loaded<E>> {
+    let input = load_input_with::<E>(path, budget(limits), limits.order.into())?;
     Ok(Loaded {
         game: input.game,
         controller: input.controller,

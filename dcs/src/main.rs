@@ -69,6 +69,33 @@ macro_rules! with_engine {
     };
 }
 
+/// The static variable order of AIGER games.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OrderChoice {
+    /// Build under the structural and deep orders and keep the smaller game.
+    Auto,
+    /// Depth-first from the error output, the constraints, then next-state functions.
+    Structural,
+    /// Depth-first, following a latch's next-state function as soon as it is reached.
+    Deep,
+    /// FORCE placement started from the structural order.
+    Force,
+    /// Inputs, then latches, in file order.
+    File,
+}
+
+impl From<OrderChoice> for synth::AigOrder {
+    fn from(o: OrderChoice) -> Self {
+        match o {
+            OrderChoice::Auto => synth::AigOrder::Auto,
+            OrderChoice::Structural => synth::AigOrder::Structural,
+            OrderChoice::Deep => synth::AigOrder::Deep,
+            OrderChoice::Force => synth::AigOrder::Force,
+            OrderChoice::File => synth::AigOrder::File,
+        }
+    }
+}
+
 /// How the controllable pre-image is computed.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum PreimageChoice {
@@ -107,6 +134,9 @@ pub struct Limits {
     /// Worker threads for one BDD operation (oxidd's parallel apply; biodivine ignores it).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub threads: usize,
+    /// Static variable order of AIGER games (current and next bits are always adjacent).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub order: OrderChoice,
     /// Pre-image computation (both are exact; they differ in speed).
     #[arg(long, value_enum, default_value = "partitioned")]
     pub preimage: PreimageChoice,

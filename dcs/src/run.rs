@@ -48,7 +48,7 @@ fn parse_value(sig: &Signal, text: &str) -> Result<i64, String> {
 fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
     let Loaded {
         game, controller, ..
-    } = input::load::<E>(file, input::budget(limits))?;
+    } = input::load::<E>(file, limits)?;
     let e = &game.engine;
     let (ctl, start_set) = match controller {
         Some(c) => (c, game.init.clone()),

@@ -9,8 +9,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    synthesize, triangulate, BitRole, ControllerFile, CounterTrace, Engine, Error,
-    Progress, SynthOptions,
+    synthesize, triangulate, BitRole, ControllerFile, CounterTrace, Engine, Error, Progress,
+    SynthOptions,
 };
 
 /// A spinner on stderr when stderr is a terminal.
@@ -87,7 +87,7 @@ fn go<E: Engine>(
         parse_s,
         encode_s,
         ..
-    } = input::load::<E>(file, input::budget(limits))?;
+    } = input::load::<E>(file, limits)?;
     let (cb, bar) = progress();
     let opts = SynthOptions {
         progress: cb,

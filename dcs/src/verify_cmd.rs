@@ -1,7 +1,7 @@
 //! `dcs verify`: the independent closed-loop check.
 
 use crate::input::{self, Loaded};
-use crate::{Limits};
+use crate::Limits;
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
@@ -54,7 +54,7 @@ fn go<E: Engine>(
         game,
         controller: from_file,
         ..
-    } = input::load::<E>(file, input::budget(limits))?;
+    } = input::load::<E>(file, limits)?;
     let ctl = match (from_file, controller) {
         (_, Some(path)) => adopt(&game, path)?,
         (Some(c), None) => c,

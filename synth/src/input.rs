@@ -72,8 +72,17 @@ pub fn parse_controller_file(name: &str, bytes: &[u8]) -> Result<ControllerFile>
 }
 
 /// Load any supported input, by its extension. A `.ctrln` model takes its name from the file
-/// stem.
+/// stem. AIGER games get the [`AigOrder::Auto`] variable order.
 pub fn load_input<E: Engine>(path: &Path, budget: Budget) -> Result<Input<E>> {
+    load_input_with(path, budget, AigOrder::Auto)
+}
+
+/// [`load_input`] with the variable order for AIGER games.
+pub fn load_input_with<E: Engine>(
+    path: &Path,
+    budget: Budget,
+    order: AigOrder,
+) -> Result<Input<E>> {
     let name = path.display().to_string();
     let bytes = read_file(path)?;
     let ext = path
@@ -94,7 +103,7 @@ pub fn load_input<E: Engine>(path: &Path, budget: Budget) -> Result<Input<E>> {
         "aag" | "aig" => {
             let aig = parse_aiger(&name, &bytes)?;
             let parse_s = t.elapsed().as_secs_f64();
-            let game = aiger_game_with::<E>(&aig, AigOrder::Auto, budget)?;
+            let game = aiger_game_with::<E>(&aig, order, budget)?;
             (game, Origin::Aiger(Box::new(aig)), None, None, parse_s)
         }
         "json" => {

@@ -56,7 +56,7 @@ pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
 };
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
-pub use input::{load_input, parse_controller_file, read_file, Input, Origin};
+pub use input::{load_input, load_input_with, parse_controller_file, read_file, Input, Origin};
 pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, ModelSource, Node, Role, Rounding, Span, Table,

@@ -6,8 +6,8 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use synth::{
-    aiger_game, aiger_game_with, parse_aiger, Aig, AigOrder, Biodivine, BitRole, Budget, Engine, Oxidd,
-    Error, Game, LatchReset,
+    aiger_game, aiger_game_with, parse_aiger, Aig, AigOrder, Biodivine, BitRole, Budget, Engine,
+    Error, Game, LatchReset, Oxidd,
 };
 
 fn data_dir() -> PathBuf {
@@ -275,9 +275,10 @@ fn random_aag(rng: &mut ChaCha8Rng) -> String {
 
 // ----- Tests --------------------------------------------------------------------------------
 
-const ALL_ORDERS: [AigOrder; 4] = [
+const ALL_ORDERS: [AigOrder; 5] = [
     AigOrder::Structural,
     AigOrder::Deep,
+    AigOrder::Force,
     AigOrder::File,
     AigOrder::Auto,
 ];
@@ -377,6 +378,7 @@ fn order_names_parse() {
         ("structural", AigOrder::Structural),
         ("deep", AigOrder::Deep),
         ("file", AigOrder::File),
+        ("force", AigOrder::Force),
         ("auto", AigOrder::Auto),
     ] {
         assert_eq!(s.parse::<AigOrder>().unwrap(), o);
@@ -542,7 +544,9 @@ fn budget_exhaustion_is_reported() {
     fn on<E: Engine>(aig: &Aig) {
         let ok = aiger_game::<E>(aig, Budget::unlimited());
         assert!(ok.is_ok());
-        let err = aiger_game::<E>(aig, Budget::new(Some(3), None)).unwrap_err();
+        let Err(err) = aiger_game::<E>(aig, Budget::new(Some(3), None)) else {
+            panic!("{}: a node limit of 3 must stop the parity chain", E::NAME);
+        };
         assert!(matches!(err, Error::Exhausted(_)), "{} {err}", E::NAME);
     }
     on::<Biodivine>(&aig);

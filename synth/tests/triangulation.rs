@@ -110,7 +110,12 @@ struct Tally {
     verify_rejects: usize,
 }
 
-fn check_model<E: Engine>(m: &Model, want: &OracleSolution, o: &Oracle, t: &mut Tally) -> Result<(), String> {
+fn check_model<E: Engine>(
+    m: &Model,
+    want: &OracleSolution,
+    o: &Oracle,
+    t: &mut Tally,
+) -> Result<(), String> {
     let game: Game<E> =
         encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
     let sol = synthesize(&game, &SynthOptions::default())

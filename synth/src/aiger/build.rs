@@ -73,6 +73,109 @@ fn structural_order(aig: &Aig, error: Literal, deep: bool) -> Vec<Leaf> {
     order
 }
 
+/// The inputs and latches (as leaves) in the cone of `root`.
+fn cone_leaves(aig: &Aig, root: Literal) -> Vec<Leaf> {
+    let mut seen: HashSet<u32> = HashSet::new();
+    let mut out = Vec::new();
+    let mut stack = vec![root / 2];
+    while let Some(var) = stack.pop() {
+        if var == 0 || !seen.insert(var) {
+            continue;
+        }
+        match aig.def(var) {
+            Some(Def::Input(i)) => out.push(Leaf::Input(i)),
+            Some(Def::Latch(l)) => out.push(Leaf::Latch(l)),
+            Some(Def::And(k)) => {
+                if let Some(g) = aig.ands.get(k as usize) {
+                    stack.push(g.rhs1 / 2);
+                    stack.push(g.rhs0 / 2);
+                }
+            }
+            None => {}
+        }
+    }
+    out
+}
+
+/// FORCE (Aloul, Markov, Sakallah 2003) on the leaves, started from `start`: every function
+/// of the game (the error literal, each constraint, each latch's next-state function together
+/// with the latch itself) is a hyperedge over the leaves it reads; each round moves every leaf
+/// to the mean centre of gravity of its hyperedges and re-ranks. Keeps the order with the
+/// smallest total hyperedge span seen in 24 rounds.
+fn force_order(aig: &Aig, error: Literal, start: Vec<Leaf>) -> Vec<Leaf> {
+    let index: HashMap<Leaf, usize> = start.iter().enumerate().map(|(i, l)| (*l, i)).collect();
+    let mut edges: Vec<Vec<usize>> = Vec::new();
+    let mut push = |leaves: Vec<Leaf>| {
+        let e: Vec<usize> = leaves
+            .iter()
+            .filter_map(|l| index.get(l).copied())
+            .collect();
+        if e.len() > 1 {
+            edges.push(e);
+        }
+    };
+    push(cone_leaves(aig, error));
+    for c in &aig.constraints {
+        push(cone_leaves(aig, c.lit));
+    }
+    for (l, latch) in aig.latches.iter().enumerate() {
+        let mut e = cone_leaves(aig, latch.next);
+        e.push(Leaf::Latch(l as u32));
+        push(e);
+    }
+    let n = start.len();
+    let mut of_leaf: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (k, e) in edges.iter().enumerate() {
+        for &i in e {
+            if let Some(v) = of_leaf.get_mut(i) {
+                v.push(k);
+            }
+        }
+    }
+    // pos[i]: the position of start[i] in the current order.
+    let mut pos: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let span = |pos: &[f64]| -> f64 {
+        edges
+            .iter()
+            .map(|e| {
+                let (lo, hi) = e.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &i| {
+                    (lo.min(pos[i]), hi.max(pos[i]))
+                });
+                hi - lo
+            })
+            .sum()
+    };
+    let mut best = (span(&pos), pos.clone());
+    for _ in 0..24 {
+        let cog: Vec<f64> = edges
+            .iter()
+            .map(|e| e.iter().map(|&i| pos[i]).sum::<f64>() / e.len() as f64)
+            .collect();
+        let target: Vec<f64> = (0..n)
+            .map(|i| match of_leaf[i].len() {
+                0 => pos[i],
+                k => of_leaf[i].iter().map(|&e| cog[e]).sum::<f64>() / k as f64,
+            })
+            .collect();
+        let mut rank: Vec<usize> = (0..n).collect();
+        rank.sort_by(|&a, &b| {
+            target[a]
+                .total_cmp(&target[b])
+                .then(pos[a].total_cmp(&pos[b]))
+        });
+        for (r, &i) in rank.iter().enumerate() {
+            pos[i] = r as f64;
+        }
+        let s = span(&pos);
+        if s < best.0 {
+            best = (s, pos.clone());
+        }
+    }
+    let mut order: Vec<(f64, Leaf)> = best.1.iter().copied().zip(start).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    order.into_iter().map(|(_, l)| l).collect()
+}
+
 fn file_order(aig: &Aig) -> Vec<Leaf> {
     (0..aig.inputs.len() as u32)
         .map(Leaf::Input)
@@ -149,19 +252,26 @@ pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Res
         AigOrder::Structural => build(aig, &structural_order(aig, error, false), budget),
         AigOrder::Deep => build(aig, &structural_order(aig, error, true), budget),
         AigOrder::File => build(aig, &file_order(aig), budget),
+        AigOrder::Force => build(
+            aig,
+            &force_order(aig, error, structural_order(aig, error, false)),
+            budget,
+        ),
         AigOrder::Auto => auto(aig, error, budget),
     }
 }
 
-/// [`AigOrder::Auto`]: build both structural orders under a node limit that grows by 4x,
-/// so that the cost is close to that of the cheaper one; once one fits, the other must fit
-/// in the first one's peak; keep the smaller game and rebuild it under the caller's budget.
+/// [`AigOrder::Auto`]: build the candidate orders under a node limit that grows by 4x, so
+/// that the cost is close to that of the cheapest one; once one fits, each other must fit in
+/// the first one's peak; keep the smallest game and rebuild it under the caller's budget.
 fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>> {
     use crate::bdd::Exhausted;
     use crate::error::Error;
+    let structural = structural_order(aig, error, false);
     let candidates = [
-        structural_order(aig, error, false),
+        structural.clone(),
         structural_order(aig, error, true),
+        force_order(aig, error, structural),
     ];
     let capped = |limit: usize| Budget {
         max_nodes: Some(budget.max_nodes.map_or(limit, |m| m.min(limit))),
@@ -176,15 +286,21 @@ fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>>
                 Err(Error::Exhausted(Exhausted::Nodes { .. })) => continue,
                 Err(e) => return Err(e),
             };
-            let other = &candidates[1 - k];
-            let mut best = leaves;
-            match build::<E>(aig, other, capped(first.engine.peak_nodes().max(1))) {
-                Ok(second) if game_size(&second) < game_size(&first) => best = other,
-                Ok(_) | Err(Error::Exhausted(Exhausted::Nodes { .. })) => {}
-                Err(e) => return Err(e),
-            }
+            let mut best = (game_size(&first), first.engine.peak_nodes().max(1), leaves);
             drop(first);
-            return build(aig, best, budget);
+            for (o, other) in candidates.iter().enumerate() {
+                if o == k {
+                    continue;
+                }
+                match build::<E>(aig, other, capped(best.1)) {
+                    Ok(g) if game_size(&g) < best.0 => {
+                        best = (game_size(&g), g.engine.peak_nodes().max(1), other);
+                    }
+                    Ok(_) | Err(Error::Exhausted(Exhausted::Nodes { .. })) => {}
+                    Err(e) => return Err(e),
+                }
+            }
+            return build(aig, best.2, budget);
         }
         match budget.max_nodes {
             Some(m) if m <= limit => return Err(Error::Exhausted(Exhausted::Nodes { limit: m })),

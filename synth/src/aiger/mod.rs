@@ -332,6 +332,9 @@ pub enum AigOrder {
     Deep,
     /// Inputs in file order, then latches in file order.
     File,
+    /// FORCE placement started from [`AigOrder::Structural`]: leaves move towards the centre
+    /// of gravity of the functions that read them (error, constraints, next-state functions).
+    Force,
     /// Build with both [`AigOrder::Structural`] and [`AigOrder::Deep`] (under growing node
     /// limits) and keep the one whose diagrams are smaller in total.
     Auto,
@@ -344,6 +347,7 @@ impl std::str::FromStr for AigOrder {
             "structural" => Ok(AigOrder::Structural),
             "deep" => Ok(AigOrder::Deep),
             "file" => Ok(AigOrder::File),
+            "force" => Ok(AigOrder::Force),
             "auto" => Ok(AigOrder::Auto),
             _ => Err(UnknownOrder(s.to_string())),
         }
@@ -352,7 +356,9 @@ impl std::str::FromStr for AigOrder {
 
 /// An unknown [`AigOrder`] name.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown AIGER variable order `{0}` (expected `structural`, `deep`, `file` or `auto`)")]
+#[error(
+    "unknown AIGER variable order `{0}` (expected `structural`, `deep`, `force`, `file` or `auto`)"
+)]
 pub struct UnknownOrder(pub String);
 
 /// Parse an AIGER file (ASCII or binary, detected from the header).

@@ -36,7 +36,7 @@ const MIN_CAPACITY: usize = 1 << 12;
 /// Largest node capacity when no limit is given (the index-based manager stores 32-bit ids).
 const UNLIMITED_CAPACITY: usize = 1 << 28;
 /// Live nodes before the first explicit garbage collection.
-const FIRST_GC: usize = 1 << 18;
+const FIRST_GC: usize = 1 << 20;
 
 /// The oxidd engine (complement-edge BDDs).
 pub struct Oxidd {
@@ -72,13 +72,14 @@ impl Oxidd {
     }
 
     fn live_nodes(&self) -> usize {
-        self.mgr.with_manager_shared(|m| m.num_inner_nodes())
+        // O(1): the store's counter (live nodes plus garbage not yet collected).
+        self.mgr.with_manager_shared(|m| m.approx_num_inner_nodes())
     }
 
     fn collect(&self) -> usize {
         self.mgr.with_manager_shared(|m| {
             m.gc();
-            m.num_inner_nodes()
+            m.approx_num_inner_nodes()
         })
     }
 
