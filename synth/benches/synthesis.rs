@@ -1,9 +1,12 @@
 //! Criterion benchmarks: synthesis and triangulation of the shipped models, and the software
-//! controller's step function.
+//! controller's step function; synthesis once per BDD engine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::Path;
-use synth::{encode, parse_model, synthesize, triangulate, Biodivine, Budget, SynthOptions};
+use synth::{
+    encode, parse_model, synthesize, triangulate, Biodivine, Budget, Engine, Model, Oxidd,
+    SynthOptions,
+};
 
 fn models() -> Vec<(String, String)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
@@ -27,19 +30,25 @@ fn models() -> Vec<(String, String)> {
     out
 }
 
+/// Encode, synthesize and triangulate `model` with engine `E`.
+fn synthesize_with<E: Engine>(model: &Model) {
+    let game = encode::<E>(model, Budget::unlimited()).expect("encode");
+    let sol = synthesize(&game, &SynthOptions::default()).expect("synthesize");
+    if sol.realizable {
+        triangulate(&game, &sol).expect("triangulate");
+    }
+}
+
 fn bench(c: &mut Criterion) {
     for (name, text) in models() {
         let Ok(model) = parse_model(&name, &text) else {
             continue;
         };
         c.bench_function(&format!("synthesize/{name}"), |b| {
-            b.iter(|| {
-                let game = encode::<Biodivine>(&model, Budget::unlimited()).expect("encode");
-                let sol = synthesize(&game, &SynthOptions::default()).expect("synthesize");
-                if sol.realizable {
-                    triangulate(&game, &sol).expect("triangulate");
-                }
-            })
+            b.iter(|| synthesize_with::<Biodivine>(&model))
+        });
+        c.bench_function(&format!("synthesize-oxidd/{name}"), |b| {
+            b.iter(|| synthesize_with::<Oxidd>(&model))
         });
         let game = encode::<Biodivine>(&model, Budget::unlimited()).expect("encode");
         let sol = synthesize(&game, &SynthOptions::default()).expect("synthesize");

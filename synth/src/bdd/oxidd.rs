@@ -79,7 +79,8 @@ impl Oxidd {
     fn collect(&self) -> usize {
         self.mgr.with_manager_shared(|m| {
             m.gc();
-            m.approx_num_inner_nodes()
+            // Exact (one lock per level), only after a collection.
+            m.num_inner_nodes()
         })
     }
 
