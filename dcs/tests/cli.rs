@@ -174,3 +174,48 @@ fn closed_stdout_is_not_a_crash() {
     assert_eq!(out.status.code(), Some(0));
     assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
 }
+
+#[test]
+fn both_engines_agree_and_exchange_controllers() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let models = [
+        root.join("models/counter.ctrln"),
+        root.join("models/uav_mutex.ctrln"),
+        scratch("good4.aag", GOOD_AAG.as_bytes()),
+        scratch("bad4.aag", BAD_AAG.as_bytes()),
+    ];
+    for m in &models {
+        let m = m.to_str().unwrap();
+        let mut reports = Vec::new();
+        for engine in ["biodivine", "oxidd"] {
+            let o = dcs(&["synth", m, "--json", "--engine", engine]);
+            let out = stdout(&o);
+            let v: serde_json::Value =
+                serde_json::from_str(out.lines().nth(1).unwrap_or("")).expect("json");
+            assert_eq!(v["engine"], engine);
+            reports.push((o.status.code(), v));
+        }
+        assert_eq!(reports[0].0, reports[1].0, "{m}: exit statuses differ");
+        for key in ["verdict", "winning_states"] {
+            assert_eq!(reports[0].1[key], reports[1].1[key], "{m}: {key} differs");
+        }
+        if reports[0].0 != Some(0) {
+            continue;
+        }
+        // A controller written by one engine verifies under the other.
+        for (a, b) in [("oxidd", "biodivine"), ("biodivine", "oxidd")] {
+            let json = scratch(&format!("x-{a}.json"), b"");
+            let o = dcs(&["synth", m, "--engine", a, "-o", json.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(0));
+            let o = dcs(&[
+                "verify",
+                m,
+                "--engine",
+                b,
+                "--controller",
+                json.to_str().unwrap(),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{m} {a}->{b}: {}", stdout(&o));
+        }
+    }
+}
