@@ -3,7 +3,7 @@
 use crate::Limits;
 use std::path::Path;
 use std::time::Duration;
-use synth::{load_input, Budget, Controller, Engine, Extraction, Game};
+use synth::{load_input_with, Budget, Controller, Engine, Extraction, Game};
 
 /// What a file turned into.
 pub struct Loaded<E: Engine> {
@@ -25,6 +25,7 @@ pub fn budget(limits: &Limits) -> Budget {
         Some(limits.max_nodes),
         limits.timeout.map(Duration::from_secs_f64),
     )
+    .with_threads(limits.threads)
 }
 
 /// Read a file's bytes.
@@ -33,8 +34,8 @@ pub fn read(path: &Path) -> synth::Result<Vec<u8>> {
 }
 
 /// Load any supported input.
-pub fn load<E: Engine>(path: &Path, budget: Budget) -> synth::Result<Loaded<E>> {
-    let input = load_input::<E>(path, budget)?;
+pub fn load<E: Engine>(path: &Path, limits: &Limits) -> synth::Result<Loaded<E>> {
+    let input = load_input_with::<E>(path, budget(limits), limits.order.into())?;
     Ok(Loaded {
         extraction: input.origin.extraction(),
         game: input.game,

@@ -1,7 +1,7 @@
 //! `dcs synth`.
 
 use crate::input::{self, Loaded};
-use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
+use crate::{Limits, EXIT_UNREALIZABLE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    optimize, parse_model_bytes, synthesize, triangulate_with, Biodivine, BitRole, ControllerFile,
+    optimize, parse_model_bytes, synthesize, triangulate_with, BitRole, ControllerFile,
     CounterTrace, Engine, Error, Horizon, Model, Optimal, OptimalOptions, Progress, SynthOptions,
 };
 
@@ -33,9 +33,7 @@ pub fn progress() -> (Option<Progress>, Option<ProgressBar>) {
 
 /// Run `dcs synth`.
 pub fn run(file: &Path, json: bool, output: Option<&Path>, limits: &Limits) -> synth::Result<u8> {
-    match limits.engine {
-        EngineChoice::Biodivine => go::<Biodivine>(file, json, output, limits),
-    }
+    crate::with_engine!(limits.engine, go(file, json, output, limits))
 }
 
 fn count(loaded_game: &synth::Game<impl Engine>, role: BitRole) -> usize {
@@ -90,7 +88,7 @@ fn go<E: Engine>(
         encode_s,
         extraction,
         ..
-    } = input::load::<E>(file, input::budget(limits))?;
+    } = input::load::<E>(file, limits)?;
     let (cb, bar) = progress();
     let opts = SynthOptions {
         progress: cb,

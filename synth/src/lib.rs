@@ -49,14 +49,16 @@ pub use aiger::{
     aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice, AigLatch,
     AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
-pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
+pub use bdd::{
+    Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd, Var,
+};
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
 };
 pub use game::{Bit, BitRole, Control, Game, Goal, Guard, Latch, Objective, Signal};
-pub use input::{load_input, parse_controller_file, read_file, Input, Origin};
+pub use input::{load_input, load_input_with, parse_controller_file, read_file, Input, Origin};
 pub use lang::{parse_model, parse_model_bytes};
 pub use model::{
     Clause, Cmp, Cost, Domain, Expr, ExprId, Model, ModelSource, Node, Role, Rounding, Span, Table,
