@@ -3,7 +3,10 @@
 use crate::input::{self, Loaded};
 use crate::{EngineChoice, Limits, EXIT_UNREALIZABLE};
 use std::path::Path;
-use synth::{synthesize, triangulate, Biodivine, BitRole, Engine, Signal, Source, Span, View};
+use synth::{
+    synthesize, triangulate, Biodivine, BitRole, CompiledController, Engine, Signal, Source, Span,
+    View,
+};
 
 /// Run `dcs run`.
 pub fn run(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
@@ -142,6 +145,8 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
             return Ok(1);
         }
     }
+    // The compiled step function (differential-tested against `Controller::apply`).
+    let step = CompiledController::new(&ctl, e);
     let shown = |role: BitRole| game.signals.iter().filter(move |s| s.role == role);
     let mut header = vec!["tick".to_string()];
     for role in [BitRole::State, BitRole::Input, BitRole::Control] {
@@ -170,7 +175,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
                 "inadmissible inputs",
             ));
         }
-        ctl.apply(e, &mut a);
+        step.apply_bools(&mut a);
         let safe = game.safe.iter().all(|g| e.eval(&g.bdd, &a));
         let mut row = vec![tick.to_string()];
         for role in [BitRole::State, BitRole::Input, BitRole::Control] {

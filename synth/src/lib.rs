@@ -13,6 +13,8 @@
 //!    [`Controller`] IR that code generators lower.
 //! 5. [`verify`] re-checks the closed loop by forward reachability, independently of the
 //!    synthesis code.
+//! 6. [`CompiledController`] and [`CompiledBdd`] compile a controller or a BDD into a flat
+//!    node array over a bit-packed assignment ([`Packed`]): the fast software step function.
 //!
 //! All BDD work goes through the [`Engine`] trait; [`Biodivine`] is the first engine.
 //!
@@ -36,6 +38,7 @@ mod aiger;
 mod bdd;
 mod encode;
 mod error;
+mod eval;
 mod export;
 mod game;
 mod input;
@@ -50,6 +53,7 @@ pub use aiger::{
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
+pub use eval::{CompiledBdd, CompiledController, CompiledDag, Link, Packed};
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
 };
