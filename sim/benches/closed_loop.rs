@@ -15,8 +15,8 @@ fn scenario(name: &str) -> sim::Scenario {
 
 fn bench(c: &mut Criterion) {
     let sc = scenario("delivery5");
-    let axis = AxisController::new(axis_spec(&sc)).expect("axis controller");
-    let mut a = axis.synthesized().assignment();
+    let mut axis = AxisController::new(axis_spec(&sc)).expect("axis controller");
+    let mut a = axis.synthesized().packed();
     let mut g = c.benchmark_group("axis_controller");
     g.throughput(Throughput::Elements(1000));
     g.bench_function("1000 ticks", |b| {

@@ -3,8 +3,9 @@
 
 use crate::gen::AxisSpec;
 use synth::{
-    encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, Controller, Engine,
-    Error, Game, Signal, SynthOptions,
+    encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, CompiledBdd,
+    CompiledController, CompiledDag, Controller, Engine, Error, Game, Packed, Signal,
+    SynthOptions,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -55,6 +56,34 @@ pub struct Synthesized {
     pub winning: Bdd,
     /// The maximally permissive controller `K(X, U, C)`.
     pub permissive: Bdd,
+    /// `ctl` compiled for fast evaluation.
+    pub compiled: CompiledController,
+    /// `winning` compiled.
+    pub winning_compiled: CompiledBdd,
+}
+
+/// The evaluation of a controller's step function over a packed assignment: reads the
+/// state and input bits, writes the controllable bits. The default is the compiled
+/// software controller; other implementations (a generated C or Verilator model) plug in
+/// through [`AxisController::set_evaluator`] and [`MissionController::set_evaluator`].
+pub trait Evaluator: std::fmt::Debug {
+    /// A short name for reports (`bdd`, ...).
+    fn name(&self) -> &str;
+    /// One tick.
+    fn apply(&mut self, a: &mut Packed);
+}
+
+/// The compiled software controller as an [`Evaluator`] (named `bdd`).
+#[derive(Clone, Debug)]
+pub struct SoftwareEvaluator(pub CompiledController);
+
+impl Evaluator for SoftwareEvaluator {
+    fn name(&self) -> &str {
+        "bdd"
+    }
+    fn apply(&mut self, a: &mut Packed) {
+        self.0.apply(a);
+    }
 }
 
 impl std::fmt::Debug for Synthesized {
@@ -83,11 +112,15 @@ impl Synthesized {
             });
         }
         let ctl = triangulate(&game, &sol).map_err(Error::from)?;
+        let compiled = CompiledController::new(&ctl, &game.engine);
+        let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
         Ok(Synthesized {
             game,
             ctl,
             winning: sol.winning,
             permissive: sol.permissive,
+            compiled,
+            winning_compiled,
         })
     }
 
@@ -108,6 +141,11 @@ impl Synthesized {
     /// A fresh all-false assignment over every BDD variable.
     pub fn assignment(&self) -> Vec<bool> {
         vec![false; self.game.bits.len()]
+    }
+
+    /// A fresh all-false packed assignment over every BDD variable.
+    pub fn packed(&self) -> Packed {
+        Packed::new(self.game.bits.len())
     }
 }
 
@@ -141,6 +179,7 @@ pub struct AxisController {
     pub spec: AxisSpec,
     syn: Synthesized,
     sig: [Signal; 7],
+    eval: Box<dyn Evaluator>,
 }
 
 /// What one axis step reports.
@@ -165,7 +204,23 @@ impl AxisController {
             syn.need("ep")?,
             syn.need("k")?,
         ];
-        Ok(AxisController { spec, syn, sig })
+        let eval = Box::new(SoftwareEvaluator(syn.compiled.clone()));
+        Ok(AxisController {
+            spec,
+            syn,
+            sig,
+            eval,
+        })
+    }
+
+    /// Replace the step function (the compiled software controller by default).
+    pub fn set_evaluator(&mut self, eval: Box<dyn Evaluator>) {
+        self.eval = eval;
+    }
+
+    /// The name of the step function in use.
+    pub fn evaluator(&self) -> &str {
+        self.eval.name()
     }
 
     /// The synthesized controller and game.
@@ -183,32 +238,35 @@ impl AxisController {
         }
     }
 
-    fn put_state(&self, st: &AxisState, a: &mut [bool]) {
-        self.sig[0].encode(st.p.clamp(-self.spec.pmax, self.spec.pmax), a);
-        self.sig[1].encode(st.v.clamp(-self.spec.vmax, self.spec.vmax), a);
-        self.sig[2].encode(st.kq.clamp(-self.spec.levels, self.spec.levels), a);
-        self.sig[3].encode(i64::from(st.settled), a);
+    fn put_state(&self, st: &AxisState, a: &mut Packed) {
+        a.encode(&self.sig[0], st.p.clamp(-self.spec.pmax, self.spec.pmax));
+        a.encode(&self.sig[1], st.v.clamp(-self.spec.vmax, self.spec.vmax));
+        a.encode(
+            &self.sig[2],
+            st.kq.clamp(-self.spec.levels, self.spec.levels),
+        );
+        a.encode(&self.sig[3], i64::from(st.settled));
     }
 
     /// Whether a discrete state lies in the winning region.
-    pub fn winning(&self, st: &AxisState, a: &mut [bool]) -> bool {
+    pub fn winning(&self, st: &AxisState, a: &mut Packed) -> bool {
         if st.p.abs() > self.spec.pmax || st.v.abs() > self.spec.vmax {
             return false;
         }
         self.put_state(st, a);
-        self.syn.game.engine.eval(&self.syn.winning, a)
+        self.syn.winning_compiled.eval(a)
     }
 
     /// One control tick: from the previous discrete state `st` and the new measurements
     /// (`err` = position minus reference, `vel`, both in m), infer the model's inputs,
     /// evaluate the controller, and advance `st` to the new discrete state.
     pub fn step(
-        &self,
+        &mut self,
         st: &mut AxisState,
         err: f64,
         vel: f64,
         mode: AxisMode,
-        a: &mut [bool],
+        a: &mut Packed,
     ) -> AxisStep {
         let s = &self.spec;
         let pq = Self::quantize(err, s.rp(), s.pmax);
@@ -220,10 +278,10 @@ impl AxisController {
         let k = match mode {
             AxisMode::Bdd => {
                 self.put_state(st, a);
-                self.sig[4].encode(ev.clamp(-s.ev, s.ev), a);
-                self.sig[5].encode(ep.clamp(-s.ep, s.ep), a);
-                self.syn.ctl.apply(&self.syn.game.engine, a);
-                self.sig[6].decode(a).clamp(-s.levels, s.levels)
+                a.encode(&self.sig[4], ev.clamp(-s.ev, s.ev));
+                a.encode(&self.sig[5], ep.clamp(-s.ep, s.ep));
+                self.eval.apply(a);
+                a.decode(&self.sig[6]).clamp(-s.levels, s.levels)
             }
             AxisMode::Weak => {
                 if pq > s.arrive {
@@ -252,8 +310,13 @@ pub struct MissionController {
     kind: Kind,
     arr: Vec<Signal>,
     state: Vec<Signal>,
-    init: Vec<bool>,
-    assign: Vec<bool>,
+    init: Packed,
+    assign: Packed,
+    eval: Box<dyn Evaluator>,
+    /// Roots: the safety guards, then the latch functions, then the objective targets,
+    /// then the winning region.
+    logic: CompiledDag,
+    next: Vec<bool>,
 }
 
 #[derive(Debug)]
@@ -335,14 +398,20 @@ impl MissionController {
             .cloned()
             .collect();
         // Start in the initial state: pick one (it is unique by construction).
-        let mut assign = syn.assignment();
+        let mut assign = syn.packed();
         if let Some(cube) = syn.game.engine.pick_cube(&syn.game.init) {
             for (v, b) in cube {
-                if let Some(x) = assign.get_mut(v.index()) {
-                    *x = b;
-                }
+                assign.set(v, b);
             }
         }
+        let g = &syn.game;
+        let mut roots: Vec<Bdd> = g.safe.iter().map(|x| x.bdd.clone()).collect();
+        roots.extend(g.latches.iter().map(|l| l.func.clone()));
+        roots.extend(g.objectives.iter().map(|o| o.target.bdd.clone()));
+        roots.push(syn.winning.clone());
+        let logic = CompiledDag::new(&g.engine, &roots);
+        let eval = Box::new(SoftwareEvaluator(syn.compiled.clone()));
+        let next = vec![false; g.latches.len()];
         Ok(MissionController {
             syn,
             kind,
@@ -350,7 +419,15 @@ impl MissionController {
             state,
             init: assign.clone(),
             assign,
+            eval,
+            logic,
+            next,
         })
+    }
+
+    /// Replace the step function (the compiled software controller by default).
+    pub fn set_evaluator(&mut self, eval: Box<dyn Evaluator>) {
+        self.eval = eval;
     }
 
     /// The synthesized controller and game.
@@ -365,28 +442,37 @@ impl MissionController {
 
     /// The current discrete state.
     pub fn view(&self) -> MissionView {
-        let d = |s: &Signal| s.decode(&self.assign).max(0) as usize;
+        let mut v = MissionView {
+            pos: Vec::new(),
+            dst: Vec::new(),
+            load: Vec::new(),
+        };
+        self.view_into(&mut v);
+        v
+    }
+
+    /// The current discrete state, written into `view` (no allocation once it has grown).
+    pub fn view_into(&self, view: &mut MissionView) {
+        let d = |s: &Signal| self.assign.decode(s).max(0) as usize;
+        view.pos.clear();
+        view.dst.clear();
+        view.load.clear();
         match &self.kind {
-            Kind::Free { pos, dst, load } => MissionView {
-                pos: pos.iter().map(d).collect(),
-                dst: dst.iter().map(d).collect(),
-                load: load.iter().map(d).collect(),
-            },
+            Kind::Free { pos, dst, load } => {
+                view.pos.extend(pos.iter().map(d));
+                view.dst.extend(dst.iter().map(d));
+                view.load.extend(load.iter().map(d));
+            }
             Kind::Routes {
                 routes,
                 boxes,
                 step,
                 mv,
             } => {
-                let mut view = MissionView {
-                    pos: Vec::new(),
-                    dst: Vec::new(),
-                    load: Vec::new(),
-                };
                 for ((r, s), m) in routes.iter().zip(step).zip(mv) {
                     let k = d(s);
                     let here = r.get(k).copied().unwrap_or(0);
-                    let next = if m.decode(&self.assign) != 0 {
+                    let next = if self.assign.decode(m) != 0 {
                         r.get(k + 1).copied().unwrap_or(here)
                     } else {
                         here
@@ -402,42 +488,39 @@ impl MissionController {
                     view.dst.push(next);
                     view.load.push(load);
                 }
-                view
             }
         }
     }
 
     /// True in the goal state (every `!reachable` target holds).
     pub fn done(&self) -> bool {
-        self.syn
-            .game
-            .objectives
-            .iter()
-            .all(|o| self.syn.game.engine.eval(&o.target.bdd, &self.assign))
+        let g = &self.syn.game;
+        let first = g.safe.len() + g.latches.len();
+        (first..first + g.objectives.len()).all(|i| self.logic.eval(i, &self.assign))
     }
 
     /// Whether the current state is in the winning region.
     pub fn winning(&self) -> bool {
-        self.syn.game.engine.eval(&self.syn.winning, &self.assign)
+        let g = &self.syn.game;
+        let i = g.safe.len() + g.latches.len() + g.objectives.len();
+        self.logic.eval(i, &self.assign)
     }
 
     /// One mission tick: the plant says which UAVs arrived; the controller picks new
     /// destinations; the state advances. Returns whether every safety conjunct held.
     pub fn step(&mut self, arrived: &[bool]) -> bool {
         for (s, &b) in self.arr.iter().zip(arrived) {
-            s.encode(i64::from(b), &mut self.assign);
+            self.assign.encode(s, i64::from(b));
         }
-        self.syn.ctl.apply(&self.syn.game.engine, &mut self.assign);
-        let e = &self.syn.game.engine;
-        let safe = self
-            .syn
-            .game
-            .safe
-            .iter()
-            .all(|g| e.eval(&g.bdd, &self.assign));
-        let next = self.syn.game.step_bits(&self.assign);
-        for (l, b) in self.syn.game.latches.iter().zip(next) {
-            self.assign[l.cur.index()] = b;
+        self.eval.apply(&mut self.assign);
+        let g = &self.syn.game;
+        let nsafe = g.safe.len();
+        let safe = (0..nsafe).all(|i| self.logic.eval(i, &self.assign));
+        for (k, b) in self.next.iter_mut().enumerate() {
+            *b = self.logic.eval(nsafe + k, &self.assign);
+        }
+        for (l, b) in g.latches.iter().zip(&self.next) {
+            self.assign.set(l.cur, *b);
         }
         safe
     }
@@ -446,7 +529,7 @@ impl MissionController {
     pub fn describe(&self) -> String {
         self.state
             .iter()
-            .map(|s| format!("{}={}", s.name, s.show(s.decode(&self.assign))))
+            .map(|s| format!("{}={}", s.name, s.show(self.assign.decode(s))))
             .collect::<Vec<_>>()
             .join(" ")
     }

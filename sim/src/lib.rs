@@ -26,11 +26,14 @@ mod run;
 mod scenario;
 
 pub use control::{
-    AxisController, AxisMode, AxisState, AxisStep, MissionController, MissionView, SimError,
-    Synthesized,
+    AxisController, AxisMode, AxisState, AxisStep, Evaluator, MissionController, MissionView,
+    SimError, SoftwareEvaluator, Synthesized,
 };
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
-pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
+pub use plant::{
+    derivative, derivative_nonlinear, derivative_small_angle, rk4, step_open, Actuation, Dynamics,
+    Params, State, Trig,
+};
 pub use plot::plot;
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,

@@ -13,7 +13,7 @@
 //! Nonlinear model: `p' = v`, `v' = R(eta) (0,0,u1)/m - g e_z + F/m`,
 //! `eta' = W(eta)^-1 w`, `I w' = tau - w x I w`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of one quadcopter.
@@ -132,6 +132,29 @@ impl Actuation {
     }
 }
 
+/// Sines and cosines of the Euler angles, computed once per evaluation of the vector field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trig {
+    /// `(sin, cos)` of roll.
+    pub phi: (f64, f64),
+    /// `(sin, cos)` of pitch.
+    pub theta: (f64, f64),
+    /// `(sin, cos)` of yaw.
+    pub psi: (f64, f64),
+}
+
+impl Trig {
+    /// The sines and cosines of `eta`.
+    #[inline]
+    pub fn of(eta: &Vector3<f64>) -> Trig {
+        Trig {
+            phi: eta.x.sin_cos(),
+            theta: eta.y.sin_cos(),
+            psi: eta.z.sin_cos(),
+        }
+    }
+}
+
 /// Time derivative of the state under the given actuation and external force.
 pub fn derivative(
     dynamics: Dynamics,
@@ -140,46 +163,71 @@ pub fn derivative(
     u: &Actuation,
     force: &Vector3<f64>,
 ) -> State {
-    let ext = force / prm.m;
     match dynamics {
-        Dynamics::SmallAngle => State {
-            p: s.v,
-            v: Vector3::new(
-                prm.g * s.eta.y + ext.x,
-                -prm.g * s.eta.x + ext.y,
-                -prm.g + u.u1 / prm.m + ext.z,
-            ),
-            eta: s.w,
-            w: Vector3::new(u.u2 / prm.ix, u.u3 / prm.iy, u.u4 / prm.iz),
-        },
-        Dynamics::Nonlinear => {
-            let (sf, cf) = s.eta.x.sin_cos();
-            let (st, ct) = s.eta.y.sin_cos();
-            let (sp, cp) = s.eta.z.sin_cos();
-            // Third column of R = Rz(psi) Ry(theta) Rx(phi).
-            let r3 = Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf);
-            let acc = r3 * (u.u1 / prm.m) - Vector3::new(0.0, 0.0, prm.g) + ext;
-            // Euler-angle rates from body rates (ZYX); singular at theta = ±90°, which
-            // the controllers never approach (tilt stays below a few degrees).
-            let ct_safe = if ct.abs() < 1e-9 { 1e-9 } else { ct };
-            let tt = st / ct_safe;
-            let (p, q, r) = (s.w.x, s.w.y, s.w.z);
-            let eta_dot = Vector3::new(
-                p + q * sf * tt + r * cf * tt,
-                q * cf - r * sf,
-                (q * sf + r * cf) / ct_safe,
-            );
-            let inertia = Matrix3::from_diagonal(&Vector3::new(prm.ix, prm.iy, prm.iz));
-            let tau = Vector3::new(u.u2, u.u3, u.u4);
-            let gyro = s.w.cross(&(inertia * s.w));
-            let w_dot = (tau - gyro).component_div(&Vector3::new(prm.ix, prm.iy, prm.iz));
-            State {
-                p: s.v,
-                v: acc,
-                eta: eta_dot,
-                w: w_dot,
-            }
-        }
+        Dynamics::SmallAngle => derivative_small_angle(prm, s, u, force),
+        Dynamics::Nonlinear => derivative_nonlinear(prm, s, &Trig::of(&s.eta), u, force),
+    }
+}
+
+/// The small-angle vector field (Equations 1-6 plus wind).
+#[inline]
+pub fn derivative_small_angle(
+    prm: &Params,
+    s: &State,
+    u: &Actuation,
+    force: &Vector3<f64>,
+) -> State {
+    let ext = force / prm.m;
+    State {
+        p: s.v,
+        v: Vector3::new(
+            prm.g * s.eta.y + ext.x,
+            -prm.g * s.eta.x + ext.y,
+            -prm.g + u.u1 / prm.m + ext.z,
+        ),
+        eta: s.w,
+        w: Vector3::new(u.u2 / prm.ix, u.u3 / prm.iy, u.u4 / prm.iz),
+    }
+}
+
+/// The rigid-body vector field, with the Euler angles' sines and cosines given.
+#[inline]
+pub fn derivative_nonlinear(
+    prm: &Params,
+    s: &State,
+    t: &Trig,
+    u: &Actuation,
+    force: &Vector3<f64>,
+) -> State {
+    let ext = force / prm.m;
+    let (sf, cf) = t.phi;
+    let (st, ct) = t.theta;
+    let (sp, cp) = t.psi;
+    // Third column of R = Rz(psi) Ry(theta) Rx(phi).
+    let r3 = Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf);
+    let acc = r3 * (u.u1 / prm.m) - Vector3::new(0.0, 0.0, prm.g) + ext;
+    // Euler-angle rates from body rates (ZYX); singular at theta = ±90°, which
+    // the controllers never approach (tilt stays below a few degrees).
+    let ct_safe = if ct.abs() < 1e-9 { 1e-9 } else { ct };
+    let tt = st / ct_safe;
+    let (p, q, r) = (s.w.x, s.w.y, s.w.z);
+    let eta_dot = Vector3::new(
+        p + q * sf * tt + r * cf * tt,
+        q * cf - r * sf,
+        (q * sf + r * cf) / ct_safe,
+    );
+    // I w' = tau - w x I w, with I diagonal.
+    let (ix, iy, iz) = (prm.ix, prm.iy, prm.iz);
+    let w_dot = Vector3::new(
+        (u.u2 - (iz - iy) * q * r) / ix,
+        (u.u3 - (ix - iz) * r * p) / iy,
+        (u.u4 - (iy - ix) * p * q) / iz,
+    );
+    State {
+        p: s.v,
+        v: acc,
+        eta: eta_dot,
+        w: w_dot,
     }
 }
 
