@@ -116,3 +116,33 @@ fn bad_scenarios_give_locations_and_exit_1() {
     // Not UTF-8.
     bad("empty.toml", "", "empty.toml:1:1");
 }
+
+#[test]
+fn a_mission_that_runs_but_fails_exits_4() {
+    // Too little time to deliver anything: the run completes, the mission does not.
+    let base = std::fs::read_to_string(root().join("scenarios/delivery5.toml")).unwrap();
+    let t = base.replacen("max_time = 1500.0", "max_time = 20.0", 1);
+    assert_ne!(t, base);
+    let f = tmp("short.toml");
+    std::fs::write(&f, t).unwrap();
+    let out = dcs().arg("sim").arg(&f).arg("--json").output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert_eq!(v["mission_complete"], false);
+    assert_eq!(v["safety_violations"], 0);
+    assert_eq!(v["ticks"], 40);
+}
+
+#[test]
+fn a_location_too_close_to_the_edge_exits_1() {
+    let base = std::fs::read_to_string(root().join("scenarios/delivery5.toml")).unwrap();
+    let t = base.replacen("pos = [4.0, 3.0]", "pos = [0.5, 3.0]", 1);
+    let line = t.lines().position(|l| l.contains("[0.5, 3.0]")).unwrap() + 1;
+    bad("edge.toml", &t, &format!("edge.toml:{line}:7"));
+}

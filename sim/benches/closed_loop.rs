@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sim::{
     axis_spec, parse_scenario, simulate, AxisController, AxisMode, AxisState, Controllers,
-    SimOptions,
+    Dynamics, SimOptions,
 };
 
 fn scenario(name: &str) -> sim::Scenario {
@@ -37,12 +37,22 @@ fn bench(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("mission");
     g.sample_size(10);
-    for name in ["delivery5", "collab3"] {
-        let sc = scenario(name);
+    for (name, dynamics) in [
+        ("delivery5", Dynamics::Nonlinear),
+        ("collab3", Dynamics::Nonlinear),
+        ("delivery5", Dynamics::SmallAngle),
+        ("collab3", Dynamics::SmallAngle),
+    ] {
+        let mut sc = scenario(name);
+        sc.dynamics = dynamics;
+        let name = match dynamics {
+            Dynamics::Nonlinear => format!("{name}/nonlinear"),
+            Dynamics::SmallAngle => format!("{name}/small-angle"),
+        };
         let mut ctl = Controllers::new(&sc).expect("controllers");
         let ticks = simulate(&sc, &mut ctl, &SimOptions::default(), &mut |_| {}).ticks;
         g.throughput(Throughput::Elements(ticks));
-        g.bench_function(name, |b| {
+        g.bench_function(&name, |b| {
             b.iter(|| simulate(&sc, &mut ctl, &SimOptions::default(), &mut |_| {}).ticks)
         });
     }

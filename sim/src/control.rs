@@ -4,8 +4,7 @@
 use crate::gen::AxisSpec;
 use synth::{
     encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, CompiledBdd,
-    CompiledController, CompiledDag, Controller, Engine, Error, Game, Packed, Signal,
-    SynthOptions,
+    CompiledController, CompiledDag, Controller, Engine, Error, Game, Packed, Signal, SynthOptions,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;

@@ -31,8 +31,8 @@ pub use control::{
 };
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 pub use plant::{
-    derivative, derivative_nonlinear, derivative_small_angle, rk4, step_open, Actuation, Dynamics,
-    Params, State, Trig,
+    derivative, derivative_nonlinear, derivative_small_angle, rk4, sin_cos, step_open, Actuation,
+    Dynamics, Params, State, Trig,
 };
 pub use plot::plot;
 pub use run::{

@@ -148,11 +148,52 @@ impl Trig {
     #[inline]
     pub fn of(eta: &Vector3<f64>) -> Trig {
         Trig {
-            phi: eta.x.sin_cos(),
-            theta: eta.y.sin_cos(),
-            psi: eta.z.sin_cos(),
+            phi: sin_cos(eta.x),
+            theta: sin_cos(eta.y),
+            psi: sin_cos(eta.z),
         }
     }
+}
+
+/// `(sin x, cos x)`. For `|x| <= 1/2` (every attitude the controllers fly) the Taylor
+/// series to degree 19/18, whose remainder is below `0.5^20 / 20! < 4e-25`, far under one
+/// ulp: as exact as the library call and several times faster. Larger angles use it.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.5 {
+        return x.sin_cos();
+    }
+    // sin x = x (1 - x²/(2·3) (1 - x²/(4·5) (1 - ...))), cos x likewise with (1·2), (3·4).
+    const SIN: [f64; 9] = [
+        1.0 / 6.0,
+        1.0 / 20.0,
+        1.0 / 42.0,
+        1.0 / 72.0,
+        1.0 / 110.0,
+        1.0 / 156.0,
+        1.0 / 210.0,
+        1.0 / 272.0,
+        1.0 / 342.0,
+    ];
+    const COS: [f64; 9] = [
+        1.0 / 2.0,
+        1.0 / 12.0,
+        1.0 / 30.0,
+        1.0 / 56.0,
+        1.0 / 90.0,
+        1.0 / 132.0,
+        1.0 / 182.0,
+        1.0 / 240.0,
+        1.0 / 306.0,
+    ];
+    let x2 = x * x;
+    let mut s = 1.0;
+    let mut c = 1.0;
+    for (a, b) in SIN.iter().zip(&COS).rev() {
+        s = 1.0 - x2 * a * s;
+        c = 1.0 - x2 * b * c;
+    }
+    (x * s, c)
 }
 
 /// Time derivative of the state under the given actuation and external force.
@@ -279,6 +320,19 @@ mod tests {
             s = step_open(dynamics, &prm, &s, &u, &f, h);
         }
         s
+    }
+
+    #[test]
+    fn series_sin_cos_matches_the_library() {
+        let mut worst: f64 = 0.0;
+        for i in -20_000..=20_000 {
+            let x = i as f64 * 3e-5;
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        }
+        assert!(worst < 4e-16, "worst error {worst:e}");
+        assert_eq!(sin_cos(2.0), 2.0f64.sin_cos());
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
     }
 
     #[test]

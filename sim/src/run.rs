@@ -3,7 +3,9 @@
 
 use crate::control::{AxisController, AxisMode, AxisState, MissionController, SimError};
 use crate::gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
-use crate::plant::{derivative, rk4, Actuation, Dynamics, Params, State};
+use crate::plant::{
+    derivative_nonlinear, derivative_small_angle, rk4, Actuation, Dynamics, Params, State, Trig,
+};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -154,7 +156,7 @@ pub struct Controllers {
 pub fn axis_spec(sc: &Scenario) -> AxisSpec {
     let c = &sc.control;
     let rv = c.accel_step * c.dt;
-    let rp = rv * c.dt / 2.0;
+    let rp = c.rp();
     let lead = (c.lead / rp).round() as i64;
     AxisSpec {
         dt: c.dt,
@@ -163,10 +165,8 @@ pub fn axis_spec(sc: &Scenario) -> AxisSpec {
         vmax: (c.vmax / rv).floor() as i64,
         pmax: lead + lead / 2 + 8,
         start: lead,
-        arrive: (0.5 / rp).round().max(2.0) as i64,
-        // After entering the arrival set the one-period command delay and adversarial
-        // errors still move the error by up to 12 raw units (found by synthesis).
-        band: (0.5 / rp).round().max(2.0) as i64 + 12,
+        arrive: c.arrive_raw(),
+        band: c.band_raw(),
         ev: 1,
         ep: 2,
         disturbance: 0.0,
@@ -220,36 +220,70 @@ struct Uav {
     layer: i64,
 }
 
-/// Commanded acceleration → actuation through the attitude loop, for one state.
-fn actuate(
-    dynamics: Dynamics,
-    prm: &Params,
-    omega: f64,
-    s: &State,
-    acc: &Vector3<f64>,
-) -> Actuation {
-    let g = prm.g;
-    let (phi_ref, theta_ref) = match dynamics {
-        Dynamics::SmallAngle => (-acc.y / g, acc.x / g),
-        Dynamics::Nonlinear => {
-            let f = Vector3::new(acc.x, acc.y, acc.z + g);
-            let n = f.norm().max(1e-9);
-            ((-f.y / n).clamp(-1.0, 1.0).asin(), f.x.atan2(f.z))
+/// What the attitude loop tracks during one control period: the attitude references and
+/// the vertical acceleration, all constant over the period (computed once per tick).
+#[derive(Clone, Copy, Debug)]
+struct Command {
+    phi_ref: f64,
+    theta_ref: f64,
+    az: f64,
+}
+
+impl Command {
+    fn new(dynamics: Dynamics, g: f64, acc: &Vector3<f64>) -> Command {
+        let (phi_ref, theta_ref) = match dynamics {
+            Dynamics::SmallAngle => (-acc.y / g, acc.x / g),
+            Dynamics::Nonlinear => {
+                let f = Vector3::new(acc.x, acc.y, acc.z + g);
+                let n = f.norm().max(1e-9);
+                ((-f.y / n).clamp(-1.0, 1.0).asin(), f.x.atan2(f.z))
+            }
+        };
+        Command {
+            phi_ref,
+            theta_ref,
+            az: acc.z,
         }
-    };
-    let tilt = match dynamics {
-        Dynamics::SmallAngle => 1.0,
-        Dynamics::Nonlinear => (s.eta.x.cos() * s.eta.y.cos()).max(0.5),
-    };
+    }
+}
+
+/// The attitude loop (critically damped PD, natural frequency `omega`) and the thrust
+/// for the commanded vertical acceleration, through the rotor limits. `tilt` is
+/// `cos φ cos θ` (1 for the small-angle model).
+#[inline]
+fn actuate(prm: &Params, omega: f64, cmd: &Command, s: &State, tilt: f64) -> Actuation {
     let w2 = omega * omega;
     let d = 2.0 * omega;
     let u = Actuation {
-        u1: prm.m * (g + acc.z) / tilt,
-        u2: prm.ix * (w2 * (phi_ref - s.eta.x) - d * s.w.x),
-        u3: prm.iy * (w2 * (theta_ref - s.eta.y) - d * s.w.y),
+        u1: prm.m * (prm.g + cmd.az) / tilt.max(0.5),
+        u2: prm.ix * (w2 * (cmd.phi_ref - s.eta.x) - d * s.w.x),
+        u3: prm.iy * (w2 * (cmd.theta_ref - s.eta.y) - d * s.w.y),
         u4: prm.iz * (w2 * (0.0 - s.eta.z) - d * s.w.z),
     };
     u.saturate(prm)
+}
+
+/// The closed-loop vector field: attitude loop and plant, the trigonometry done once.
+#[inline]
+fn closed_loop_field(
+    dynamics: Dynamics,
+    prm: &Params,
+    omega: f64,
+    cmd: &Command,
+    s: &State,
+    force: &Vector3<f64>,
+) -> (State, Actuation) {
+    match dynamics {
+        Dynamics::SmallAngle => {
+            let u = actuate(prm, omega, cmd, s, 1.0);
+            (derivative_small_angle(prm, s, &u, force), u)
+        }
+        Dynamics::Nonlinear => {
+            let t = Trig::of(&s.eta);
+            let u = actuate(prm, omega, cmd, s, t.phi.1 * t.theta.1);
+            (derivative_nonlinear(prm, s, &t, &u, force), u)
+        }
+    }
 }
 
 fn snap(x: f64, r: f64) -> i64 {
@@ -301,7 +335,7 @@ pub fn simulate(
         })
         .collect();
     ctl.mission.reset();
-    let mut a_axis = ctl.axis.synthesized().assignment();
+    let mut a_axis = ctl.axis.synthesized().packed();
     let mut viol = Violations::default();
     let mut misses = 0u64;
     let mut refusals = 0u64;
@@ -317,9 +351,10 @@ pub fn simulate(
     let names: Vec<String> = loc.points.iter().map(|p| p.0.clone()).collect();
     let colours: Vec<String> = sc.boxes.iter().map(|b| b.color.clone()).collect();
     let mut arrived = vec![false; n];
+    let mut view = ctl.mission.view();
+    let mut after = view.clone();
     while tick < max_ticks {
         let time = tick as f64 * dt;
-        let view = ctl.mission.view();
         let airborne = uavs
             .iter()
             .all(|u| u.reference[2] == u.layer && u.axes[2].settled);
@@ -414,17 +449,16 @@ pub fn simulate(
                 && u.axes[0].settled
                 && u.axes[1].settled;
         }
-        let before = ctl.mission.view();
         if !ctl.mission.step(&arrived) {
             viol.mission += 1;
         }
-        let after = ctl.mission.view();
+        ctl.mission.view_into(&mut after);
         ctl_ns += t0.elapsed().as_nanos();
         for i in 0..n {
-            if before.load[i] > 0 && after.load[i] != before.load[i] {
+            if view.load[i] > 0 && after.load[i] != view.load[i] {
                 deliveries.push((
                     i,
-                    colours.get(before.load[i] - 1).cloned().unwrap_or_default(),
+                    colours.get(view.load[i] - 1).cloned().unwrap_or_default(),
                 ));
             }
         }
@@ -436,7 +470,7 @@ pub fn simulate(
                 [u.reference[0], u.reference[1]]
             };
             let goal = [goal_xy[0], goal_xy[1], u.layer];
-            let d: Vec<f64> = (0..3).map(|a| (goal[a] - u.reference[a]) as f64).collect();
+            let d: [f64; 3] = std::array::from_fn(|a| (goal[a] - u.reference[a]) as f64);
             let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
             if len == 0.0 {
                 continue;
@@ -444,10 +478,7 @@ pub fn simulate(
             let scale = (cruise / len).min(1.0);
             let mut frac = 1.0;
             for _ in 0..4 {
-                let delta: Vec<i64> = d
-                    .iter()
-                    .map(|x| (x * scale * frac).round() as i64)
-                    .collect();
+                let delta: [i64; 3] = d.map(|x| (x * scale * frac).round() as i64);
                 let mut ok = true;
                 let mut cand = u.axes;
                 for a in 0..3 {
@@ -488,14 +519,14 @@ pub fn simulate(
                 u.k[1] as f64 * spec.accel_step,
                 u.k[2] as f64 * spec.accel_step,
             );
-            u.u = actuate(sc.dynamics, &prm, sc.control.attitude_omega, &u.s, &acc);
+            let cmd = Command::new(sc.dynamics, prm.g, &acc);
+            let omega = sc.control.attitude_omega;
+            let force = u.force;
+            u.u = closed_loop_field(sc.dynamics, &prm, omega, &cmd, &u.s, &force).1;
             let p0 = u.s.p;
             for _ in 0..sc.control.substeps {
-                let force = u.force;
-                let omega = sc.control.attitude_omega;
                 u.s = rk4(&u.s, h, |x| {
-                    let a = actuate(sc.dynamics, &prm, omega, x, &acc);
-                    derivative(sc.dynamics, &prm, x, &a, &force)
+                    closed_loop_field(sc.dynamics, &prm, omega, &cmd, x, &force).0
                 });
                 if u.s.p.z < 0.0 {
                     // Ground contact.
@@ -505,6 +536,7 @@ pub fn simulate(
             }
             u.path += (u.s.p - p0).norm();
         }
+        std::mem::swap(&mut view, &mut after);
         tick += 1;
         if tick % 100 == 0 {
             progress(tick as f64 * dt);

@@ -79,6 +79,32 @@ pub struct ControlParams {
     pub lag_margin: f64,
 }
 
+impl ControlParams {
+    /// Position resolution of the axis model (m): `accel_step dt² / 2`.
+    pub fn rp(&self) -> f64 {
+        self.accel_step * self.dt * self.dt / 2.0
+    }
+
+    /// The axis model's arrival radius (raw): 0.5 m, at least 2 cells.
+    pub fn arrive_raw(&self) -> i64 {
+        (0.5 / self.rp()).round().max(2.0) as i64
+    }
+
+    /// The axis model's settled band (raw). After entering the arrival set the one-period
+    /// command delay and adversarial errors still move the error by up to 12 raw units
+    /// (found by synthesis).
+    pub fn band_raw(&self) -> i64 {
+        self.arrive_raw() + 12
+    }
+
+    /// How far (m) a settled UAV may be from its reference on the continuous plant:
+    /// `(BAND + 1/2) rp`. Locations keep this margin from the arena's edges and layers
+    /// twice this plus the separation from each other.
+    pub fn band_m(&self) -> f64 {
+        (self.band_raw() as f64 + 0.5) * self.rp()
+    }
+}
+
 impl Default for ControlParams {
     fn default() -> Self {
         ControlParams {
@@ -191,6 +217,122 @@ struct RawItem {
 fn span<T>(s: &Spanned<T>) -> Span {
     let r = s.span();
     Span::new(r.start, r.end.saturating_sub(r.start))
+}
+
+/// The geometric checks that make the safety argument of docs/sim.md apply: every
+/// location keeps the settled band from the arena's edges, every layer keeps it from the
+/// ground and the ceiling, layers are `2 band + separation` apart (so there must be enough
+/// of them for the UAVs), and pads are at least `separation` apart.
+fn check_geometry(src: &Source, raw: &Raw, size: [f64; 2], ceiling: f64) -> Result<(), Error> {
+    let c = &raw.control;
+    let band = c.band_m();
+    let sep = raw.safety.separation;
+    if !(sep.is_finite() && sep > 0.0) || !(raw.safety.max_time > 0.0) {
+        return Err(src.error(
+            Span::new(0, 0),
+            "[safety] needs separation > 0 and max_time > 0",
+            "safety",
+        ));
+    }
+    let located = raw
+        .uav
+        .iter()
+        .map(|u| (&u.get_ref().start, "the UAV start"))
+        .chain(raw.boxes.iter().map(|b| (&b.get_ref().pos, "the box")))
+        .chain(raw.targets.iter().map(|t| (&t.get_ref().pos, "the target")))
+        .chain(raw.waypoints.iter().map(|w| (w, "the waypoint")));
+    for (p, what) in located {
+        let v = *p.get_ref();
+        let edge = v[0].min(v[1]).min(size[0] - v[0]).min(size[1] - v[1]);
+        if edge < band {
+            return Err(src
+                .error(
+                    span(p),
+                    format!(
+                        "{what} ({}, {}) is {edge:.2} m from the arena's edge; a settled UAV \
+                         may be up to {band:.2} m from its reference, so every location needs \
+                         that margin",
+                        v[0], v[1]
+                    ),
+                    "too close to the edge",
+                )
+                .with_help(format!(
+                    "move it at least {band:.2} m inside [0, {}] x [0, {}]",
+                    size[0], size[1]
+                )));
+        }
+    }
+    let spacing = 2.0 * band + sep;
+    let fit = if ceiling > 2.0 * band {
+        ((ceiling - 2.0 * band) / spacing).floor() as usize + 1
+    } else {
+        0
+    };
+    if raw.uav.len() > fit {
+        let extra = raw.uav.get(fit).or(raw.uav.last());
+        return Err(src
+            .error(
+                extra.map(span).unwrap_or(Span::new(0, 0)),
+                format!(
+                    "{} UAVs need {} altitude layers {spacing:.2} m apart (2 x band {band:.2} m \
+                     + separation {sep} m) between {band:.2} m and the ceiling minus the band \
+                     ({:.2} m); only {fit} fit",
+                    raw.uav.len(),
+                    raw.uav.len(),
+                    ceiling - band
+                ),
+                "no layer left for this UAV",
+            )
+            .with_help("raise the ceiling, lower the separation, or fly fewer UAVs"));
+    }
+    for (j, u) in raw.uav.iter().enumerate() {
+        let r = u.get_ref();
+        let alt = *r.altitude.get_ref();
+        if alt - band < 0.0 || alt + band > ceiling {
+            return Err(src.error(
+                span(&r.altitude),
+                format!(
+                    "the layer at {alt} m does not keep the settled band of {band:.2} m from \
+                     the ground and the ceiling ({ceiling} m): use a layer in [{band:.2}, {:.2}]",
+                    ceiling - band
+                ),
+                "layer too close to the ground or the ceiling",
+            ));
+        }
+        for (i, o) in raw.uav.iter().enumerate().take(j) {
+            let other = *o.get_ref().altitude.get_ref();
+            if (alt - other).abs() < spacing {
+                return Err(src
+                    .error(
+                        span(&r.altitude),
+                        format!(
+                            "UAV {j}'s layer ({alt} m) is {:.2} m from UAV {i}'s ({other} m); \
+                             layers must be at least 2 x band {band:.2} m + separation {sep} m \
+                             = {spacing:.2} m apart",
+                            (alt - other).abs()
+                        ),
+                        "layer too close",
+                    )
+                    .with_help({
+                        let (line, col) = src.line_col(span(&o.get_ref().altitude).start);
+                        format!("UAV {i}'s layer is set at {}:{line}:{col}", src.name)
+                    }));
+            }
+            let (a, b) = (*r.start.get_ref(), *o.get_ref().start.get_ref());
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            if d < sep {
+                return Err(src.error(
+                    span(&r.start),
+                    format!(
+                        "UAV {j}'s pad is {d:.2} m from UAV {i}'s; pads must be at least the \
+                         separation ({sep} m) apart"
+                    ),
+                    "pad too close",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Parse and check a scenario; `file` names the source in messages.
@@ -381,6 +523,7 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
             "control",
         ));
     }
+    check_geometry(&src, &raw, size, ceiling)?;
     if !(raw.wind.bound >= 0.0 && raw.wind.gust_period > 0.0) {
         return Err(src.error(
             Span::new(0, 0),
