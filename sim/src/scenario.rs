@@ -227,7 +227,7 @@ fn check_geometry(src: &Source, raw: &Raw, size: [f64; 2], ceiling: f64) -> Resu
     let c = &raw.control;
     let band = c.band_m();
     let sep = raw.safety.separation;
-    if !(sep.is_finite() && sep > 0.0) || !(raw.safety.max_time > 0.0) {
+    if !(sep.is_finite() && sep > 0.0 && raw.safety.max_time > 0.0) {
         return Err(src.error(
             Span::new(0, 0),
             "[safety] needs separation > 0 and max_time > 0",
