@@ -13,7 +13,7 @@
 //! Nonlinear model: `p' = v`, `v' = R(eta) (0,0,u1)/m - g e_z + F/m`,
 //! `eta' = W(eta)^-1 w`, `I w' = tau - w x I w`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of one quadcopter.
@@ -132,6 +132,70 @@ impl Actuation {
     }
 }
 
+/// Sines and cosines of the Euler angles, computed once per evaluation of the vector field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trig {
+    /// `(sin, cos)` of roll.
+    pub phi: (f64, f64),
+    /// `(sin, cos)` of pitch.
+    pub theta: (f64, f64),
+    /// `(sin, cos)` of yaw.
+    pub psi: (f64, f64),
+}
+
+impl Trig {
+    /// The sines and cosines of `eta`.
+    #[inline]
+    pub fn of(eta: &Vector3<f64>) -> Trig {
+        Trig {
+            phi: sin_cos(eta.x),
+            theta: sin_cos(eta.y),
+            psi: sin_cos(eta.z),
+        }
+    }
+}
+
+/// `(sin x, cos x)`. For `|x| <= 1/2` (every attitude the controllers fly) the Taylor
+/// series to degree 19/18, whose remainder is below `0.5^20 / 20! < 4e-25`, far under one
+/// ulp: as exact as the library call and several times faster. Larger angles use it.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.5 {
+        return x.sin_cos();
+    }
+    // sin x = x (1 - x²/(2·3) (1 - x²/(4·5) (1 - ...))), cos x likewise with (1·2), (3·4).
+    const SIN: [f64; 9] = [
+        1.0 / 6.0,
+        1.0 / 20.0,
+        1.0 / 42.0,
+        1.0 / 72.0,
+        1.0 / 110.0,
+        1.0 / 156.0,
+        1.0 / 210.0,
+        1.0 / 272.0,
+        1.0 / 342.0,
+    ];
+    const COS: [f64; 9] = [
+        1.0 / 2.0,
+        1.0 / 12.0,
+        1.0 / 30.0,
+        1.0 / 56.0,
+        1.0 / 90.0,
+        1.0 / 132.0,
+        1.0 / 182.0,
+        1.0 / 240.0,
+        1.0 / 306.0,
+    ];
+    let x2 = x * x;
+    let mut s = 1.0;
+    let mut c = 1.0;
+    for (a, b) in SIN.iter().zip(&COS).rev() {
+        s = 1.0 - x2 * a * s;
+        c = 1.0 - x2 * b * c;
+    }
+    (x * s, c)
+}
+
 /// Time derivative of the state under the given actuation and external force.
 pub fn derivative(
     dynamics: Dynamics,
@@ -140,46 +204,71 @@ pub fn derivative(
     u: &Actuation,
     force: &Vector3<f64>,
 ) -> State {
-    let ext = force / prm.m;
     match dynamics {
-        Dynamics::SmallAngle => State {
-            p: s.v,
-            v: Vector3::new(
-                prm.g * s.eta.y + ext.x,
-                -prm.g * s.eta.x + ext.y,
-                -prm.g + u.u1 / prm.m + ext.z,
-            ),
-            eta: s.w,
-            w: Vector3::new(u.u2 / prm.ix, u.u3 / prm.iy, u.u4 / prm.iz),
-        },
-        Dynamics::Nonlinear => {
-            let (sf, cf) = s.eta.x.sin_cos();
-            let (st, ct) = s.eta.y.sin_cos();
-            let (sp, cp) = s.eta.z.sin_cos();
-            // Third column of R = Rz(psi) Ry(theta) Rx(phi).
-            let r3 = Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf);
-            let acc = r3 * (u.u1 / prm.m) - Vector3::new(0.0, 0.0, prm.g) + ext;
-            // Euler-angle rates from body rates (ZYX); singular at theta = ±90°, which
-            // the controllers never approach (tilt stays below a few degrees).
-            let ct_safe = if ct.abs() < 1e-9 { 1e-9 } else { ct };
-            let tt = st / ct_safe;
-            let (p, q, r) = (s.w.x, s.w.y, s.w.z);
-            let eta_dot = Vector3::new(
-                p + q * sf * tt + r * cf * tt,
-                q * cf - r * sf,
-                (q * sf + r * cf) / ct_safe,
-            );
-            let inertia = Matrix3::from_diagonal(&Vector3::new(prm.ix, prm.iy, prm.iz));
-            let tau = Vector3::new(u.u2, u.u3, u.u4);
-            let gyro = s.w.cross(&(inertia * s.w));
-            let w_dot = (tau - gyro).component_div(&Vector3::new(prm.ix, prm.iy, prm.iz));
-            State {
-                p: s.v,
-                v: acc,
-                eta: eta_dot,
-                w: w_dot,
-            }
-        }
+        Dynamics::SmallAngle => derivative_small_angle(prm, s, u, force),
+        Dynamics::Nonlinear => derivative_nonlinear(prm, s, &Trig::of(&s.eta), u, force),
+    }
+}
+
+/// The small-angle vector field (Equations 1-6 plus wind).
+#[inline]
+pub fn derivative_small_angle(
+    prm: &Params,
+    s: &State,
+    u: &Actuation,
+    force: &Vector3<f64>,
+) -> State {
+    let ext = force / prm.m;
+    State {
+        p: s.v,
+        v: Vector3::new(
+            prm.g * s.eta.y + ext.x,
+            -prm.g * s.eta.x + ext.y,
+            -prm.g + u.u1 / prm.m + ext.z,
+        ),
+        eta: s.w,
+        w: Vector3::new(u.u2 / prm.ix, u.u3 / prm.iy, u.u4 / prm.iz),
+    }
+}
+
+/// The rigid-body vector field, with the Euler angles' sines and cosines given.
+#[inline]
+pub fn derivative_nonlinear(
+    prm: &Params,
+    s: &State,
+    t: &Trig,
+    u: &Actuation,
+    force: &Vector3<f64>,
+) -> State {
+    let ext = force / prm.m;
+    let (sf, cf) = t.phi;
+    let (st, ct) = t.theta;
+    let (sp, cp) = t.psi;
+    // Third column of R = Rz(psi) Ry(theta) Rx(phi).
+    let r3 = Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf);
+    let acc = r3 * (u.u1 / prm.m) - Vector3::new(0.0, 0.0, prm.g) + ext;
+    // Euler-angle rates from body rates (ZYX); singular at theta = ±90°, which
+    // the controllers never approach (tilt stays below a few degrees).
+    let ct_safe = if ct.abs() < 1e-9 { 1e-9 } else { ct };
+    let tt = st / ct_safe;
+    let (p, q, r) = (s.w.x, s.w.y, s.w.z);
+    let eta_dot = Vector3::new(
+        p + q * sf * tt + r * cf * tt,
+        q * cf - r * sf,
+        (q * sf + r * cf) / ct_safe,
+    );
+    // I w' = tau - w x I w, with I diagonal.
+    let (ix, iy, iz) = (prm.ix, prm.iy, prm.iz);
+    let w_dot = Vector3::new(
+        (u.u2 - (iz - iy) * q * r) / ix,
+        (u.u3 - (ix - iz) * r * p) / iy,
+        (u.u4 - (iy - ix) * p * q) / iz,
+    );
+    State {
+        p: s.v,
+        v: acc,
+        eta: eta_dot,
+        w: w_dot,
     }
 }
 
@@ -231,6 +320,19 @@ mod tests {
             s = step_open(dynamics, &prm, &s, &u, &f, h);
         }
         s
+    }
+
+    #[test]
+    fn series_sin_cos_matches_the_library() {
+        let mut worst: f64 = 0.0;
+        for i in -20_000..=20_000 {
+            let x = i as f64 * 3e-5;
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        }
+        assert!(worst < 4e-16, "worst error {worst:e}");
+        assert_eq!(sin_cos(2.0), 2.0f64.sin_cos());
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
     }
 
     #[test]
