@@ -28,6 +28,7 @@ pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
     }
 }
 
+mod equiv_cmd;
 mod input;
 mod run;
 mod sim_cmd;
@@ -153,6 +154,19 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Prove that generated RTL (`.v` or `.vhd` from hdlgen) computes the controller: exit 0
+    /// equivalent, 1 not equivalent (with a distinguishing input), 2 the tools failed.
+    Equiv {
+        /// Model (`.ctrln`, `.aag`, `.aig`) or controller file (`.json`).
+        model: PathBuf,
+        /// The design: Verilog (`.v`) or VHDL (`.vhd`) written by hdlgen, comb or seq.
+        rtl: PathBuf,
+        /// Print one JSON report after the text.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        limits: Limits,
+    },
     /// Write the mission model a scenario generates (`.ctrln`).
     Model {
         /// Scenario file (`scenario.toml`).
@@ -202,7 +216,8 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
-        | Command::Run { limits, .. } => watchdog(limits),
+        | Command::Run { limits, .. }
+        | Command::Equiv { limits, .. } => watchdog(limits),
         Command::Sim { .. } | Command::Model { .. } => {}
     }
     let result = match cli.command {
@@ -238,6 +253,21 @@ fn main() -> ExitCode {
                 json,
                 seed,
             }))
+        }
+        Command::Equiv {
+            model,
+            rtl,
+            json,
+            limits,
+        } => {
+            return match equiv_cmd::run(&model, &rtl, json, &limits) {
+                Ok(code) => ExitCode::from(code),
+                Err(err) => {
+                    let code = err.exit_code();
+                    eprintln!("{:?}", miette::Report::new(err));
+                    ExitCode::from(code)
+                }
+            }
         }
         Command::Model { file, output, axis } => {
             return sim_exit(sim_cmd::model(&file, output.as_deref(), axis))

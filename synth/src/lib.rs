@@ -44,8 +44,8 @@ mod model;
 mod solve;
 
 pub use aiger::{
-    aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice, AigLatch,
-    AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
+    aig_bdds, aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice,
+    AigLatch, AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
 pub use bdd::{Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Var};
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};

@@ -1,7 +1,7 @@
 //! From an [`Aig`] to a safety [`Game`]: variable order, AND-gate diagrams, game fields.
 
 use super::{Aig, AigOrder, Def, LatchReset, Literal};
-use crate::bdd::{Budget, Engine, Var};
+use crate::bdd::{Budget, Engine, Exhausted, Var};
 use crate::error::Result;
 use crate::game::{Bit, BitRole, Control, Game, Guard, Latch, Signal};
 use crate::model::View;
@@ -157,7 +157,6 @@ pub(super) fn game<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Res
 /// so that the cost is close to that of the cheaper one; once one fits, the other must fit
 /// in the first one's peak; keep the smaller game and rebuild it under the caller's budget.
 fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>> {
-    use crate::bdd::Exhausted;
     use crate::error::Error;
     let candidates = [
         structural_order(aig, error, false),
@@ -254,64 +253,21 @@ fn build<E: Engine>(aig: &Aig, leaves: &[Leaf], budget: Budget) -> Result<Game<E
     let mut roots: Vec<Literal> = vec![error];
     roots.extend(aig.constraints.iter().map(|c| c.lit));
     roots.extend(aig.latches.iter().map(|l| l.next));
-    let (topo, mut refs) = cone(aig, &roots);
-    let mut gates: HashMap<u32, E::Bdd> = HashMap::new();
-    let lit_bdd = |gates: &HashMap<u32, E::Bdd>, lit: Literal| -> E::Bdd {
-        let var = lit / 2;
-        let pos = match aig.def(var) {
-            Some(Def::Input(i)) => input_var
-                .get(i as usize)
-                .map(|v| engine.var(*v))
-                .unwrap_or_else(|| engine.ff()),
-            Some(Def::Latch(l)) => latch_var
-                .get(l as usize)
-                .map(|v| engine.var(v.0))
-                .unwrap_or_else(|| engine.ff()),
-            Some(Def::And(k)) => gates.get(&k).cloned().unwrap_or_else(|| engine.ff()),
-            None => engine.ff(),
-        };
-        if lit % 2 == 1 {
-            engine.not(&pos)
-        } else {
-            pos
-        }
-    };
-    for &g in &topo {
-        let Some(gate) = aig.ands.get(g as usize) else {
-            continue;
-        };
-        let a = lit_bdd(&gates, gate.rhs0);
-        let b = lit_bdd(&gates, gate.rhs1);
-        let r = engine.and(&a, &b)?;
-        gates.insert(g, r);
-        for lit in [gate.rhs0, gate.rhs1] {
-            if let Some(Def::And(c)) = aig.def(lit / 2) {
-                if let Some(n) = refs.get_mut(&c) {
-                    *n = n.saturating_sub(1);
-                    if *n == 0 {
-                        gates.remove(&c);
-                    }
-                }
-            }
-        }
-    }
-
-    let error_bdd = lit_bdd(&gates, error);
+    let input_bdds: Vec<E::Bdd> = input_var.iter().map(|v| engine.var(*v)).collect();
+    let latch_bdds: Vec<E::Bdd> = latch_var.iter().map(|v| engine.var(v.0)).collect();
+    let mut root_bdds = bdds(aig, &engine, &input_bdds, &latch_bdds, &roots)?.into_iter();
+    let mut next_root = || root_bdds.next().unwrap_or_else(|| engine.ff());
+    let error_bdd = next_root();
+    let constraint_bdds: Vec<E::Bdd> = aig.constraints.iter().map(|_| next_root()).collect();
     let mut latches = Vec::with_capacity(aig.latches.len());
-    for (l, x) in aig.latches.iter().enumerate() {
+    for l in 0..aig.latches.len() {
         let (cur, next) = latch_var.get(l).copied().unwrap_or((Var(0), Var(0)));
         latches.push(Latch {
             cur,
             next,
-            func: lit_bdd(&gates, x.next),
+            func: next_root(),
         });
     }
-    let constraint_bdds: Vec<E::Bdd> = aig
-        .constraints
-        .iter()
-        .map(|c| lit_bdd(&gates, c.lit))
-        .collect();
-    drop(gates);
 
     let assume = engine.and_all(&constraint_bdds)?;
     if let Some(v) = engine.support(&assume).into_iter().find(|v| {
@@ -383,6 +339,56 @@ fn build<E: Engine>(aig: &Aig, leaves: &[Leaf], budget: Budget) -> Result<Game<E
         safe,
         objectives: Vec::new(),
     })
+}
+
+/// The diagrams of `roots`, given the diagram of every input (`inputs`, file order) and
+/// latch (`latches`, file order); an input or latch without one reads as the constant false.
+/// Only the AND gates in the cone of the roots are built, in topological order, and each is
+/// dropped after its last use.
+pub(super) fn bdds<E: Engine>(
+    aig: &Aig,
+    engine: &E,
+    inputs: &[E::Bdd],
+    latches: &[E::Bdd],
+    roots: &[Literal],
+) -> std::result::Result<Vec<E::Bdd>, Exhausted> {
+    let (topo, mut refs) = cone(aig, roots);
+    let mut gates: HashMap<u32, E::Bdd> = HashMap::new();
+    let lit_bdd = |gates: &HashMap<u32, E::Bdd>, lit: Literal| -> E::Bdd {
+        let var = lit / 2;
+        let pos = match aig.def(var) {
+            Some(Def::Input(i)) => inputs.get(i as usize).cloned(),
+            Some(Def::Latch(l)) => latches.get(l as usize).cloned(),
+            Some(Def::And(k)) => gates.get(&k).cloned(),
+            None => None,
+        }
+        .unwrap_or_else(|| engine.ff());
+        if lit % 2 == 1 {
+            engine.not(&pos)
+        } else {
+            pos
+        }
+    };
+    for &g in &topo {
+        let Some(gate) = aig.ands.get(g as usize) else {
+            continue;
+        };
+        let a = lit_bdd(&gates, gate.rhs0);
+        let b = lit_bdd(&gates, gate.rhs1);
+        let r = engine.and(&a, &b)?;
+        gates.insert(g, r);
+        for lit in [gate.rhs0, gate.rhs1] {
+            if let Some(Def::And(c)) = aig.def(lit / 2) {
+                if let Some(n) = refs.get_mut(&c) {
+                    *n = n.saturating_sub(1);
+                    if *n == 0 {
+                        gates.remove(&c);
+                    }
+                }
+            }
+        }
+    }
+    Ok(roots.iter().map(|&r| lit_bdd(&gates, r)).collect())
 }
 
 fn bool_signal(name: String, role: BitRole, var: Var) -> Signal {

@@ -36,7 +36,7 @@ mod build;
 mod parse;
 mod write;
 
-use crate::bdd::{Budget, Engine};
+use crate::bdd::{Budget, Engine, Exhausted};
 use crate::error::{Result, Source};
 use crate::game::Game;
 use crate::model::Span;
@@ -370,4 +370,19 @@ pub fn aiger_game<E: Engine>(aig: &Aig, budget: Budget) -> Result<Game<E>> {
 /// [`aiger_game`] with a chosen variable order.
 pub fn aiger_game_with<E: Engine>(aig: &Aig, order: AigOrder, budget: Budget) -> Result<Game<E>> {
     build::game(aig, order, budget)
+}
+
+/// The BDDs of some literals of a circuit over an engine's variables: `inputs` and `latches`
+/// give the diagram each input and latch stands for (file order; a missing one reads as the
+/// constant false), and the result holds one diagram per literal of `roots`. Only the AND
+/// gates in the cone of the roots are built, each dropped after its last use. This is how
+/// [`aiger_game`] builds a game; `dcs equiv` uses it to read generated RTL back.
+pub fn aig_bdds<E: Engine>(
+    aig: &Aig,
+    engine: &E,
+    inputs: &[E::Bdd],
+    latches: &[E::Bdd],
+    roots: &[Literal],
+) -> std::result::Result<Vec<E::Bdd>, Exhausted> {
+    build::bdds(aig, engine, inputs, latches, roots)
 }

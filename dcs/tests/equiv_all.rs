@@ -1,0 +1,690 @@
+//! Every shipped model (and hdl-gen's reserved-word model) and at least 200 seeded random
+//! models (the generator of `synth/tests/gen`, included with `#[path]`): the generated
+//! Verilog, VHDL and C must compute the software controller.
+//!
+//! * Formally: `equiv::read_back` + `equiv::check` (what `dcs equiv` runs) on Verilog and
+//!   VHDL, comb and seq, all files in one batch (one yosys process; GHDL on two threads).
+//!   A flipped mux in every random comb design must be caught, and the reported
+//!   distinguishing input is replayed on the mutant circuit by an explicit AIG simulator.
+//! * By simulation over (state, input) vectors, exhaustive when they have at most 20 bits,
+//!   otherwise 10^6 seeded random vectors plus corner cases: the C (comb: controller
+//!   outputs; seq: controller outputs and next state, plus resets), all compiled with one gcc
+//!   call and one driver; the comb Verilog with one iverilog testbench for all designs.
+//!
+//! A missing tool fails the test when `DCS_REQUIRE_TOOLS=1` (set by `make test`).
+
+#[path = "../../synth/tests/gen/mod.rs"]
+mod gen;
+
+use hdl_gen::{generate, pick_reset, Design, Style, Target};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+use synth::{
+    encode, synthesize, triangulate, Biodivine, BitRole, Budget, Engine, SynthOptions, Var,
+};
+
+/// Random models (realizable ones) in every run.
+const RANDOM_MODELS: usize = 200;
+/// Largest exhaustive stimulus, in bits.
+const EXHAUSTIVE_BITS: usize = 20;
+/// Random vectors for larger stimuli.
+const RANDOM_VECTORS: usize = 1_000_000;
+
+fn have(tool: &str) -> bool {
+    let ok = Command::new("sh")
+        .arg("-c")
+        .arg(format!("command -v {tool}"))
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
+            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
+        );
+        eprintln!("note: {tool} not found, skipping");
+    }
+    ok
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dcs-equiv-all-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("tmp dir");
+    d
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The shipped models, the reserved-word model, then random realizable models.
+fn designs() -> Vec<Design> {
+    let mut out = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("models"))
+        .expect("models/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ctrln"))
+        .collect();
+    files.sort();
+    files.push(root().join("hdl-gen/tests/models/reserved.ctrln"));
+    for f in &files {
+        out.push(hdl_gen::load(f, &hdl_gen::Limits::default()).expect("model loads"));
+    }
+    let mut seed = 0u64;
+    let mut random = 0;
+    while random < RANDOM_MODELS && seed < 5_000 {
+        let m = gen::model(seed);
+        seed += 1;
+        let Ok(game) = encode::<Biodivine>(&m, Budget::unlimited()) else {
+            continue;
+        };
+        let Ok(sol) = synthesize(&game, &SynthOptions::default()) else {
+            continue;
+        };
+        if !sol.realizable {
+            continue;
+        }
+        let controller = triangulate(&game, &sol).expect("triangulates");
+        out.push(Design {
+            winning: sol.winning.clone(),
+            game,
+            controller,
+            aig: None,
+            path: format!("random model {}", m.name),
+        });
+        random += 1;
+    }
+    assert_eq!(random, RANDOM_MODELS, "not enough realizable random models");
+    out
+}
+
+fn styles(d: &Design) -> Vec<Style> {
+    let mut s = vec![Style::Comb];
+    if pick_reset(&d.game, Some(&d.winning)).is_some() {
+        s.push(Style::Seq);
+    }
+    s
+}
+
+/// Write a generated design into `dir`; the path of its main file (`.v`, `.vhd`, `.c`).
+fn write(d: &Design, target: Target, style: Style, dir: &Path) -> PathBuf {
+    let out = generate(d, target, style, false).expect("generates");
+    std::fs::create_dir_all(dir).expect("dir");
+    let mut main = None;
+    for f in &out.files {
+        let p = dir.join(&f.name);
+        std::fs::write(&p, &f.text).expect("write");
+        if [".v", ".vhd", ".c"].iter().any(|x| f.name.ends_with(x)) {
+            main = Some(p);
+        }
+    }
+    main.expect("a design file")
+}
+
+/// A port of a generated design, from its port map.
+#[derive(Clone, Debug)]
+struct Port {
+    name: String,
+    role: BitRole,
+    vars: Vec<Var>,
+}
+
+fn ports(d: &Design, main: &Path) -> (String, Vec<Port>) {
+    let stem = main
+        .file_stem()
+        .expect("stem")
+        .to_string_lossy()
+        .into_owned();
+    let map = main.with_file_name(format!("{stem}.portmap.json"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(map).expect("map")).expect("json");
+    let mut out = Vec::new();
+    for p in v["ports"].as_array().expect("ports") {
+        let role = match p["role"].as_str() {
+            Some("state") => BitRole::State,
+            Some("input") => BitRole::Input,
+            _ => BitRole::Control,
+        };
+        let var = p["variable"].as_str().expect("variable");
+        let s = d
+            .game
+            .signals
+            .iter()
+            .find(|s| s.name == var && s.role == role)
+            .expect("signal");
+        out.push(Port {
+            name: p["port"].as_str().expect("port").to_string(),
+            role,
+            vars: s.bits.clone(),
+        });
+    }
+    (stem, out)
+}
+
+fn code(a: &[bool], vars: &[Var]) -> u64 {
+    vars.iter()
+        .enumerate()
+        .filter(|(_, v)| a[v.index()])
+        .map(|(i, _)| 1u64 << i)
+        .sum()
+}
+
+fn set(a: &mut [bool], vars: &[Var], c: u64) {
+    for (i, v) in vars.iter().enumerate() {
+        a[v.index()] = (c >> i) & 1 == 1;
+    }
+}
+
+/// Stimulus assignments over the state and input bits: every one when there are at most
+/// [`EXHAUSTIVE_BITS`], else corners (all 0, all 1, walking 1 and 0) and seeded random ones.
+fn stimuli(d: &Design, stim: &[Var], seed: u64) -> (Vec<Vec<bool>>, bool) {
+    let n = d.game.bits.len();
+    let mut out = Vec::new();
+    if stim.len() <= EXHAUSTIVE_BITS {
+        for k in 0u64..(1u64 << stim.len()) {
+            let mut a = vec![false; n];
+            set(&mut a, stim, k);
+            out.push(a);
+        }
+        return (out, true);
+    }
+    out.push(vec![false; n]);
+    let mut ones = vec![false; n];
+    stim.iter().for_each(|v| ones[v.index()] = true);
+    out.push(ones.clone());
+    for v in stim {
+        let mut a = vec![false; n];
+        a[v.index()] = true;
+        out.push(a);
+        let mut a = ones.clone();
+        a[v.index()] = false;
+        out.push(a);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..RANDOM_VECTORS {
+        let mut a = vec![false; n];
+        for v in stim {
+            a[v.index()] = rng.gen();
+        }
+        out.push(a);
+    }
+    (out, false)
+}
+
+/// Vector file (one line per vector: a reset flag, then the stimulus codes, hex) and the
+/// expected output lines (controller codes; for seq also the next state codes).
+fn vectors(d: &Design, ps: &[Port], style: Style, seed: u64) -> (String, Vec<String>, usize) {
+    let e = &d.game.engine;
+    let stim_ports: Vec<&Port> = ps.iter().filter(|p| p.role != BitRole::Control).collect();
+    let stim: Vec<Var> = stim_ports.iter().flat_map(|p| p.vars.clone()).collect();
+    let ctl: Vec<&Port> = ps.iter().filter(|p| p.role == BitRole::Control).collect();
+    let state: Vec<&Port> = ps.iter().filter(|p| p.role == BitRole::State).collect();
+    let (mut rows, _) = stimuli(d, &stim, seed);
+    let mut flags = vec![false; rows.len()];
+    if style == Style::Seq {
+        // A few vectors that reset first: the state comes from the reset, not the vector.
+        let reset = pick_reset(&d.game, Some(&d.winning)).expect("reset");
+        let extra = rows.len().min(8);
+        for k in 0..extra {
+            let mut a = rows[k].clone();
+            for (v, b) in &reset {
+                a[v.index()] = *b;
+            }
+            rows.push(a);
+            flags.push(true);
+        }
+    }
+    let mut input = String::new();
+    let mut expect = Vec::with_capacity(rows.len());
+    for (a, flag) in rows.iter_mut().zip(&flags) {
+        let _ = write!(input, "{:x}", u8::from(*flag));
+        for p in &stim_ports {
+            let _ = write!(input, " {:x}", code(a, &p.vars));
+        }
+        input.push('\n');
+        d.controller.apply(e, a);
+        let mut line: Vec<String> = ctl
+            .iter()
+            .map(|p| format!("{:x}", code(a, &p.vars)))
+            .collect();
+        if style == Style::Seq {
+            let next = d.game.step_bits(a);
+            let mut b = a.clone();
+            for (l, x) in d.game.latches.iter().zip(next) {
+                b[l.cur.index()] = x;
+            }
+            line.extend(state.iter().map(|p| format!("{:x}", code(&b, &p.vars))));
+        }
+        expect.push(line.join(" "));
+    }
+    let n = expect.len();
+    (input, expect, n)
+}
+
+/// Compare simulator output with the expected lines (numerically, so that leading zeros of
+/// Verilog's `%h` do not matter).
+fn compare(what: &str, got: &str, expect: &[String], input: &str) -> Result<(), String> {
+    let parse = |l: &str| -> Option<Vec<u64>> {
+        l.split_whitespace()
+            .map(|w| u64::from_str_radix(w, 16).ok())
+            .collect()
+    };
+    let got: Vec<&str> = got.lines().collect();
+    if got.len() != expect.len() {
+        return Err(format!(
+            "{what}: {} output lines, expected {}",
+            got.len(),
+            expect.len()
+        ));
+    }
+    for (k, (g, x)) in got.iter().zip(expect).enumerate() {
+        if parse(g) != parse(x) {
+            let stim = input.lines().nth(k).unwrap_or("?");
+            return Err(format!(
+                "{what}: vector {k} (flag and stimulus `{stim}`): got `{g}`, expected `{x}`"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Explicit evaluation of an AIG (no BDDs): the oracle for distinguishing inputs.
+fn eval_aig(aig: &synth::Aig, inputs: &[bool]) -> Vec<bool> {
+    let mut val: std::collections::HashMap<u32, bool> = std::collections::HashMap::new();
+    val.insert(0, false);
+    for (i, x) in aig.inputs().iter().enumerate() {
+        val.insert(x.lit / 2, inputs[i]);
+    }
+    let lit = |val: &std::collections::HashMap<u32, bool>, l: u32| -> Option<bool> {
+        val.get(&(l / 2)).map(|b| *b ^ (l % 2 == 1))
+    };
+    // Gates in any order: repeat until every gate is known (yosys writes them in order).
+    let mut pending: Vec<&synth::AigAnd> = aig.ands().iter().collect();
+    while !pending.is_empty() {
+        let before = pending.len();
+        pending.retain(|g| match (lit(&val, g.rhs0), lit(&val, g.rhs1)) {
+            (Some(a), Some(b)) => {
+                val.insert(g.lhs / 2, a && b);
+                false
+            }
+            _ => true,
+        });
+        assert!(pending.len() < before, "cyclic AIG");
+    }
+    aig.outputs()
+        .iter()
+        .map(|o| lit(&val, o.lit).unwrap_or(false))
+        .collect()
+}
+
+/// Flip the operands of the first mux whose operands differ.
+fn flip_mux(text: &str) -> Option<String> {
+    let mut done = false;
+    let mut out = String::new();
+    for l in text.lines() {
+        let mut line = l.to_string();
+        if !done && l.trim_start().starts_with("assign dcs_n") {
+            if let (Some(q), Some(c)) = (l.find(" ? "), l.rfind(" : ")) {
+                let a = &l[q + 3..c];
+                let b = l[c + 3..].trim_end_matches(';');
+                if a != b {
+                    line = format!("{} ? {b} : {a};", &l[..q]);
+                    done = true;
+                }
+            }
+        }
+        out.push_str(&line);
+        out.push('\n');
+    }
+    done.then_some(out)
+}
+
+#[test]
+fn verilog_and_vhdl_are_formally_equivalent_and_mutants_are_caught() {
+    if !have("yosys") || !have("ghdl") {
+        return;
+    }
+    let t = Instant::now();
+    let ds = designs();
+    let t_synth = t.elapsed().as_secs_f64();
+    let dir = tmp("formal");
+    // (design index, style, path, mutant?)
+    let mut jobs: Vec<(usize, Style, PathBuf, bool)> = Vec::new();
+    for (k, d) in ds.iter().enumerate() {
+        for style in styles(d) {
+            for target in [Target::Verilog, Target::Vhdl] {
+                let sub = dir.join(format!("{k}-{}-{}", style.as_str(), target.as_str()));
+                let main = write(d, target, style, &sub);
+                if target == Target::Verilog && style == Style::Comb && d.path.starts_with("random")
+                {
+                    let text = std::fs::read_to_string(&main).expect("read");
+                    if let Some(m) = flip_mux(&text) {
+                        let mdir = sub.join("mutant");
+                        std::fs::create_dir_all(&mdir).expect("dir");
+                        let mp = mdir.join(main.file_name().expect("name"));
+                        std::fs::write(&mp, m).expect("write");
+                        jobs.push((k, style, mp, true));
+                    }
+                }
+                jobs.push((k, style, main, false));
+            }
+        }
+    }
+    let t_gen = t.elapsed().as_secs_f64() - t_synth;
+    let paths: Vec<PathBuf> = jobs.iter().map(|j| j.2.clone()).collect();
+    let backs = equiv::read_back(&paths);
+    let t_tools = t.elapsed().as_secs_f64() - t_synth - t_gen;
+    let mut failures = Vec::new();
+    let (mut proved, mut caught) = (0, 0);
+    for ((k, style, path, mutant), back) in jobs.iter().zip(backs) {
+        let d = &ds[*k];
+        let back = back.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let r = equiv::check(d, &back).expect("check runs");
+        assert_eq!(r.style, *style, "{}", path.display());
+        match (mutant, &r.mismatch) {
+            (false, None) => proved += 1,
+            (false, Some(m)) => failures.push(format!("{}: {}", path.display(), m.reason)),
+            (true, None) => failures.push(format!("{}: mutant not caught", path.display())),
+            (true, Some(m)) => {
+                // Replay the distinguishing input on the mutant circuit, explicitly.
+                let e = &d.game.engine;
+                let mut a = vec![false; d.game.bits.len()];
+                let (_, ps) = ports(
+                    d,
+                    &path
+                        .parent()
+                        .expect("dir")
+                        .join("..")
+                        .join(path.file_name().expect("name")),
+                );
+                for pv in &m.input {
+                    let p = ps.iter().find(|p| p.name == pv.port).expect("port");
+                    let c = u64::from_str_radix(&pv.bits, 2).expect("bits");
+                    set(&mut a, &p.vars, c);
+                }
+                let ins: Vec<bool> = back
+                    .inputs
+                    .iter()
+                    .map(|pb| {
+                        let p = ps.iter().find(|p| p.name == pb.port).expect("port");
+                        a[p.vars[pb.bit].index()]
+                    })
+                    .collect();
+                let outs = eval_aig(&back.aig, &ins);
+                d.controller.apply(e, &mut a);
+                let mut differs = false;
+                for (o, pb) in back.outputs.iter().enumerate() {
+                    let p = ps.iter().find(|p| p.name == pb.port).expect("port");
+                    let want = a[p.vars[pb.bit].index()];
+                    let listed = m.diffs.iter().any(|x| x.port == pb.port && x.bit == pb.bit);
+                    assert_eq!(
+                        want != outs[o],
+                        listed,
+                        "{}: diff list wrong for {}[{}]",
+                        path.display(),
+                        pb.port,
+                        pb.bit
+                    );
+                    differs |= want != outs[o];
+                }
+                assert!(differs, "{}: input does not distinguish", path.display());
+                caught += 1;
+            }
+        }
+    }
+    let t_check = t.elapsed().as_secs_f64() - t_synth - t_gen - t_tools;
+    eprintln!(
+        "formal: {} designs of {} models proved equivalent, {caught} mutants caught; \
+         synthesis {t_synth:.1} s, generation {t_gen:.1} s, ghdl+yosys {t_tools:.1} s, \
+         BDD comparison {t_check:.1} s",
+        proved,
+        ds.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(caught >= RANDOM_MODELS / 2, "only {caught} mutants");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The C driver for one design: read vectors, print outputs.
+fn c_driver(k: usize, stem: &str, ps: &[Port], style: Style) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "#include \"{stem}.h\"");
+    let _ = writeln!(s, "static int run{k}(FILE *in, FILE *out) {{");
+    let _ = writeln!(s, "    unsigned long long f, v;");
+    if style == Style::Seq {
+        let _ = writeln!(
+            s,
+            "    {stem}_state s; {stem}_in i; {stem}_out o;\n    (void)v;"
+        );
+    } else {
+        let _ = writeln!(s, "    {stem}_in i; {stem}_out o;\n    (void)v;");
+    }
+    let _ = writeln!(s, "    while (fscanf(in, \"%llx\", &f) == 1) {{");
+    for p in ps.iter().filter(|p| p.role != BitRole::Control) {
+        let field = match (style, p.role) {
+            (Style::Seq, BitRole::State) => format!("s.{}", p.name),
+            _ => format!("i.{}", p.name),
+        };
+        let _ = writeln!(
+            s,
+            "        if (fscanf(in, \"%llx\", &v) != 1) return 1;\n        {field} = v;"
+        );
+    }
+    let mut outs: Vec<String> = ps
+        .iter()
+        .filter(|p| p.role == BitRole::Control)
+        .map(|p| format!("o.{}", p.name))
+        .collect();
+    if style == Style::Seq {
+        let _ = writeln!(s, "        if (f) {stem}_reset(&s);");
+        let _ = writeln!(s, "        {stem}_step(&s, &i, &o);");
+        outs.extend(
+            ps.iter()
+                .filter(|p| p.role == BitRole::State)
+                .map(|p| format!("s.{}", p.name)),
+        );
+    } else {
+        let _ = writeln!(s, "        {stem}_step(&i, &o);");
+    }
+    let fmt = vec!["%llx"; outs.len()].join(" ");
+    let args: String = outs
+        .iter()
+        .map(|o| format!(", (unsigned long long){o}"))
+        .collect();
+    let _ = writeln!(s, "        fprintf(out, \"{fmt}\\n\"{args});");
+    let _ = writeln!(s, "    }}\n    return 0;\n}}");
+    s
+}
+
+#[test]
+fn c_simulates_like_the_software_controller() {
+    if !have("gcc") {
+        return;
+    }
+    let t = Instant::now();
+    let ds = designs();
+    let dir = tmp("c");
+    let mut units = Vec::new();
+    let mut driver = String::from("#include <stdio.h>\n#include <stdlib.h>\n");
+    let mut table = Vec::new();
+    for (k, d) in ds.iter().enumerate() {
+        for style in styles(d) {
+            let n = units.len();
+            let main = write(d, Target::C, style, &dir);
+            let (stem, ps) = ports(d, &main);
+            driver.push_str(&c_driver(n, &stem, &ps, style));
+            table.push(format!("run{n}"));
+            units.push((k, style, main, ps));
+        }
+    }
+    let _ = writeln!(
+        driver,
+        "static int (*const runs[])(FILE *, FILE *) = {{ {} }};",
+        table.join(", ")
+    );
+    driver.push_str(
+        "int main(int argc, char **argv) {\n    int k;\n    if (argc != 2) return 2;\n    \
+         k = atoi(argv[1]);\n    if (k < 0 || k >= (int)(sizeof runs / sizeof runs[0])) return 2;\n    \
+         return runs[k](stdin, stdout);\n}\n",
+    );
+    std::fs::write(dir.join("driver.c"), driver).expect("driver");
+    let c_files: Vec<String> = units
+        .iter()
+        .map(|u| {
+            u.2.file_name()
+                .expect("name")
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    let o = Command::new("gcc")
+        .args([
+            "-std=c99", "-O1", "-Wall", "-Werror", "-o", "driver", "driver.c",
+        ])
+        .args(&c_files)
+        .current_dir(&dir)
+        .output()
+        .expect("gcc");
+    assert!(
+        o.status.success(),
+        "gcc: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let t_build = t.elapsed().as_secs_f64();
+    let mut total = 0usize;
+    let mut exhaustive = 0usize;
+    let mut failures = Vec::new();
+    for (n, (k, style, main, ps)) in units.iter().enumerate() {
+        let d = &ds[*k];
+        let (input, expect, count) = vectors(d, ps, *style, n as u64);
+        let stim_bits: usize = ps
+            .iter()
+            .filter(|p| p.role != BitRole::Control)
+            .map(|p| p.vars.len())
+            .sum();
+        if stim_bits <= EXHAUSTIVE_BITS {
+            exhaustive += 1;
+        }
+        total += count;
+        let inp = dir.join(format!("in{n}.txt"));
+        std::fs::write(&inp, &input).expect("vectors");
+        let o = Command::new(dir.join("driver"))
+            .arg(n.to_string())
+            .stdin(std::fs::File::open(&inp).expect("open"))
+            .output()
+            .expect("driver runs");
+        assert!(o.status.success(), "driver {n} failed");
+        let got = String::from_utf8_lossy(&o.stdout);
+        if let Err(e) = compare(&main.display().to_string(), &got, &expect, &input) {
+            failures.push(e);
+        }
+    }
+    eprintln!(
+        "C: {} designs ({exhaustive} exhaustive), {total} vectors; gcc {t_build:.1} s, total {:.1} s",
+        units.len(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn comb_verilog_simulates_like_the_software_controller() {
+    if !have("iverilog") {
+        return;
+    }
+    let t = Instant::now();
+    let ds = designs();
+    let dir = tmp("verilog");
+    let mut tb = String::from(
+        "`timescale 1ns / 1ps\nmodule equiv_tb;\n    integer fi, fo, r;\n    reg [63:0] f;\n",
+    );
+    let mut body = String::new();
+    let mut files = Vec::new();
+    let mut expects = Vec::new();
+    let mut total = 0usize;
+    for (k, d) in ds.iter().enumerate() {
+        let main = write(d, Target::Verilog, Style::Comb, &dir.join(format!("d{k}")));
+        let (stem, ps) = ports(d, &main);
+        let (input, expect, count) = vectors(d, &ps, Style::Comb, k as u64);
+        total += count;
+        std::fs::write(dir.join(format!("in{k}.txt")), &input).expect("vectors");
+        let mut conns = Vec::new();
+        let mut reads = Vec::new();
+        let mut outs = Vec::new();
+        for (j, p) in ps.iter().enumerate() {
+            let w = p.vars.len();
+            let sig = format!("d{k}_{j}");
+            if p.role == BitRole::Control {
+                let _ = writeln!(tb, "    wire [{}:0] {sig};", w - 1);
+                outs.push(sig.clone());
+            } else {
+                let _ = writeln!(tb, "    reg [{}:0] {sig};", w - 1);
+                reads.push(sig.clone());
+            }
+            conns.push(format!(".{}({sig})", p.name));
+        }
+        let _ = writeln!(tb, "    {stem} u{k} ({});", conns.join(", "));
+        let _ = writeln!(
+            body,
+            "        fi = $fopen(\"in{k}.txt\", \"r\"); fo = $fopen(\"out{k}.txt\", \"w\");\n        \
+             r = $fscanf(fi, \"%h\", f);\n        while (r == 1) begin"
+        );
+        for s in &reads {
+            let _ = writeln!(body, "            r = $fscanf(fi, \"%h\", {s});");
+        }
+        let fmt = vec!["%h"; outs.len()].join(" ");
+        let _ = writeln!(
+            body,
+            "            #1;\n            $fwrite(fo, \"{fmt}\\n\", {});\n            \
+             r = $fscanf(fi, \"%h\", f);\n        end\n        $fclose(fi); $fclose(fo);",
+            outs.join(", ")
+        );
+        files.push(main);
+        expects.push((input, expect));
+    }
+    let _ = write!(
+        tb,
+        "    initial begin\n{body}        $finish;\n    end\nendmodule\n"
+    );
+    std::fs::write(dir.join("equiv_tb.v"), tb).expect("tb");
+    let o = Command::new("iverilog")
+        .args(["-g2005", "-o", "sim", "equiv_tb.v"])
+        .args(&files)
+        .current_dir(&dir)
+        .output()
+        .expect("iverilog");
+    assert!(
+        o.status.success(),
+        "iverilog: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = Command::new("vvp")
+        .args(["-n", "sim"])
+        .current_dir(&dir)
+        .output()
+        .expect("vvp");
+    assert!(
+        o.status.success(),
+        "vvp: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut failures = Vec::new();
+    for (k, (input, expect)) in expects.iter().enumerate() {
+        let got = std::fs::read_to_string(dir.join(format!("out{k}.txt"))).unwrap_or_default();
+        if let Err(e) = compare(&files[k].display().to_string(), &got, expect, input) {
+            failures.push(e);
+        }
+    }
+    eprintln!(
+        "Verilog (iverilog): {} comb designs, {total} vectors, {:.1} s",
+        files.len(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,314 @@
+//! `dcs equiv` on the command line: the checked-in designs of the counter model are
+//! equivalent (Verilog and VHDL, comb and seq), and every corrupted copy is caught with exit 1
+//! and a distinguishing input: a flipped mux, swapped ports (with the port map swapped to
+//! match), swapped port declarations, an inverted output, a wrong reset value. Missing tools
+//! and unreadable RTL give exit 2. A missing tool fails the test when `DCS_REQUIRE_TOOLS=1`
+//! (set by `make test`), and skips it otherwise.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn have(tool: &str) -> bool {
+    let ok = Command::new("sh")
+        .arg("-c")
+        .arg(format!("command -v {tool}"))
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
+            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
+        );
+        eprintln!("note: {tool} not found, skipping");
+    }
+    ok
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dcs-equiv-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("tmp dir");
+    d
+}
+
+/// Run `dcs equiv` and return (exit status, stdout).
+fn equiv(model: &Path, rtl: &Path, extra: &[&str], path_env: Option<&str>) -> (i32, String) {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dcs"));
+    c.arg("equiv").arg(model).arg(rtl).args(extra);
+    if let Some(p) = path_env {
+        c.env("PATH", p);
+    }
+    let o = c.output().expect("dcs runs");
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    (o.status.code().unwrap_or(-1), format!("{out}{err}"))
+}
+
+fn counter() -> PathBuf {
+    root().join("models/counter.ctrln")
+}
+
+fn rtl(lang: &str, style: &str) -> PathBuf {
+    let ext = if lang == "vhdl" { "vhd" } else { "v" };
+    root().join(format!("rtl/counter/{lang}/dcs_counter_{style}.{ext}"))
+}
+
+fn tools() -> bool {
+    have("yosys") && have("ghdl")
+}
+
+/// Swap two identifiers everywhere in a text (whole words only).
+fn swap_idents(text: &str, a: &str, b: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut word = String::new();
+    let flush = |word: &mut String, out: &mut String| {
+        if word == a {
+            out.push_str(b);
+        } else if word == b {
+            out.push_str(a);
+        } else {
+            out.push_str(word);
+        }
+        word.clear();
+    };
+    for ch in text.chars() {
+        if ch.is_ascii_alphanumeric() || ch == '_' {
+            word.push(ch);
+        } else {
+            flush(&mut word, &mut out);
+            out.push(ch);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
+}
+
+/// Replace the first line containing `pat` by `f(line)`.
+fn edit_line(text: &str, pat: &str, f: impl Fn(&str) -> String) -> String {
+    let mut done = false;
+    let mut out: Vec<String> = Vec::new();
+    for l in text.lines() {
+        if !done && l.contains(pat) {
+            out.push(f(l));
+            done = true;
+        } else {
+            out.push(l.to_string());
+        }
+    }
+    assert!(done, "no line contains `{pat}`");
+    out.join("\n") + "\n"
+}
+
+/// Swap the two lines containing `a` and `b` (first occurrences).
+fn swap_lines(text: &str, a: &str, b: &str) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let i = lines.iter().position(|l| l.contains(a)).expect("line a");
+    let j = lines.iter().position(|l| l.contains(b)).expect("line b");
+    lines.swap(i, j);
+    lines.join("\n") + "\n"
+}
+
+/// Swap the operands of the first mux whose two operands differ.
+fn flip_mux(text: &str, vhdl: bool) -> String {
+    let mut done = false;
+    let mut out: Vec<String> = Vec::new();
+    for l in text.lines() {
+        let mut line = l.to_string();
+        if !done
+            && l.trim_start()
+                .starts_with(if vhdl { "dcs_n" } else { "assign dcs_n" })
+        {
+            if vhdl {
+                // `n <= A when s = '1' else B;`
+                if let (Some(arrow), Some(w), Some(el)) =
+                    (l.find("<= "), l.find(" when "), l.find(" else "))
+                {
+                    let a = &l[arrow + 3..w];
+                    let cond = &l[w..el];
+                    let b = l[el + 6..].trim_end_matches(';');
+                    if a != b {
+                        line = format!("{}<= {b}{cond} else {a};", &l[..arrow]);
+                        done = true;
+                    }
+                }
+            } else if let (Some(q), Some(c)) = (l.find(" ? "), l.rfind(" : ")) {
+                let a = &l[q + 3..c];
+                let b = l[c + 3..].trim_end_matches(';');
+                if a != b {
+                    line = format!("{} ? {b} : {a};", &l[..q]);
+                    done = true;
+                }
+            }
+        }
+        out.push(line);
+    }
+    assert!(done, "no mux to flip");
+    out.join("\n") + "\n"
+}
+
+fn mutants(lang: &str, style: &str, text: &str) -> Vec<(&'static str, String)> {
+    let vhdl = lang == "vhdl";
+    let dbl = if vhdl { "double" } else { "double_v" };
+    let mut m = vec![
+        ("flipped mux", flip_mux(text, vhdl)),
+        ("swapped ports", swap_idents(text, "tick", dbl)),
+        (
+            "swapped port declarations",
+            if vhdl {
+                swap_lines(text, "tick : in", "double : in")
+            } else {
+                swap_lines(text, "wire [0:0] tick,", "wire [0:0] double_v,")
+            },
+        ),
+    ];
+    if vhdl {
+        m.push((
+            "inverted output",
+            edit_line(text, "flip(0) <= ", |l| l.replace("<= ", "<= not ")),
+        ));
+    } else {
+        m.push((
+            "inverted output",
+            edit_line(text, "assign flip[0] = ", |l| l.replace("= ", "= ~")),
+        ));
+    }
+    if style == "seq" {
+        if vhdl {
+            m.push((
+                "wrong reset value",
+                edit_line(text, "dcs_s0 <= \"000\"", |l| {
+                    l.replace("\"000\"", "\"010\"")
+                }),
+            ));
+            m.push((
+                "inverted state output",
+                edit_line(text, "x <= dcs_s0;", |l| l.replace("<= ", "<= not ")),
+            ));
+        } else {
+            m.push((
+                "wrong reset value",
+                edit_line(text, "dcs_s0 <= 3'b000", |l| l.replace("3'b000", "3'b010")),
+            ));
+            m.push((
+                "inverted state output",
+                edit_line(text, "assign x = dcs_s0;", |l| l.replace("= ", "= ~")),
+            ));
+        }
+    }
+    m
+}
+
+#[test]
+fn checked_in_counter_designs_are_equivalent() {
+    if !tools() {
+        return;
+    }
+    for lang in ["verilog", "vhdl"] {
+        for style in ["comb", "seq"] {
+            let (code, out) = equiv(&counter(), &rtl(lang, style), &[], None);
+            assert_eq!(code, 0, "{lang} {style}: {out}");
+            assert_eq!(out.lines().next(), Some("EQUIVALENT"), "{out}");
+        }
+    }
+}
+
+#[test]
+fn every_mutant_is_caught_with_a_distinguishing_input() {
+    if !tools() {
+        return;
+    }
+    let dir = tmp("mutants");
+    let mut caught = 0;
+    for lang in ["verilog", "vhdl"] {
+        for style in ["comb", "seq"] {
+            let src = rtl(lang, style);
+            let text = std::fs::read_to_string(&src).expect("rtl");
+            let map_name = format!("dcs_counter_{style}.portmap.json");
+            let map = std::fs::read_to_string(src.with_file_name(&map_name)).expect("map");
+            for (k, (what, mutant)) in mutants(lang, style, &text).into_iter().enumerate() {
+                assert_ne!(mutant, text, "{what} changed nothing");
+                let sub = dir.join(format!("{lang}-{style}-{k}"));
+                std::fs::create_dir_all(&sub).expect("dir");
+                let file = sub.join(src.file_name().expect("name"));
+                std::fs::write(&file, &mutant).expect("write");
+                // The port map beside the mutant is edited to match: it must not matter.
+                let dbl = if lang == "vhdl" { "double" } else { "double_v" };
+                let map = if what == "swapped ports" {
+                    swap_idents(&map, "tick", dbl)
+                } else {
+                    map.clone()
+                };
+                std::fs::write(sub.join(&map_name), map).expect("write map");
+                let (code, out) = equiv(&counter(), &file, &["--json"], None);
+                assert_eq!(code, 1, "{lang} {style} {what}: {out}");
+                assert_eq!(out.lines().next(), Some("NOT EQUIVALENT"), "{out}");
+                assert!(out.contains("differs: "), "{out}");
+                let json = out.lines().find(|l| l.starts_with('{')).expect("json line");
+                let v: serde_json::Value = serde_json::from_str(json).expect("json");
+                assert_eq!(v["verdict"], "not_equivalent");
+                let structural = what.contains("declarations") || what.contains("state output");
+                if !structural {
+                    assert!(
+                        out.contains("distinguishing input: "),
+                        "{lang} {style} {what}: {out}"
+                    );
+                    let diffs = v["report"]["mismatch"]["diffs"].as_array().expect("diffs");
+                    assert!(!diffs.is_empty(), "{out}");
+                }
+                caught += 1;
+            }
+        }
+    }
+    assert!(caught >= 20, "{caught} mutants");
+}
+
+#[test]
+fn json_report_and_tool_errors() {
+    if !tools() {
+        return;
+    }
+    let (code, out) = equiv(&counter(), &rtl("verilog", "seq"), &["--json"], None);
+    assert_eq!(code, 0, "{out}");
+    let json = out.lines().find(|l| l.starts_with('{')).expect("json");
+    let v: serde_json::Value = serde_json::from_str(json).expect("json");
+    assert_eq!(v["verdict"], "equivalent");
+    assert_eq!(v["report"]["style"], "seq");
+    assert_eq!(v["report"]["registers"], 4);
+
+    // No tools on the PATH: exit 2, naming the tool.
+    let empty = tmp("nopath");
+    let p = empty.display().to_string();
+    let (code, out) = equiv(&counter(), &rtl("verilog", "comb"), &[], Some(&p));
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("yosys not found"), "{out}");
+    let (code, out) = equiv(&counter(), &rtl("vhdl", "comb"), &[], Some(&p));
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("ghdl not found"), "{out}");
+
+    // Unreadable RTL: a syntax error, a missing file, an unknown extension.
+    let dir = tmp("bad");
+    let bad = dir.join("bad.v");
+    std::fs::write(&bad, "module broken(input a; endmodule\n").expect("write");
+    let (code, out) = equiv(&counter(), &bad, &[], None);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("yosys failed"), "{out}");
+    let (code, out) = equiv(&counter(), &dir.join("missing.v"), &[], None);
+    assert_eq!(code, 2, "{out}");
+    let txt = dir.join("x.txt");
+    std::fs::write(&txt, "x").expect("write");
+    let (code, out) = equiv(&counter(), &txt, &[], None);
+    assert_eq!(code, 2, "{out}");
+
+    // A design of another model is not equivalent.
+    let (code, out) = equiv(
+        &root().join("models/uav_mutex.ctrln"),
+        &rtl("verilog", "comb"),
+        &[],
+        None,
+    );
+    assert_eq!(code, 1, "{out}");
+}
