@@ -421,9 +421,14 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
             return Ok(report);
         }
     }
+    // One engine with two more variables, below all of the game's, for the reset and tick
+    // inputs: the circuit is built once, and each clocking case is a cofactor.
+    let nv = game.bits.len() as u32;
+    let big = Biodivine::new(nv + 2, *e.budget());
+    let (rst_v, tick_v) = (Var(nv), Var(nv + 1));
     let latch_bdds: Vec<Bdd> = latch_of
         .iter()
-        .map(|l| l.map_or_else(|| e.ff(), |(v, neg)| e.literal(v, !neg)))
+        .map(|l| l.map_or_else(|| big.ff(), |(v, neg)| big.literal(v, !neg)))
         .collect();
 
     // Every output and next-state literal; no cone may read the clock as data.
@@ -445,13 +450,21 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
 
     // The reference: the flattened controller, the next-state functions with the controller
     // substituted, and the reset state.
+    let import = |f: &Bdd| -> Result<Bdd, EquivError> {
+        let dag = e.to_dag(std::slice::from_ref(f));
+        let root = *dag.roots.first().ok_or(GenError::Dag)?;
+        Ok(big.import_dag(&dag, root)?)
+    };
     let flat = flatten(game, &design.controller)?;
-    let ctl: HashMap<Var, Bdd> = flat.funcs.iter().cloned().collect();
+    let mut ctl: HashMap<Var, Bdd> = HashMap::new();
+    for (v, f) in &flat.funcs {
+        ctl.insert(*v, import(f)?);
+    }
     let mut next: HashMap<Var, Bdd> = HashMap::new();
     let mut reset: HashMap<Var, bool> = HashMap::new();
     if seq {
         for l in &game.latches {
-            next.insert(l.cur, e.compose(&l.func, &flat.funcs)?);
+            next.insert(l.cur, import(&e.compose(&l.func, &flat.funcs)?)?);
         }
         let r = pick_reset(game, Some(&design.winning))
             .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?;
@@ -463,17 +476,19 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
     } else {
         &[(false, false)]
     };
+    let inputs: Vec<Bdd> = leaves
+        .iter()
+        .map(|l| match *l {
+            Leaf::Var(v) => big.var(v),
+            Leaf::Clock => big.ff(),
+            Leaf::Reset => big.var(rst_v),
+            Leaf::Tick => big.var(tick_v),
+        })
+        .collect();
+    let all = aig_bdds(aig, &big, &inputs, &latch_bdds, &roots)?;
     for &(rst, tick) in cases {
-        let inputs: Vec<Bdd> = leaves
-            .iter()
-            .map(|l| match *l {
-                Leaf::Var(v) => e.var(v),
-                Leaf::Clock => e.ff(),
-                Leaf::Reset => e.constant(rst),
-                Leaf::Tick => e.constant(tick),
-            })
-            .collect();
-        let vals = aig_bdds(aig, e, &inputs, &latch_bdds, &roots)?;
+        let fix = [(rst_v, rst), (tick_v, tick)];
+        let vals: Vec<Bdd> = all.iter().map(|f| big.restrict(f, &fix)).collect();
         let mut cmps: Vec<Cmp> = Vec::new();
         for (o, pb) in rb.outputs.iter().enumerate() {
             let Some(p) = port_of.get(&key(&pb.port)) else {
@@ -489,14 +504,14 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
                         .cloned()
                         .ok_or_else(|| GenError::Layout(format!("no function for {v}")))?,
                 ),
-                _ => (DiffKind::State, e.var(v)),
+                _ => (DiffKind::State, big.var(v)),
             };
             cmps.push(Cmp {
                 kind,
                 port: pb.port.clone(),
                 bit: pb.bit,
                 expected,
-                actual: vals.get(o).cloned().unwrap_or_else(|| e.ff()),
+                actual: vals.get(o).cloned().unwrap_or_else(|| big.ff()),
             });
         }
         if seq {
@@ -509,12 +524,12 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
                 .collect();
             regs.sort_by_key(|(_, v, _)| *v);
             for (j, v, neg) in regs {
-                let raw = vals.get(n_out + j).cloned().unwrap_or_else(|| e.ff());
-                let actual = if neg { e.not(&raw) } else { raw };
+                let raw = vals.get(n_out + j).cloned().unwrap_or_else(|| big.ff());
+                let actual = if neg { big.not(&raw) } else { raw };
                 let (kind, expected) = if rst {
                     (
                         DiffKind::Reset,
-                        e.constant(reset.get(&v).copied().unwrap_or(false)),
+                        big.constant(reset.get(&v).copied().unwrap_or(false)),
                     )
                 } else if tick {
                     (
@@ -524,7 +539,7 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
                         })?,
                     )
                 } else {
-                    (DiffKind::Hold, e.var(v))
+                    (DiffKind::Hold, big.var(v))
                 };
                 let (port, bit) = state_bit(&exp, v);
                 cmps.push(Cmp {
@@ -537,10 +552,22 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
             }
         }
         report.compared += cmps.len();
-        if let Some(bad) = cmps.iter().find(|c| c.expected != c.actual) {
-            let d = e.xor(&bad.expected, &bad.actual)?;
-            let mut a = vec![false; game.bits.len()];
-            for (v, b) in e.pick_cube(&d).unwrap_or_default() {
+        // Equal functions give the constant-false xor. (Not `==`: a cofactor from `restrict`
+        // may lay out the same function's nodes in another order.)
+        let mut first = None;
+        for (k, c) in cmps.iter().enumerate() {
+            let d = big.xor(&c.expected, &c.actual)?;
+            if !big.is_const(&d, false) {
+                first = Some((k, d));
+                break;
+            }
+        }
+        if let Some((k, d)) = first {
+            let bad = &cmps[k];
+            let mut a = vec![false; nv as usize + 2];
+            a[rst_v.index()] = rst;
+            a[tick_v.index()] = tick;
+            for (v, b) in big.pick_cube(&d).unwrap_or_default() {
                 if let Some(slot) = a.get_mut(v.index()) {
                     *slot = b;
                 }
@@ -563,7 +590,7 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
             let diffs: Vec<BitDiff> = cmps
                 .iter()
                 .filter_map(|c| {
-                    let (x, y) = (e.eval(&c.expected, &a), e.eval(&c.actual, &a));
+                    let (x, y) = (big.eval(&c.expected, &a), big.eval(&c.actual, &a));
                     (x != y).then(|| BitDiff {
                         kind: c.kind,
                         port: c.port.clone(),
