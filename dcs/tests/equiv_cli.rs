@@ -87,6 +87,27 @@ fn swap_idents(text: &str, a: &str, b: &str) -> String {
     out
 }
 
+/// Swap two identifiers in the assignments only (the ports keep their declarations): the
+/// design reads each input where the other one belongs.
+fn swap_in_body(text: &str, a: &str, b: &str, vhdl: bool) -> String {
+    text.lines()
+        .map(|l| {
+            let body = if vhdl {
+                l.contains("<=")
+            } else {
+                l.trim_start().starts_with("assign ")
+            };
+            if body {
+                swap_idents(l, a, b)
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
 /// Replace the first line containing `pat` by `f(line)`.
 fn edit_line(text: &str, pat: &str, f: impl Fn(&str) -> String) -> String {
     let mut done = false;
@@ -155,7 +176,8 @@ fn mutants(lang: &str, style: &str, text: &str) -> Vec<(&'static str, String)> {
     let dbl = if vhdl { "double" } else { "double_v" };
     let mut m = vec![
         ("flipped mux", flip_mux(text, vhdl)),
-        ("swapped ports", swap_idents(text, "tick", dbl)),
+        ("swapped ports", swap_in_body(text, "tick", dbl, vhdl)),
+        ("renamed ports", swap_idents(text, "tick", dbl)),
         (
             "swapped port declarations",
             if vhdl {
@@ -237,7 +259,7 @@ fn every_mutant_is_caught_with_a_distinguishing_input() {
                 std::fs::write(&file, &mutant).expect("write");
                 // The port map beside the mutant is edited to match: it must not matter.
                 let dbl = if lang == "vhdl" { "double" } else { "double_v" };
-                let map = if what == "swapped ports" {
+                let map = if what.ends_with("ports") {
                     swap_idents(&map, "tick", dbl)
                 } else {
                     map.clone()
@@ -250,7 +272,9 @@ fn every_mutant_is_caught_with_a_distinguishing_input() {
                 let json = out.lines().find(|l| l.starts_with('{')).expect("json line");
                 let v: serde_json::Value = serde_json::from_str(json).expect("json");
                 assert_eq!(v["verdict"], "not_equivalent");
-                let structural = what.contains("declarations") || what.contains("state output");
+                let structural = what.contains("declarations")
+                    || what.contains("state output")
+                    || what.contains("renamed");
                 if !structural {
                     assert!(
                         out.contains("distinguishing input: "),
@@ -263,7 +287,7 @@ fn every_mutant_is_caught_with_a_distinguishing_input() {
             }
         }
     }
-    assert!(caught >= 20, "{caught} mutants");
+    assert_eq!(caught, 24, "{caught} mutants");
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! Reading RTL back: GHDL (VHDL to Verilog), then one yosys process for a batch of files,
-//! writing one ASCII AIGER file and one map file per design.
+//! writing one ASCII AIGER file with a symbol table per design.
 
 use crate::ToolError;
 use std::path::{Path, PathBuf};
@@ -43,7 +43,7 @@ impl Hdl {
     }
 }
 
-/// One bit of a port, as the yosys map file names an AIGER input or output.
+/// One bit of a port, as the AIGER symbol table names an input or output.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct PortBit {
     /// Port name as the RTL spells it (GHDL writes VHDL names in lower case).
@@ -61,7 +61,7 @@ pub struct ReadBack {
     pub hdl: Hdl,
     /// The circuit: inputs and outputs in port order, one latch per register bit.
     pub aig: Aig,
-    /// The port bit of every AIGER input (file order).
+    /// The port bit of every AIGER input (file order), from the symbol table.
     pub inputs: Vec<PortBit>,
     /// The port bit of every AIGER output (file order).
     pub outputs: Vec<PortBit>,
@@ -136,11 +136,13 @@ fn ghdl(file: &Path, out: &Path, work: &Path) -> Result<(), ToolError> {
 }
 
 /// The yosys commands that read design `k` (`d<k>.v` in the scratch folder, where yosys
-/// runs: no path needs quoting) and write `d<k>.aag` and `d<k>.map`.
+/// runs: no path needs quoting) and write `d<k>.aag` with a symbol table (`i3 tick`,
+/// `o0 x[2]`). The symbols, not `-map`, name the ports: yosys' map file leaves out outputs
+/// driven by constants.
 fn script_for(k: usize) -> String {
     format!(
         "design -reset\nread_verilog d{k}.v\nhierarchy -auto-top\nproc\nflatten\ndffunmap\n\
-         simplemap\naigmap\nwrite_aiger -ascii -map d{k}.map d{k}.aag\n"
+         simplemap\naigmap\nwrite_aiger -ascii -symbols d{k}.aag\n"
     )
 }
 
@@ -160,44 +162,26 @@ fn yosys(script: &str, path: &Path, work: &Path) -> Result<Output, ToolError> {
     )
 }
 
-/// Parse a yosys AIGER map file: `input|output|latch <index> <bit> <name>` lines.
-fn parse_map(text: &str, file: &str) -> Result<(Vec<PortBit>, Vec<PortBit>), ToolError> {
-    let mut inputs: Vec<(usize, PortBit)> = Vec::new();
-    let mut outputs: Vec<(usize, PortBit)> = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        let (Some(kind), Some(idx), Some(bit), Some(name)) =
-            (it.next(), it.next(), it.next(), it.next())
-        else {
-            continue;
-        };
-        let bad = |what: &str| ToolError::BadOutput {
-            file: file.to_string(),
-            detail: format!("map line `{line}`: {what}"),
-        };
-        let idx: usize = idx.parse().map_err(|_| bad("bad index"))?;
-        let bit: usize = bit.parse().map_err(|_| bad("bad bit"))?;
-        let pb = PortBit {
-            port: name.trim_start_matches('\\').to_string(),
-            bit,
-        };
-        match kind {
-            "input" => inputs.push((idx, pb)),
-            "output" => outputs.push((idx, pb)),
-            _ => {}
-        }
-    }
-    let dense = |mut v: Vec<(usize, PortBit)>, what: &str| -> Result<Vec<PortBit>, ToolError> {
-        v.sort_by_key(|(i, _)| *i);
-        if v.iter().enumerate().any(|(k, (i, _))| k != *i) {
-            return Err(ToolError::BadOutput {
-                file: file.to_string(),
-                detail: format!("the map file does not name every {what}"),
+/// A port bit from an AIGER symbol as yosys writes it: `name[bit]`, or `name` for a
+/// one-bit port.
+fn port_bit(sym: Option<&str>, file: &str, what: &str, k: usize) -> Result<PortBit, ToolError> {
+    let sym = sym.ok_or_else(|| ToolError::BadOutput {
+        file: file.to_string(),
+        detail: format!("AIGER {what} {k} has no symbol"),
+    })?;
+    let sym = sym.trim_start_matches('\\');
+    if let Some(open) = sym.rfind('[').filter(|_| sym.ends_with(']')) {
+        if let Ok(bit) = sym[open + 1..sym.len() - 1].parse::<usize>() {
+            return Ok(PortBit {
+                port: sym[..open].to_string(),
+                bit,
             });
         }
-        Ok(v.into_iter().map(|(_, p)| p).collect())
-    };
-    Ok((dense(inputs, "input")?, dense(outputs, "output")?))
+    }
+    Ok(PortBit {
+        port: sym.to_string(),
+        bit: 0,
+    })
 }
 
 struct Job {
@@ -206,7 +190,6 @@ struct Job {
     hdl: Hdl,
     source: PathBuf,
     aag: PathBuf,
-    map: PathBuf,
 }
 
 fn finish(job: &Job) -> Result<ReadBack, ToolError> {
@@ -218,18 +201,22 @@ fn finish(job: &Job) -> Result<ReadBack, ToolError> {
         })
     };
     let aag = read(&job.aag)?;
-    let map = String::from_utf8_lossy(&read(&job.map)?).into_owned();
     let aig = parse_aiger(&name, &aag).map_err(|e| ToolError::BadOutput {
         file: name.clone(),
         detail: e.to_string(),
     })?;
-    let (inputs, outputs) = parse_map(&map, &name)?;
-    if inputs.len() != aig.inputs().len() || outputs.len() != aig.outputs().len() {
-        return Err(ToolError::BadOutput {
-            file: name,
-            detail: "the map file and the AIGER file disagree on the number of ports".into(),
-        });
-    }
+    let inputs = aig
+        .inputs()
+        .iter()
+        .enumerate()
+        .map(|(k, i)| port_bit(i.name.as_deref(), &name, "input", k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let outputs = aig
+        .outputs()
+        .iter()
+        .enumerate()
+        .map(|(k, o)| port_bit(o.name.as_deref(), &name, "output", k))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(ReadBack {
         file: job.file.display().to_string(),
         hdl: job.hdl,
@@ -284,7 +271,6 @@ pub fn read_back(files: &[PathBuf]) -> Vec<Result<ReadBack, ToolError>> {
                 hdl,
                 source: abs,
                 aag: work.join(format!("d{k}.aag")),
-                map: work.join(format!("d{k}.map")),
             })
         })
         .collect();
