@@ -434,7 +434,11 @@ fn verilog_and_vhdl_are_formally_equivalent_and_mutants_are_caught() {
                     );
                     differs |= want != outs[o];
                 }
-                assert!(differs, "{}: input does not distinguish", path.display());
+                assert!(
+                    differs,
+                    "{}: input does not distinguish: {m:?}",
+                    path.display()
+                );
                 caught += 1;
             }
         }

@@ -323,12 +323,10 @@ pub fn read_back(files: &[PathBuf]) -> Vec<Result<ReadBack, ToolError>> {
                 return jobs
                     .into_iter()
                     .map(|j| {
-                        j.and_then(|_| {
-                            Err::<ReadBack, _>(ToolError::Missing {
-                                tool: "yosys",
-                                package: "yosys",
-                            })
-                        })
+                        j.and(Err::<ReadBack, _>(ToolError::Missing {
+                            tool: "yosys",
+                            package: "yosys",
+                        }))
                     })
                     .collect();
             }
