@@ -1,7 +1,7 @@
 //! `dcs equiv` on the command line: the checked-in designs of the counter model are
 //! equivalent (Verilog and VHDL, comb and seq), and every corrupted copy is caught with exit 1
 //! and a distinguishing input: a flipped mux, swapped ports (with the port map swapped to
-//! match), swapped port declarations, an inverted output, a wrong reset value. Missing tools
+//! match), renamed ports, an inverted output, a wrong reset value. Missing tools
 //! and unreadable RTL give exit 2. A missing tool fails the test when `DCS_REQUIRE_TOOLS=1`
 //! (set by `make test`), and skips it otherwise.
 
@@ -178,14 +178,6 @@ fn mutants(lang: &str, style: &str, text: &str) -> Vec<(&'static str, String)> {
         ("flipped mux", flip_mux(text, vhdl)),
         ("swapped ports", swap_in_body(text, "tick", dbl, vhdl)),
         ("renamed ports", swap_idents(text, "tick", dbl)),
-        (
-            "swapped port declarations",
-            if vhdl {
-                swap_lines(text, "tick : in", "double : in")
-            } else {
-                swap_lines(text, "wire [0:0] tick,", "wire [0:0] double_v,")
-            },
-        ),
     ];
     if vhdl {
         m.push((
@@ -272,9 +264,7 @@ fn every_mutant_is_caught_with_a_distinguishing_input() {
                 let json = out.lines().find(|l| l.starts_with('{')).expect("json line");
                 let v: serde_json::Value = serde_json::from_str(json).expect("json");
                 assert_eq!(v["verdict"], "not_equivalent");
-                let structural = what.contains("declarations")
-                    || what.contains("state output")
-                    || what.contains("renamed");
+                let structural = what.contains("state output") || what.contains("renamed");
                 if !structural {
                     assert!(
                         out.contains("distinguishing input: "),
@@ -287,7 +277,7 @@ fn every_mutant_is_caught_with_a_distinguishing_input() {
             }
         }
     }
-    assert_eq!(caught, 24, "{caught} mutants");
+    assert_eq!(caught, 20, "{caught} mutants");
 }
 
 #[test]

@@ -228,7 +228,8 @@ fn groups(bits: &[crate::PortBit], key: &dyn Fn(&str) -> String) -> Vec<(String,
     out
 }
 
-/// Compare the ports of the RTL with the expected interface; a reason when they differ.
+/// Compare the ports of the RTL with the expected interface (names and widths; not the
+/// order, which yosys' AIGER output does not keep); a reason when they differ.
 fn interface(
     expected: &[(String, usize)],
     actual: &[(String, Vec<usize>)],
@@ -252,15 +253,6 @@ fn interface(
         .find(|(a, _)| !expected.iter().any(|(n, _)| n == a))
     {
         return Some(format!("the RTL has an unexpected {dir} port `{a}`"));
-    }
-    let want: Vec<&str> = expected.iter().map(|(n, _)| n.as_str()).collect();
-    let got: Vec<&str> = actual.iter().map(|(n, _)| n.as_str()).collect();
-    if want != got {
-        return Some(format!(
-            "the {dir} ports are declared in another order than hdlgen's: {} (expected {})",
-            got.join(", "),
-            want.join(", ")
-        ));
     }
     None
 }
@@ -336,7 +328,7 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
         diffs: Vec::new(),
     };
 
-    // The interface: names, widths, directions and order of the ports.
+    // The interface: names, widths and directions of the ports.
     let mut want_in: Vec<(String, usize)> = Vec::new();
     if let (Style::Seq, Some(c)) = (style, &exp.clock) {
         for n in [&c.clock, &c.reset, &c.tick] {
