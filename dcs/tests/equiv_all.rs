@@ -382,7 +382,7 @@ fn verilog_and_vhdl_are_formally_equivalent_and_mutants_are_caught() {
     let backs = equiv::read_back(&paths);
     let t_tools = t.elapsed().as_secs_f64() - t_synth - t_gen;
     let mut failures = Vec::new();
-    let (mut proved, mut caught) = (0, 0);
+    let (mut proved, mut caught, mut unobservable) = (0, 0, 0);
     for ((k, style, path, mutant), back) in jobs.iter().zip(backs) {
         let d = &ds[*k];
         let back = back.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -391,7 +391,48 @@ fn verilog_and_vhdl_are_formally_equivalent_and_mutants_are_caught() {
         match (mutant, &r.mismatch) {
             (false, None) => proved += 1,
             (false, Some(m)) => failures.push(format!("{}: {}", path.display(), m.reason)),
-            (true, None) => failures.push(format!("{}: mutant not caught", path.display())),
+            (true, None) => {
+                // A flipped mux that only a controller bit's impossible value reaches is
+                // unobservable: the mutant must then agree with the controller everywhere.
+                let e = &d.game.engine;
+                let (_, ps) = ports(
+                    d,
+                    &path
+                        .parent()
+                        .expect("dir")
+                        .join("..")
+                        .join(path.file_name().expect("name")),
+                );
+                let stim: Vec<Var> = ps
+                    .iter()
+                    .filter(|p| p.role != BitRole::Control)
+                    .flat_map(|p| p.vars.clone())
+                    .collect();
+                let (rows, exhaustive) = stimuli(d, &stim, 1);
+                assert!(exhaustive, "random models are small");
+                let mut same = true;
+                for mut a in rows {
+                    let ins: Vec<bool> = back
+                        .inputs
+                        .iter()
+                        .map(|pb| {
+                            let p = ps.iter().find(|p| p.name == pb.port).expect("port");
+                            a[p.vars[pb.bit].index()]
+                        })
+                        .collect();
+                    let outs = eval_aig(&back.aig, &ins);
+                    d.controller.apply(e, &mut a);
+                    for (o, pb) in back.outputs.iter().enumerate() {
+                        let p = ps.iter().find(|p| p.name == pb.port).expect("port");
+                        same &= a[p.vars[pb.bit].index()] == outs[o];
+                    }
+                }
+                if same {
+                    unobservable += 1;
+                } else {
+                    failures.push(format!("{}: mutant not caught", path.display()));
+                }
+            }
             (true, Some(m)) => {
                 // Replay the distinguishing input on the mutant circuit, explicitly.
                 let e = &d.game.engine;
@@ -445,7 +486,8 @@ fn verilog_and_vhdl_are_formally_equivalent_and_mutants_are_caught() {
     }
     let t_check = t.elapsed().as_secs_f64() - t_synth - t_gen - t_tools;
     eprintln!(
-        "formal: {} designs of {} models proved equivalent, {caught} mutants caught; \
+        "formal: {} designs of {} models proved equivalent, {caught} mutants caught \
+         ({unobservable} more are equivalent: the flipped mux is unreachable); \
          synthesis {t_synth:.1} s, generation {t_gen:.1} s, ghdl+yosys {t_tools:.1} s, \
          BDD comparison {t_check:.1} s",
         proved,
