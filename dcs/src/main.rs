@@ -28,6 +28,7 @@ pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
     }
 }
 
+mod equiv_cmd;
 mod input;
 mod route_cmd;
 mod run;
@@ -203,6 +204,19 @@ enum Command {
     },
     /// Plan routes on a TSPLIB `.tsp`, CVRPLIB `.vrp` or `scenario.toml` instance.
     Route(route_cmd::RouteArgs),
+    /// Prove that generated RTL (`.v` or `.vhd` from hdlgen) computes the controller: exit 0
+    /// equivalent, 1 not equivalent (with a distinguishing input), 2 the tools failed.
+    Equiv {
+        /// Model (`.ctrln`, `.aag`, `.aig`) or controller file (`.json`).
+        model: PathBuf,
+        /// The design: Verilog (`.v`) or VHDL (`.vhd`) written by hdlgen, comb or seq.
+        rtl: PathBuf,
+        /// Print one JSON report after the text.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        limits: Limits,
+    },
     /// Write the mission model a scenario generates (`.ctrln`).
     Model {
         /// Scenario file (`scenario.toml`).
@@ -252,7 +266,8 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
-        | Command::Run { limits, .. } => watchdog(limits),
+        | Command::Run { limits, .. }
+        | Command::Equiv { limits, .. } => watchdog(limits),
         Command::Route(a) => watchdog(&a.limits),
         Command::Sim { .. } | Command::Model { .. } => {}
     }
@@ -291,6 +306,21 @@ fn main() -> ExitCode {
             }))
         }
         Command::Route(a) => return route_cmd::run(&a),
+        Command::Equiv {
+            model,
+            rtl,
+            json,
+            limits,
+        } => {
+            return match equiv_cmd::run(&model, &rtl, json, &limits) {
+                Ok(code) => ExitCode::from(code),
+                Err(err) => {
+                    let code = err.exit_code();
+                    eprintln!("{:?}", miette::Report::new(err));
+                    ExitCode::from(code)
+                }
+            }
+        }
         Command::Model { file, output, axis } => {
             return sim_exit(sim_cmd::model(&file, output.as_deref(), axis))
         }
