@@ -311,7 +311,10 @@ pub fn prove_equal(a: &Aig, b: &Aig, max_nodes: usize) -> Result<(), MinimizeErr
     for ((what, la), (_, lb)) in sigs(a).into_iter().zip(sigs(b)) {
         let fa = ba.lit(la)?;
         let fb = bb.lit(lb)?;
-        if fa != fb {
+        // Equal functions: the xor is constant false (robust even where an engine's `==`
+        // is structural on differently ordered node arrays).
+        let diff = e.xor(&fa, &fb)?;
+        if !e.is_const(&diff, false) {
             return Err(MinimizeError::NotEqual(format!("{what} differs")));
         }
     }
