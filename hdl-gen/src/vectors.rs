@@ -308,6 +308,9 @@ impl TbFields {
             v.fields
                 .iter()
                 .filter(|f| f.expected == expected)
+                // A zero-width variable carries no information (its port is one padding bit
+                // the design never reads): nothing to drive or compare.
+                .filter(|f| f.width > 0)
                 .filter_map(slice)
                 .collect()
         };

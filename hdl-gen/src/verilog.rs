@@ -132,6 +132,11 @@ fn net(nl: &Netlist, ports: &[String], n: Net) -> String {
 }
 
 fn literal(bits: &[bool]) -> String {
+    // A zero-width variable (`int[0..0]`) is declared as one padding bit: reset it to 0
+    // (`0'b` is not Verilog).
+    if bits.is_empty() {
+        return "1'b0".into();
+    }
     let s: String = bits
         .iter()
         .rev()

@@ -64,13 +64,19 @@ fn verilog_lints_clean_and_testbench_passes() {
     if !have("verilator") || !have("iverilog") {
         return;
     }
-    let d = model(RESERVED);
+    lint_and_simulate_verilog(RESERVED, "reserved");
+}
+
+/// Comb and seq Verilog of a model: `verilator --lint-only -Wall` clean, and the testbench
+/// passes under iverilog.
+fn lint_and_simulate_verilog(rel: &str, stem: &str) {
+    let d = model(rel);
     for style in [Style::Comb, Style::Seq] {
-        let dir = tmp(&format!("v-{}", style.as_str()));
+        let dir = tmp(&format!("v-{stem}-{}", style.as_str()));
         let out = generate(&d, Target::Verilog, style, true).expect("gen");
         write(&dir, &out.files);
         write(&dir, &out.testbench);
-        let n = format!("dcs_reserved_{}", style.as_str());
+        let n = format!("dcs_{stem}_{}", style.as_str());
         let (ok, log) = run(&dir, &format!("verilator --lint-only -Wall {n}.v"));
         assert!(ok, "verilator lint: {log}");
         let (ok, log) = run(
@@ -79,6 +85,16 @@ fn verilog_lints_clean_and_testbench_passes() {
         );
         assert!(ok && log.contains("PASS"), "iverilog: {log}");
     }
+}
+
+/// A zero-width variable (`int[0..0]`, one padding bit in the ports) must still give legal
+/// Verilog: its reset literal once came out as `0'b`.
+#[test]
+fn zero_width_variables_lint_clean_and_testbench_passes() {
+    if !have("verilator") || !have("iverilog") {
+        return;
+    }
+    lint_and_simulate_verilog("tests/models/zero_width.ctrln", "zero_width");
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! `make tables`: write the routing tables of the paper's Section 5 into the README.
 //!
-//! Usage: `route_tables [--readme README.md] [--shared ../shared/benchmarks] [--quick]`
-//! (run from the repository root). `--quick` uses small settings and does not fly.
+//! Usage: `route_tables [--readme README.md] [--shared ../shared/benchmarks] [--quick]
+//! [--dcs-timeout SECONDS]` (run from the repository root). `--quick` uses small settings and
+//! does not fly; `--dcs-timeout` bounds each symbolic solve (default 120 s).
 
 use sim::route::tables::{generate, TableConfig};
 use std::path::PathBuf;
@@ -12,12 +13,14 @@ fn main() -> ExitCode {
     let mut readme = PathBuf::from("README.md");
     let mut shared = Some(PathBuf::from("../shared/benchmarks"));
     let mut quick = false;
+    let mut dcs_timeout: Option<u64> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--readme" => readme = args.next().map(PathBuf::from).unwrap_or(readme),
             "--shared" => shared = args.next().map(PathBuf::from),
             "--quick" => quick = true,
+            "--dcs-timeout" => dcs_timeout = args.next().and_then(|t| t.parse().ok()),
             _ => {
                 eprintln!("usage: route_tables [--readme README.md] [--shared DIR] [--quick]");
                 return ExitCode::from(2);
@@ -39,6 +42,9 @@ fn main() -> ExitCode {
         eprintln!("note: shared benchmarks not found; the optimality report stays empty");
     }
     let mut cfg = TableConfig::full(&root, shared);
+    if let Some(t) = dcs_timeout {
+        cfg.dcs_timeout = Duration::from_secs(t);
+    }
     if quick {
         cfg.runs = 3;
         cfg.grid = vec![(10, 5)];

@@ -356,10 +356,8 @@ mod tests {
                     }
                 }
             }
-            let v = match p.vehicles {
-                Some(k) => f[m][k],
-                None => f[m].iter().copied().min().unwrap_or(inf),
-            };
+            // A fleet of at most K routes.
+            let v = f[m].iter().copied().min().unwrap_or(inf);
             best = best.min(v);
         });
         best
