@@ -3,17 +3,17 @@
 use super::{Aig, LatchReset};
 use std::fmt::Write;
 
-pub(super) fn write_aag(aig: &Aig) -> String {
+/// The header line `FORMAT M I L O A [B C J F]` (the 1.9 fields only when one is non-zero).
+fn header(aig: &Aig, format: &str, max_var: u32) -> String {
     let mut s = String::new();
-    let a = aig.ands.len();
     let _ = write!(
         s,
-        "aag {} {} {} {} {}",
-        aig.max_var,
+        "{format} {} {} {} {} {}",
+        max_var,
         aig.inputs.len(),
         aig.latches.len(),
         aig.outputs.len(),
-        a
+        aig.ands.len()
     );
     if !(aig.bad.is_empty()
         && aig.constraints.is_empty()
@@ -30,6 +30,11 @@ pub(super) fn write_aag(aig: &Aig) -> String {
         );
     }
     s.push('\n');
+    s
+}
+
+pub(super) fn write_aag(aig: &Aig) -> String {
+    let mut s = header(aig, "aag", aig.max_var);
     for i in &aig.inputs {
         let _ = writeln!(s, "{}", i.lit);
     }
@@ -144,31 +149,7 @@ pub(super) fn write_aig(aig: &Aig) -> Vec<u8> {
         }
     }
     let lit = |l: u32| -> u32 { 2 * map.get(&(l / 2)).copied().unwrap_or(0) + (l & 1) };
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        "aig {} {} {} {} {}",
-        next_var - 1,
-        ni,
-        nl,
-        aig.outputs.len(),
-        aig.ands.len()
-    );
-    if !(aig.bad.is_empty()
-        && aig.constraints.is_empty()
-        && aig.justice.is_empty()
-        && aig.fairness.is_empty())
-    {
-        let _ = write!(
-            s,
-            " {} {} {} {}",
-            aig.bad.len(),
-            aig.constraints.len(),
-            aig.justice.len(),
-            aig.fairness.len()
-        );
-    }
-    s.push('\n');
+    let mut s = header(aig, "aig", next_var - 1);
     for l in &aig.latches {
         match l.reset {
             LatchReset::Zero => {
