@@ -73,9 +73,9 @@ abc-check: build
 fpga: build
 	scripts/fpga.sh rtl out/fpga
 
-## tables: the routing tables of the paper's Section 5 (Tables 2, 3, 4, 6 and the optimality
-## report on the shared instances) into README.md, the Table 4 plot into docs/img/. Manual:
-## it flies missions and runs every GA/ACO configuration 10 times; `make test` checks the
-## generator on small settings (route::tables::tests::quick_tables).
-tables:
-	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme README.md --shared $(SHARED)
+## tables: the routing tables of the paper's Section 5 (make tables writes them into README.md;
+## CI writes them into out/README.tables.md with TABLES_README=out/README.tables.md).
+TABLES_README ?= README.md
+tables: build
+	@[ "$(TABLES_README)" = README.md ] || cp README.md $(TABLES_README)
+	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout 30

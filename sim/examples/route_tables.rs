@@ -2,7 +2,8 @@
 //!
 //! Usage: `route_tables [--readme README.md] [--shared ../shared/benchmarks] [--quick]
 //! [--dcs-timeout SECONDS]` (run from the repository root). `--quick` uses small settings and
-//! does not fly; `--dcs-timeout` bounds each symbolic solve (default 120 s).
+//! does not fly; `--dcs-timeout` bounds each symbolic solve (default 120 s); `--root` is the
+//! repository root (default: the README's folder), for writing a copy of the README elsewhere.
 
 use sim::route::tables::{generate, TableConfig};
 use std::path::PathBuf;
@@ -14,6 +15,7 @@ fn main() -> ExitCode {
     let mut shared = Some(PathBuf::from("../shared/benchmarks"));
     let mut quick = false;
     let mut dcs_timeout: Option<u64> = None;
+    let mut root_arg: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -21,22 +23,14 @@ fn main() -> ExitCode {
             "--shared" => shared = args.next().map(PathBuf::from),
             "--quick" => quick = true,
             "--dcs-timeout" => dcs_timeout = args.next().and_then(|t| t.parse().ok()),
+            "--root" => root_arg = args.next().map(PathBuf::from),
             _ => {
                 eprintln!("usage: route_tables [--readme README.md] [--shared DIR] [--quick]");
                 return ExitCode::from(2);
             }
         }
     }
-    let root = readme
-        .parent()
-        .map(|p| {
-            if p.as_os_str().is_empty() {
-                PathBuf::from(".")
-            } else {
-                p.to_path_buf()
-            }
-        })
-        .unwrap_or_else(|| PathBuf::from("."));
+    let root = root_arg.unwrap_or_else(|| readme_root(&readme));
     let shared = shared.filter(|p| p.is_dir());
     if shared.is_none() {
         eprintln!("note: shared benchmarks not found; the optimality report stays empty");
@@ -69,5 +63,13 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(1)
         }
+    }
+}
+
+/// The folder of the README (the repository root when it is `README.md`).
+fn readme_root(readme: &std::path::Path) -> PathBuf {
+    match readme.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
     }
 }
