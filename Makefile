@@ -6,7 +6,7 @@ MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
 .PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
-	rtl rtl-check testbenches abc-check fpga
+	rtl rtl-check testbenches abc-check fpga verilate cosim bench-cosim
 
 all: build
 
@@ -28,7 +28,7 @@ demo: build
 	$(DCS) sim scenarios/collab3.toml --plot out/collab3.png
 
 ## test: formatting, lints and every test (what CI runs).
-test: deps fmt-check clippy unit rtl-check testbenches
+test: deps fmt-check clippy unit cosim rtl-check testbenches
 
 fmt-check:
 	$(CARGO) fmt --all -- --check
@@ -38,6 +38,21 @@ clippy:
 
 unit:
 	DCS_REQUIRE_TOOLS=1 $(CARGO) test --workspace
+
+## verilate: Verilate every rtl/ design and every scenario's controllers (comb and seq), compile
+## their C, and build dcs with them in (`dcs sim --controller c|verilator`, `--lockstep`).
+verilate: deps
+	$(CARGO) build --release -p dcs --features cosim
+
+## cosim: clippy and the tests of the cosimulation harness with the native controllers built in.
+cosim: deps
+	$(CARGO) clippy -p dcs-cosim -p dcs --all-targets --features dcs/cosim -- -D warnings
+	$(CARGO) test -p dcs-cosim --features native
+	$(CARGO) test -p dcs --features cosim --test cosim_cli
+
+## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
+bench-cosim: deps
+	$(CARGO) bench -p dcs-cosim --features native
 
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
 snapshots:

@@ -15,7 +15,7 @@ fn scenario(name: &str) -> sim::Scenario {
 
 fn bench(c: &mut Criterion) {
     let sc = scenario("delivery5");
-    let axis = AxisController::new(axis_spec(&sc)).expect("axis controller");
+    let mut axis = AxisController::new(axis_spec(&sc)).expect("axis controller");
     let mut a = axis.synthesized().assignment();
     let mut g = c.benchmark_group("axis_controller");
     g.throughput(Throughput::Elements(1000));

@@ -111,6 +111,55 @@ impl Synthesized {
     }
 }
 
+/// One implementation of a synthesized controller: the software BDD evaluation, or generated
+/// C or Verilated RTL driven through `dcs-cosim`. Every tick of the closed loop goes through
+/// it. Bits are exchanged on the game's assignment (indexed by BDD variable).
+pub trait ControllerImpl: std::fmt::Debug {
+    /// A short name for reports (`bdd`, `c`, `verilator`).
+    fn name(&self) -> String;
+    /// Go back to the initial state (sequential implementations; the default does nothing).
+    fn reset(&mut self, _syn: &Synthesized) {}
+    /// Write the controllable bits of `a` for its state and uncontrollable input bits. A
+    /// sequential implementation reads only the inputs and also writes its register state
+    /// into the state bits.
+    fn control(&mut self, syn: &Synthesized, a: &mut [bool]);
+    /// Complete the tick after [`ControllerImpl::control`]: write the next state into the
+    /// state bits of `a` (the default is the software step function `Game::step_bits`).
+    fn advance(&mut self, syn: &Synthesized, a: &mut [bool]) {
+        let next = syn.game.step_bits(a);
+        for (l, b) in syn.game.latches.iter().zip(next) {
+            if let Some(x) = a.get_mut(l.cur.index()) {
+                *x = b;
+            }
+        }
+    }
+    /// True when the implementation asks the run to stop (a lockstep mismatch).
+    fn halted(&self) -> bool {
+        false
+    }
+}
+
+/// The software BDD controller (`Controller::apply`), the default implementation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SoftwareBdd;
+
+impl ControllerImpl for SoftwareBdd {
+    fn name(&self) -> String {
+        "bdd".into()
+    }
+    fn control(&mut self, syn: &Synthesized, a: &mut [bool]) {
+        syn.eval(a);
+    }
+}
+
+impl Synthesized {
+    /// The software evaluation of the controller on an assignment (writes the controllable
+    /// bits): the one place the software tick is computed.
+    pub fn eval(&self, a: &mut [bool]) {
+        self.ctl.apply(&self.game.engine, a);
+    }
+}
+
 /// The raw discrete state of one axis (the model's `p, v, kq, settled`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct AxisState {
@@ -141,6 +190,7 @@ pub struct AxisController {
     pub spec: AxisSpec,
     syn: Synthesized,
     sig: [Signal; 7],
+    imp: Box<dyn ControllerImpl>,
 }
 
 /// What one axis step reports.
@@ -156,6 +206,11 @@ impl AxisController {
     /// Generate and synthesize the axis model.
     pub fn new(spec: AxisSpec) -> Result<Self, SimError> {
         let syn = Synthesized::build("axis", &spec.model_text())?;
+        Self::from_synthesized(spec, syn)
+    }
+
+    /// The axis controller of an already synthesized [`AxisSpec::model_text`].
+    pub fn from_synthesized(spec: AxisSpec, syn: Synthesized) -> Result<Self, SimError> {
         let sig = [
             syn.need("p")?,
             syn.need("v")?,
@@ -165,7 +220,22 @@ impl AxisController {
             syn.need("ep")?,
             syn.need("k")?,
         ];
-        Ok(AxisController { spec, syn, sig })
+        Ok(AxisController {
+            spec,
+            syn,
+            sig,
+            imp: Box::new(SoftwareBdd),
+        })
+    }
+
+    /// Evaluate the controller with another implementation from now on; returns the old one.
+    pub fn set_impl(&mut self, imp: Box<dyn ControllerImpl>) -> Box<dyn ControllerImpl> {
+        std::mem::replace(&mut self.imp, imp)
+    }
+
+    /// The implementation in use.
+    pub fn implementation(&self) -> &dyn ControllerImpl {
+        self.imp.as_ref()
     }
 
     /// The synthesized controller and game.
@@ -203,7 +273,7 @@ impl AxisController {
     /// (`err` = position minus reference, `vel`, both in m), infer the model's inputs,
     /// evaluate the controller, and advance `st` to the new discrete state.
     pub fn step(
-        &self,
+        &mut self,
         st: &mut AxisState,
         err: f64,
         vel: f64,
@@ -222,7 +292,7 @@ impl AxisController {
                 self.put_state(st, a);
                 self.sig[4].encode(ev.clamp(-s.ev, s.ev), a);
                 self.sig[5].encode(ep.clamp(-s.ep, s.ep), a);
-                self.syn.ctl.apply(&self.syn.game.engine, a);
+                self.imp.control(&self.syn, a);
                 self.sig[6].decode(a).clamp(-s.levels, s.levels)
             }
             AxisMode::Weak => {
@@ -254,6 +324,7 @@ pub struct MissionController {
     state: Vec<Signal>,
     init: Vec<bool>,
     assign: Vec<bool>,
+    imp: Box<dyn ControllerImpl>,
 }
 
 #[derive(Debug)]
@@ -286,7 +357,11 @@ pub struct MissionView {
 impl MissionController {
     /// Synthesize the free mission model text ([`crate::mission_text`]) for `n` UAVs.
     pub fn new(text: &str, n: usize) -> Result<Self, SimError> {
-        let syn = Synthesized::build("mission", text)?;
+        Self::free(Synthesized::build("mission", text)?, n)
+    }
+
+    /// The free mission controller of an already synthesized [`crate::mission_text`].
+    pub fn free(syn: Synthesized, n: usize) -> Result<Self, SimError> {
         let mut pos = Vec::new();
         let mut dst = Vec::new();
         let mut load = Vec::new();
@@ -305,7 +380,15 @@ impl MissionController {
         routes: Vec<Vec<usize>>,
         boxes: Vec<Option<usize>>,
     ) -> Result<Self, SimError> {
-        let syn = Synthesized::build("mission", text)?;
+        Self::routes(Synthesized::build("mission", text)?, routes, boxes)
+    }
+
+    /// The route mission controller of an already synthesized [`crate::routes_text`].
+    pub fn routes(
+        syn: Synthesized,
+        routes: Vec<Vec<usize>>,
+        boxes: Vec<Option<usize>>,
+    ) -> Result<Self, SimError> {
         let n = routes.len();
         let mut step = Vec::new();
         let mut mv = Vec::new();
@@ -350,7 +433,20 @@ impl MissionController {
             state,
             init: assign.clone(),
             assign,
+            imp: Box::new(SoftwareBdd),
         })
+    }
+
+    /// Evaluate the manager with another implementation from now on (it is reset); returns
+    /// the old one.
+    pub fn set_impl(&mut self, mut imp: Box<dyn ControllerImpl>) -> Box<dyn ControllerImpl> {
+        imp.reset(&self.syn);
+        std::mem::replace(&mut self.imp, imp)
+    }
+
+    /// The implementation in use.
+    pub fn implementation(&self) -> &dyn ControllerImpl {
+        self.imp.as_ref()
     }
 
     /// The synthesized controller and game.
@@ -361,6 +457,7 @@ impl MissionController {
     /// Go back to the initial state.
     pub fn reset(&mut self) {
         self.assign.clone_from(&self.init);
+        self.imp.reset(&self.syn);
     }
 
     /// The current discrete state.
@@ -427,7 +524,7 @@ impl MissionController {
         for (s, &b) in self.arr.iter().zip(arrived) {
             s.encode(i64::from(b), &mut self.assign);
         }
-        self.syn.ctl.apply(&self.syn.game.engine, &mut self.assign);
+        self.imp.control(&self.syn, &mut self.assign);
         let e = &self.syn.game.engine;
         let safe = self
             .syn
@@ -435,10 +532,7 @@ impl MissionController {
             .safe
             .iter()
             .all(|g| e.eval(&g.bdd, &self.assign));
-        let next = self.syn.game.step_bits(&self.assign);
-        for (l, b) in self.syn.game.latches.iter().zip(next) {
-            self.assign[l.cur.index()] = b;
-        }
+        self.imp.advance(&self.syn, &mut self.assign);
         safe
     }
 

@@ -26,8 +26,8 @@ mod run;
 mod scenario;
 
 pub use control::{
-    AxisController, AxisMode, AxisState, AxisStep, MissionController, MissionView, SimError,
-    Synthesized,
+    AxisController, AxisMode, AxisState, AxisStep, ControllerImpl, MissionController, MissionView,
+    SimError, SoftwareBdd, Synthesized,
 };
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 pub use plant::{derivative, rk4, step_open, Actuation, Dynamics, Params, State};
