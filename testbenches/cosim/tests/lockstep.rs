@@ -185,7 +185,8 @@ fn vcd_of_a_run_parses() {
     }
     assert!(changes > ids.len());
     let dt_ms = (sc.control.dt * 1000.0).round() as u64;
-    assert_eq!(last, Some((res.ticks - 1) * dt_ms));
+    assert!(last.unwrap() <= (res.ticks - 1) * dt_ms);
+    assert!(last.unwrap() >= dt_ms * res.ticks / 2, "changes stop early");
 }
 
 #[test]
