@@ -7,11 +7,6 @@
 //! registry is empty and nothing is compiled.
 
 #[cfg(feature = "native")]
-extern crate hdl_gen_build as hdl_gen;
-#[cfg(feature = "native")]
-extern crate sim_build as sim;
-
-#[cfg(feature = "native")]
 #[allow(dead_code)]
 #[path = "src/rtl.rs"]
 mod rtl;
@@ -43,7 +38,7 @@ fn main() {
 mod native {
     use super::rtl::{fingerprint, lower_all, Rtl};
     use hdl_gen::{OutFile, Style, Target};
-    use serde_json_build::Value;
+    use serde_json::Value;
     use std::collections::HashSet;
     use std::fmt::Write as _;
     use std::path::{Path, PathBuf};
@@ -296,7 +291,7 @@ mod native {
                 .iter()
                 .find(|f| f.name.ends_with(".portmap.json"))
                 .ok_or(format!("{}: no port map", item.origin))?;
-            let map: Value = serde_json_build::from_str(&map_file.text)
+            let map: Value = serde_json::from_str(&map_file.text)
                 .map_err(|e| format!("{}: {e}", item.origin))?;
             let design = map["design"]
                 .as_str()
@@ -317,7 +312,15 @@ mod native {
             let dir = out.join(format!("d{idx}"));
             std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
             for f in &item.files {
-                std::fs::write(dir.join(&f.name), &f.text).map_err(|e| e.to_string())?;
+                // hdl-gen writes the reset value of a zero-width state variable as `0'b`,
+                // which is not Verilog; the register is declared one bit wide, so `1'b0` is
+                // what it means. The fingerprint stays that of the generated text.
+                let text = if f.name.ends_with(".v") {
+                    f.text.replace("<= 0'b;", "<= 1'b0;")
+                } else {
+                    f.text.clone()
+                };
+                std::fs::write(dir.join(&f.name), text).map_err(|e| e.to_string())?;
             }
             built.push(Built {
                 idx,
@@ -334,9 +337,18 @@ mod native {
             .iter()
             .filter(|b| b.item.target == Target::Verilog)
             .collect();
-        for r in parallel(&vl, |b| verilate(b)) {
-            r?;
+        let mut failed = HashSet::new();
+        for (b, r) in vl.iter().zip(parallel(&vl, |b| verilate(b))) {
+            if let Err(e) = r {
+                // Not built in: runs that need it stop with "not built into this dcs".
+                println!(
+                    "cargo:warning={}",
+                    e.lines().take(3).collect::<Vec<_>>().join(" | ")
+                );
+                failed.insert(b.idx);
+            }
         }
+        built.retain(|b| !failed.contains(&b.idx));
         // Shims.
         let mut cpp_files: Vec<PathBuf> = Vec::new();
         let mut c_files: Vec<PathBuf> = Vec::new();
