@@ -11,6 +11,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+#[cfg(feature = "cosim")]
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dcs-cosim-cli-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
