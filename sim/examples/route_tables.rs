@@ -36,6 +36,12 @@ fn main() -> ExitCode {
         eprintln!("note: shared benchmarks not found; the optimality report stays empty");
     }
     let mut cfg = TableConfig::full(&root, shared);
+    // A README copy outside the repository root (CI: out/) gets its plot beside it, so the
+    // checked-in docs/img/ is only rewritten by a plain `make tables`.
+    let beside = readme_root(&readme);
+    if beside != root {
+        cfg.plot = Some(beside.join("route_scaling.svg"));
+    }
     if let Some(t) = dcs_timeout {
         cfg.dcs_timeout = Duration::from_secs(t);
     }
