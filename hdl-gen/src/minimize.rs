@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{SystemTime, UNIX_EPOCH};
-use synth::{parse_aiger, Aig, Biodivine, Budget, Engine, Exhausted, LatchReset, Var};
+use synth::{aig_bdds, parse_aiger, Aig, Biodivine, Budget, Engine, Exhausted, LatchReset, Var};
 
 /// The ABC script: structural hashing, then two rounds of rewriting (`dc2`) and functional
 /// reduction (`dfraig`).
@@ -131,14 +131,6 @@ fn run_abc(original: &Aig, dir: &Path) -> Result<Aig, MinimizeError> {
     Ok(parse_aiger(&output.display().to_string(), &bytes)?)
 }
 
-/// BDDs of every literal's variable over inputs (`Var(i)`) and latches (`Var(I + j)`).
-struct Builder<'a> {
-    e: &'a Biodivine,
-    aig: &'a Aig,
-    ands: HashMap<u32, (u32, u32)>,
-    val: HashMap<u32, <Biodivine as Engine>::Bdd>,
-}
-
 /// A variable order for the proof: inputs and latches in the order a depth-first search
 /// from the outputs (then the next-state functions) first reaches them, so that signals
 /// feeding the same gates sit together (adders stay small). Index `k < I` is input `k`,
@@ -190,66 +182,6 @@ fn dfs_order(aig: &Aig) -> Vec<u32> {
     var
 }
 
-impl<'a> Builder<'a> {
-    fn new(e: &'a Biodivine, aig: &'a Aig, order: &[u32]) -> Self {
-        let mut val = HashMap::new();
-        val.insert(0, e.ff());
-        let ni = aig.inputs().len();
-        for (k, x) in aig.inputs().iter().enumerate() {
-            val.insert(x.lit / 2, e.var(Var(order[k])));
-        }
-        for (k, x) in aig.latches().iter().enumerate() {
-            val.insert(x.lit / 2, e.var(Var(order[ni + k])));
-        }
-        let ands = aig
-            .ands()
-            .iter()
-            .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
-            .collect();
-        Builder { e, aig, ands, val }
-    }
-
-    /// The BDD of a literal (gates evaluated once each, iteratively).
-    fn lit(&mut self, lit: u32) -> Result<<Biodivine as Engine>::Bdd, MinimizeError> {
-        let mut stack = vec![lit / 2];
-        while let Some(&v) = stack.last() {
-            if self.val.contains_key(&v) {
-                stack.pop();
-                continue;
-            }
-            let Some(&(a, b)) = self.ands.get(&v) else {
-                return Err(MinimizeError::NotEqual(format!(
-                    "{}: literal {} is undefined",
-                    self.aig.name(),
-                    2 * v
-                )));
-            };
-            let missing: Vec<u32> = [a / 2, b / 2]
-                .into_iter()
-                .filter(|x| !self.val.contains_key(x))
-                .collect();
-            if missing.is_empty() {
-                let (fa, fb) = (self.signed(a), self.signed(b));
-                let g = self.e.and(&fa, &fb)?;
-                self.val.insert(v, g);
-                stack.pop();
-            } else {
-                stack.extend(missing);
-            }
-        }
-        Ok(self.signed(lit))
-    }
-
-    fn signed(&self, lit: u32) -> <Biodivine as Engine>::Bdd {
-        let f = self.val[&(lit / 2)].clone();
-        if lit & 1 == 1 {
-            self.e.not(&f)
-        } else {
-            f
-        }
-    }
-}
-
 /// Prove `b` equal to `a`: same interface and resets, equal functions. Outputs and
 /// bad-state properties are compared as one list (outputs first): ABC may write a circuit's
 /// outputs as AIGER 1.9 bad-state properties.
@@ -284,7 +216,11 @@ pub fn prove_equal(a: &Aig, b: &Aig, max_nodes: usize) -> Result<(), MinimizeErr
     let n = (a.inputs().len() + a.latches().len()) as u32;
     let e = Biodivine::new(n, Budget::new(Some(max_nodes), None));
     let order = dfs_order(a);
-    let (mut ba, mut bb) = (Builder::new(&e, a, &order), Builder::new(&e, b, &order));
+    let ni = a.inputs().len();
+    let vars = |range: std::ops::Range<usize>| -> Vec<<Biodivine as Engine>::Bdd> {
+        range.map(|k| e.var(Var(order[k]))).collect()
+    };
+    let (ins, ls) = (vars(0..ni), vars(ni..order.len()));
     let sigs = |g: &Aig| -> Vec<(String, u32)> {
         let mut v = vec![];
         v.extend(
@@ -308,12 +244,14 @@ pub fn prove_equal(a: &Aig, b: &Aig, max_nodes: usize) -> Result<(), MinimizeErr
         );
         v
     };
-    for ((what, la), (_, lb)) in sigs(a).into_iter().zip(sigs(b)) {
-        let fa = ba.lit(la)?;
-        let fb = bb.lit(lb)?;
+    let (sa, sb) = (sigs(a), sigs(b));
+    let roots = |v: &[(String, u32)]| -> Vec<u32> { v.iter().map(|x| x.1).collect() };
+    let fa = aig_bdds(a, &e, &ins, &ls, &roots(&sa))?;
+    let fb = aig_bdds(b, &e, &ins, &ls, &roots(&sb))?;
+    for (((what, _), fa), fb) in sa.iter().zip(&fa).zip(&fb) {
         // Equal functions: the xor is constant false (robust even where an engine's `==`
         // is structural on differently ordered node arrays).
-        let diff = e.xor(&fa, &fb)?;
+        let diff = e.xor(fa, fb)?;
         if !e.is_const(&diff, false) {
             return Err(MinimizeError::NotEqual(format!("{what} differs")));
         }
