@@ -76,7 +76,15 @@ pub fn minimize(text: &str, name: &str, max_nodes: usize) -> Result<Minimized, M
         });
     }
     Ok(Minimized {
-        text: write_with_symbols(&min, &original),
+        text: min
+            .with_interface_of(
+                &original,
+                &format!(
+                    "minimized by ABC ({ABC_SCRIPT}) from {before} to {} AND gates; proved equal with BDDs",
+                    min.ands().len()
+                ),
+            )
+            .write_aag(),
         before,
         after: min.ands().len(),
     })
@@ -257,88 +265,4 @@ pub fn prove_equal(a: &Aig, b: &Aig, max_nodes: usize) -> Result<(), MinimizeErr
         }
     }
     Ok(())
-}
-
-/// ASCII AIGER of `min`, with `original`'s symbols and comments (ABC drops them).
-fn write_with_symbols(min: &Aig, original: &Aig) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    // The original's split of outputs and bad-state properties (ABC may change it).
-    let extra = !(original.bad().is_empty() && min.constraints().is_empty());
-    let _ = write!(
-        s,
-        "aag {} {} {} {} {}",
-        min.max_var(),
-        min.inputs().len(),
-        min.latches().len(),
-        original.outputs().len(),
-        min.ands().len()
-    );
-    if extra {
-        let _ = write!(
-            s,
-            " {} {} 0 0",
-            original.bad().len(),
-            min.constraints().len()
-        );
-    }
-    s.push('\n');
-    for x in min.inputs() {
-        let _ = writeln!(s, "{}", x.lit);
-    }
-    for l in min.latches() {
-        match l.reset {
-            LatchReset::Zero => {
-                let _ = writeln!(s, "{} {}", l.lit, l.next);
-            }
-            LatchReset::One => {
-                let _ = writeln!(s, "{} {} 1", l.lit, l.next);
-            }
-            LatchReset::Uninitialized => {
-                let _ = writeln!(s, "{} {} {}", l.lit, l.next, l.lit);
-            }
-        }
-    }
-    for o in min
-        .outputs()
-        .iter()
-        .chain(min.bad())
-        .chain(min.constraints())
-    {
-        let _ = writeln!(s, "{}", o.lit);
-    }
-    for g in min.ands() {
-        let _ = writeln!(s, "{} {} {}", g.lhs, g.rhs0, g.rhs1);
-    }
-    let mut sym = |kind: char, k: usize, name: &Option<String>| {
-        if let Some(n) = name {
-            let _ = writeln!(s, "{kind}{k} {n}");
-        }
-    };
-    for (k, x) in original.inputs().iter().enumerate() {
-        sym('i', k, &x.name);
-    }
-    for (k, x) in original.latches().iter().enumerate() {
-        sym('l', k, &x.name);
-    }
-    for (k, x) in original.outputs().iter().enumerate() {
-        sym('o', k, &x.name);
-    }
-    for (k, x) in original.bad().iter().enumerate() {
-        sym('b', k, &x.name);
-    }
-    for (k, x) in original.constraints().iter().enumerate() {
-        sym('c', k, &x.name);
-    }
-    s.push_str("c\n");
-    if let Some(c) = original.comments() {
-        s.push_str(c);
-    }
-    let _ = writeln!(
-        s,
-        "minimized by ABC ({ABC_SCRIPT}) from {} to {} AND gates; proved equal with BDDs",
-        original.ands().len(),
-        min.ands().len()
-    );
-    s
 }

@@ -305,6 +305,39 @@ impl Aig {
         write::write_aag(self)
     }
 
+    /// This circuit with `like`'s symbols (inputs, latches, outputs, properties, constraints,
+    /// by position), its split of outputs and bad-state properties (tools such as ABC may
+    /// write a circuit's outputs as properties), and `like`'s comments followed by `note`.
+    /// For re-attaching the interface of a circuit after an external tool rewrote it.
+    pub fn with_interface_of(&self, like: &Aig, note: &str) -> Aig {
+        let mut out = self.clone();
+        let mut props: Vec<AigSignal> = out.outputs.drain(..).chain(out.bad.drain(..)).collect();
+        let nb = like.bad.len().min(props.len());
+        out.bad = props.split_off(props.len() - nb);
+        out.outputs = props;
+        let name = |list: &[AigSignal], k: usize| list.get(k).and_then(|x| x.name.clone());
+        for (k, x) in out.inputs.iter_mut().enumerate() {
+            x.name = like.inputs.get(k).and_then(|y| y.name.clone());
+        }
+        for (k, x) in out.latches.iter_mut().enumerate() {
+            x.name = like.latches.get(k).and_then(|y| y.name.clone());
+        }
+        for (k, x) in out.outputs.iter_mut().enumerate() {
+            x.name = name(&like.outputs, k);
+        }
+        for (k, x) in out.bad.iter_mut().enumerate() {
+            x.name = name(&like.bad, k);
+        }
+        for (k, x) in out.constraints.iter_mut().enumerate() {
+            x.name = name(&like.constraints, k);
+        }
+        out.comments = Some(format!(
+            "{}{note}\n",
+            like.comments.clone().unwrap_or_default()
+        ));
+        out
+    }
+
     /// Write the circuit as a binary `aig` file (what ABC reads). Binary AIGER fixes the
     /// numbering, so variables are renumbered (inputs, then latches, then AND gates in
     /// topological order); the order of inputs, latches and outputs, and the symbols, are kept.
