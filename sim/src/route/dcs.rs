@@ -318,61 +318,10 @@ pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, Ro
 mod tests {
     use super::*;
 
-    /// Brute force over every permutation (and split) of the customers: the oracle.
-    fn brute(p: &RouteProblem) -> i64 {
-        let order = model_order(p);
-        let cust: Vec<usize> = order[1..].to_vec();
-        let mut best = i64::MAX;
-        let mut perm = cust.clone();
-        permute(&mut perm, 0, &mut |seq| {
-            // Insert depot returns by DP over the fixed sequence: routes are contiguous blocks.
-            let m = seq.len();
-            let k_max = p
-                .vehicles
-                .unwrap_or(if p.capacity.is_some() { m } else { 1 });
-            // f[i][k]: best cost serving seq[..i] with k closed routes.
-            let inf = i64::MAX / 4;
-            let mut f = vec![vec![inf; k_max + 1]; m + 1];
-            f[0][0] = 0;
-            for i in 0..m {
-                for k in 0..k_max {
-                    if f[i][k] >= inf {
-                        continue;
-                    }
-                    let mut load = 0;
-                    let mut c = p.dist[p.depot][seq[i]];
-                    for j in i..m {
-                        if j > i {
-                            c += p.dist[seq[j - 1]][seq[j]];
-                        }
-                        load += p.demand.get(seq[j]).copied().unwrap_or(0);
-                        if p.capacity.is_some_and(|q| load > q) {
-                            break;
-                        }
-                        let total = c + p.dist[seq[j]][p.depot];
-                        if f[i][k] + total < f[j + 1][k + 1] {
-                            f[j + 1][k + 1] = f[i][k] + total;
-                        }
-                    }
-                }
-            }
-            // A fleet of at most K routes.
-            let v = f[m].iter().copied().min().unwrap_or(inf);
-            best = best.min(v);
-        });
-        best
-    }
-
-    fn permute(a: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
-        if k == a.len() {
-            f(a);
-            return;
-        }
-        for i in k..a.len() {
-            a.swap(k, i);
-            permute(a, k + 1, f);
-            a.swap(k, i);
-        }
+    /// The explicit dynamic program of `route::exact` (itself tested against brute force),
+    /// with `i64::MAX / 4` for an infeasible instance.
+    fn explicit_optimum(p: &RouteProblem) -> i64 {
+        crate::route::solve_exact(p).map_or(i64::MAX / 4, |r| r.1)
     }
 
     fn random_problem(seed: u64, n: usize, cvrp: bool) -> RouteProblem {
@@ -450,7 +399,7 @@ mod tests {
             let p = random_problem(seed, n, false);
             let r = solve_dcs(&p, synth::Budget::unlimited()).expect("solves");
             valid(&p, &r);
-            assert_eq!(r.length, brute(&p), "seed {seed}: {p:?}");
+            assert_eq!(r.length, explicit_optimum(&p), "seed {seed}: {p:?}");
         }
     }
 
@@ -460,7 +409,7 @@ mod tests {
         for seed in 100..112 {
             let n = 3 + (seed as usize % 4);
             let p = random_problem(seed, n, true);
-            let want = brute(&p);
+            let want = explicit_optimum(&p);
             match solve_dcs(&p, synth::Budget::unlimited()) {
                 Ok(r) => {
                     valid(&p, &r);
