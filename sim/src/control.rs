@@ -256,6 +256,15 @@ impl AxisController {
         self.syn.winning_compiled.eval(a)
     }
 
+    /// Resynchronize an axis whose motion the ground stopped: the discrete state becomes
+    /// the quantized measurement `err` (m) at rest with no command acting, so the next
+    /// [`step`](Self::step) infers no error from the ground reaction.
+    pub fn grounded(&self, st: &mut AxisState, err: f64) {
+        st.p = Self::quantize(err, self.spec.rp(), self.spec.pmax);
+        st.v = 0;
+        st.kq = 0;
+    }
+
     /// One control tick: from the previous discrete state `st` and the new measurements
     /// (`err` = position minus reference, `vel`, both in m), infer the model's inputs,
     /// evaluate the controller, and advance `st` to the new discrete state.

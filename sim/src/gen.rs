@@ -19,6 +19,9 @@ pub struct AxisSpec {
     pub accel_step: f64,
     /// Largest command level `K` (commands are `-K..K`).
     pub levels: i64,
+    /// Largest change of the command level per period (`|k - kq| <= RATE`; no constraint
+    /// when it is `2K` or more).
+    pub rate: i64,
     /// Velocity bound (raw).
     pub vmax: i64,
     /// Position-error bound (raw).
@@ -46,6 +49,19 @@ impl AxisSpec {
     /// Position resolution (m).
     pub fn rp(&self) -> f64 {
         self.accel_step * self.dt * self.dt / 2.0
+    }
+
+    /// Whether the model constrains `|k - kq|`.
+    pub fn limits_rate(&self) -> bool {
+        self.rate < 2 * self.levels
+    }
+
+    fn rate_constant(&self) -> String {
+        if self.limits_rate() {
+            format!(" RATE = {};", self.rate)
+        } else {
+            String::new()
+        }
     }
 
     /// Compute the error bounds for a disturbance acceleration bound `d` (m/s²).
@@ -77,13 +93,14 @@ impl AxisSpec {
         );
         let _ = writeln!(
             s,
-            "!constant\n  K = {k}; VMAX = {v}; PMAX = {p}; START = {st}; ARRIVE = {ar}; BAND = {b};",
+            "!constant\n  K = {k}; VMAX = {v}; PMAX = {p}; START = {st}; ARRIVE = {ar}; BAND = {b};{r}",
             k = self.levels,
             v = self.vmax,
             p = self.pmax,
             st = self.start,
             ar = self.arrive,
-            b = self.band
+            b = self.band,
+            r = self.rate_constant()
         );
         let _ = writeln!(
             s,
@@ -110,6 +127,12 @@ impl AxisSpec {
         );
         let _ = writeln!(s, "!initial\n  abs(p) <= START; abs(v) <= 1; not settled;");
         let _ = writeln!(s, "!invariant\n  settled -> abs(p) <= BAND;");
+        if self.limits_rate() {
+            let _ = writeln!(
+                s,
+                "  abs(k - kq) <= RATE;   // rate limit: bounds the attitude lag"
+            );
+        }
         let _ = writeln!(s, "!attractive\n  settled;");
         s
     }
@@ -137,13 +160,14 @@ impl AxisSpec {
         );
         let _ = writeln!(
             s,
-            "!constant\n  K = {k}; VMAX = {v}; PMAX = {p}; START = {st}; ARRIVE = {ar}; BAND = {b};",
+            "!constant\n  K = {k}; VMAX = {v}; PMAX = {p}; START = {st}; ARRIVE = {ar}; BAND = {b};{r}",
             k = self.levels,
             v = self.vmax,
             p = self.pmax,
             st = self.start,
             ar = self.arrive,
-            b = self.band
+            b = self.band,
+            r = self.rate_constant()
         );
         let mut sections: [String; 7] = Default::default();
         for a in axes {
@@ -169,6 +193,9 @@ impl AxisSpec {
                 "  abs(p_{a}) <= START; abs(v_{a}) <= 1; not settled_{a};"
             );
             let _ = writeln!(sections[5], "  settled_{a} -> abs(p_{a}) <= BAND;");
+            if self.limits_rate() {
+                let _ = writeln!(sections[5], "  abs(k_{a} - kq_{a}) <= RATE;");
+            }
             let _ = writeln!(sections[6], "  settled_{a};");
         }
         let heads = [

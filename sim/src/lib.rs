@@ -22,6 +22,7 @@
 
 mod control;
 mod gen;
+mod lag;
 mod plant;
 mod plot;
 pub mod route;
@@ -33,6 +34,7 @@ pub use control::{
     SimError, SoftwareEvaluator, Synthesized,
 };
 pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
+pub use lag::{lag_bound, LagBound};
 pub use plant::{
     derivative, derivative_nonlinear, derivative_small_angle, rk4, sin_cos, step_open, Actuation,
     Dynamics, Params, State, Trig,

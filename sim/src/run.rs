@@ -152,7 +152,8 @@ pub struct Controllers {
 }
 
 /// The axis model's numbers for a scenario: the disturbance bound is the wind force over
-/// the mass plus the attitude-lag margin.
+/// the mass, plus the attitude loop's lag computed by [`lag_bound`](crate::lag_bound),
+/// plus the scenario's extra `lag_margin` (0 by default).
 pub fn axis_spec(sc: &Scenario) -> AxisSpec {
     let c = &sc.control;
     let rv = c.accel_step * c.dt;
@@ -162,6 +163,7 @@ pub fn axis_spec(sc: &Scenario) -> AxisSpec {
         dt: c.dt,
         accel_step: c.accel_step,
         levels: c.levels,
+        rate: c.max_jump,
         vmax: (c.vmax / rv).floor() as i64,
         pmax: lead + lead / 2 + 8,
         start: lead,
@@ -171,7 +173,7 @@ pub fn axis_spec(sc: &Scenario) -> AxisSpec {
         ep: 2,
         disturbance: 0.0,
     }
-    .with_disturbance(sc.wind.bound / sc.plant.m + c.lag_margin)
+    .with_disturbance(sc.wind.bound / sc.plant.m + crate::lag::lag_bound(sc).accel + c.lag_margin)
 }
 
 /// The mission model text `dcs sim` synthesizes for a scenario: the free model for one
@@ -223,14 +225,17 @@ struct Uav {
 /// What the attitude loop tracks during one control period: the attitude references and
 /// the vertical acceleration, all constant over the period (computed once per tick).
 #[derive(Clone, Copy, Debug)]
-struct Command {
-    phi_ref: f64,
-    theta_ref: f64,
-    az: f64,
+pub(crate) struct Command {
+    /// Roll reference (rad).
+    pub(crate) phi_ref: f64,
+    /// Pitch reference (rad).
+    pub(crate) theta_ref: f64,
+    /// Commanded vertical acceleration (m/s²).
+    pub(crate) az: f64,
 }
 
 impl Command {
-    fn new(dynamics: Dynamics, g: f64, acc: &Vector3<f64>) -> Command {
+    pub(crate) fn new(dynamics: Dynamics, g: f64, acc: &Vector3<f64>) -> Command {
         let (phi_ref, theta_ref) = match dynamics {
             Dynamics::SmallAngle => (-acc.y / g, acc.x / g),
             Dynamics::Nonlinear => {
@@ -265,7 +270,7 @@ fn actuate(prm: &Params, omega: f64, cmd: &Command, s: &State, tilt: f64) -> Act
 
 /// The closed-loop vector field: attitude loop and plant, the trigonometry done once.
 #[inline]
-fn closed_loop_field(
+pub(crate) fn closed_loop_field(
     dynamics: Dynamics,
     prm: &Params,
     omega: f64,
@@ -428,6 +433,13 @@ pub fn simulate(
         // Controllers: axis controllers of every UAV, then the mission manager.
         let t0 = Instant::now();
         for u in uavs.iter_mut() {
+            if u.s.p.z <= 0.0 && u.s.v.z <= 0.0 {
+                // On the ground the ground reaction, not the command, set the vertical
+                // motion: the z axis restarts from the measurement with no command acting
+                // (an initial state of the model, so it is winning).
+                let err = u.s.p.z - u.reference[2] as f64 * rp;
+                ctl.axis.grounded(&mut u.axes[2], err);
+            }
             for ax in 0..3 {
                 let err = u.s.p[ax] - u.reference[ax] as f64 * rp;
                 let r = ctl

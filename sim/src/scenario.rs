@@ -67,6 +67,9 @@ pub struct ControlParams {
     pub accel_step: f64,
     /// Largest command level.
     pub levels: i64,
+    /// Largest change of an axis's command level from one period to the next (a rate
+    /// limit the synthesized controller obeys; it bounds the attitude loop's lag).
+    pub max_jump: i64,
     /// Speed bound per axis (m/s).
     pub vmax: f64,
     /// Plant RK4 steps per control period.
@@ -75,7 +78,7 @@ pub struct ControlParams {
     pub lead: f64,
     /// Natural frequency of the attitude loop (rad/s).
     pub attitude_omega: f64,
-    /// Extra disturbance margin for the attitude loop's lag (m/s²).
+    /// Extra disturbance margin (m/s²) on top of the computed lag bound ([`crate::lag_bound`]).
     pub lag_margin: f64,
 }
 
@@ -111,11 +114,12 @@ impl Default for ControlParams {
             dt: 0.5,
             accel_step: 0.5,
             levels: 2,
+            max_jump: 3,
             vmax: 2.0,
             substeps: 20,
             lead: 4.0,
             attitude_omega: 40.0,
-            lag_margin: 0.2,
+            lag_margin: 0.0,
         }
     }
 }
@@ -511,6 +515,7 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
         && c.dt <= 2.0
         && c.accel_step > 0.0
         && (1..=4).contains(&c.levels)
+        && (1..=2 * c.levels).contains(&c.max_jump)
         && c.vmax > 0.0
         && (1..=200).contains(&c.substeps)
         && c.lead > 0.0
@@ -519,7 +524,7 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
     if !ok {
         return Err(src.error(
             Span::new(0, 0),
-            "bad [control] parameters (need 0 < dt <= 2, accel_step > 0, levels in 1..4, vmax > 0, substeps in 1..200, lead > 0)",
+            "bad [control] parameters (need 0 < dt <= 2, accel_step > 0, levels in 1..4, max_jump in 1..2*levels, vmax > 0, substeps in 1..200, lead > 0)",
             "control",
         ));
     }
