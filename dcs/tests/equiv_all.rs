@@ -9,7 +9,8 @@
 //! * By simulation over (state, input) vectors, exhaustive when they have at most 20 bits,
 //!   otherwise 10^6 seeded random vectors plus corner cases: the C (comb: controller
 //!   outputs; seq: controller outputs and next state, plus resets), all compiled with one gcc
-//!   call and one driver; the comb Verilog with one iverilog testbench for all designs.
+//!   call and one driver; the comb Verilog with one iverilog testbench for all designs, and
+//!   the comb VHDL with one GHDL testbench for all designs (plus one run of their mutants).
 //!
 //! A missing tool fails the test when `DCS_REQUIRE_TOOLS=1` (set by `make test`).
 
@@ -750,4 +751,228 @@ fn comb_verilog_simulates_like_the_software_controller() {
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Binary digits of `c`, `w` wide, most significant first (VHDL's `read` of a
+/// `std_logic_vector` wants exactly the vector's length).
+fn bits(c: u64, w: usize) -> String {
+    (0..w)
+        .rev()
+        .map(|i| if (c >> i) & 1 == 1 { '1' } else { '0' })
+        .collect()
+}
+
+/// Swap the two operands of the first VHDL mux (`x <= a when c = '1' else b;`) whose
+/// operands differ.
+fn flip_vhdl_mux(text: &str) -> Option<String> {
+    let mut done = false;
+    let mut out = String::new();
+    for l in text.lines() {
+        let mut line = l.to_string();
+        if !done && l.trim_start().starts_with("dcs_n") {
+            if let (Some(a0), Some(w), Some(e)) =
+                (l.find(" <= "), l.find(" when "), l.rfind(" else "))
+            {
+                let a = &l[a0 + 4..w];
+                let b = l[e + 6..].trim_end_matches(';');
+                if a != b {
+                    line = format!("{} <= {b}{} else {a};", &l[..a0], &l[w..e]);
+                    done = true;
+                }
+            }
+        }
+        out.push_str(&line);
+        out.push('\n');
+    }
+    done.then_some(out)
+}
+
+/// One GHDL run over every comb design with at most 2^20 stimuli (one testbench that
+/// instantiates them all, vectors in binary text files). `mutate` flips a mux in each
+/// design first (designs where that is impossible are left out). Per simulated design:
+/// its file and the first difference from the software controller, if any.
+fn vhdl_batch(
+    ds: &[Design],
+    dir: &Path,
+    mutate: bool,
+) -> (Vec<(PathBuf, Option<String>)>, usize, usize) {
+    let mut decls = String::new();
+    let mut insts = String::new();
+    let mut vars = String::new();
+    let mut body = String::new();
+    let mut files = Vec::new();
+    let mut expects = Vec::new();
+    let (mut total, mut skipped) = (0usize, 0usize);
+    for (k, d) in ds.iter().enumerate() {
+        let main = write(d, Target::Vhdl, Style::Comb, &dir.join(format!("d{k}")));
+        let (stem, ps) = ports(d, &main);
+        let stim_bits: usize = ps
+            .iter()
+            .filter(|p| p.role != BitRole::Control)
+            .map(|p| p.vars.len())
+            .sum();
+        if stim_bits > EXHAUSTIVE_BITS {
+            // As for iverilog: 10^6 vectors of the largest designs are left to the formal
+            // check and the C simulation.
+            skipped += 1;
+            continue;
+        }
+        if mutate {
+            let text = std::fs::read_to_string(&main).expect("design");
+            let Some(m) = flip_vhdl_mux(&text) else {
+                skipped += 1;
+                continue;
+            };
+            std::fs::write(&main, m).expect("mutant");
+        }
+        let (input, expect, count) = vectors(d, &ps, Style::Comb, k as u64);
+        total += count;
+        // Re-encode the stimulus columns (hex codes after the reset flag) in binary.
+        let stim: Vec<&Port> = ps.iter().filter(|p| p.role != BitRole::Control).collect();
+        let mut bin = String::with_capacity(input.len() * 2);
+        for line in input.lines() {
+            let fields: Vec<String> = line
+                .split_whitespace()
+                .skip(1)
+                .zip(&stim)
+                .map(|(c, p)| bits(u64::from_str_radix(c, 16).unwrap_or(0), p.vars.len()))
+                .collect();
+            bin.push_str(&fields.join(" "));
+            bin.push('\n');
+        }
+        std::fs::write(dir.join(format!("in{k}.txt")), &bin).expect("vectors");
+        let mut assoc = Vec::new();
+        let mut reads = String::new();
+        let mut outs = Vec::new();
+        for (j, p) in ps.iter().enumerate() {
+            let w = p.vars.len();
+            let sig = format!("s{k}_{j}");
+            let _ = writeln!(
+                decls,
+                "    signal {sig} : std_logic_vector({} downto 0);",
+                w - 1
+            );
+            assoc.push(format!("{} => {sig}", p.name));
+            if p.role == BitRole::Control {
+                outs.push(sig);
+            } else {
+                let _ = writeln!(
+                    vars,
+                    "        variable v{k}_{j} : std_logic_vector({} downto 0);",
+                    w - 1
+                );
+                let _ = writeln!(reads, "            read(li, v{k}_{j}); {sig} <= v{k}_{j};");
+            }
+        }
+        let _ = writeln!(
+            insts,
+            "    u{k} : entity work.{stem} port map ({});",
+            assoc.join(", ")
+        );
+        let mut writes = String::new();
+        for (i, o) in outs.iter().enumerate() {
+            if i > 0 {
+                writes.push_str("            write(lo, string'(\" \"));\n");
+            }
+            let _ = writeln!(writes, "            write(lo, {o});");
+        }
+        let _ = write!(
+            body,
+            "        file_open(fi, \"in{k}.txt\", read_mode);\n        \
+             file_open(fo, \"out{k}.txt\", write_mode);\n        \
+             while not endfile(fi) loop\n            readline(fi, li);\n{reads}            \
+             wait for 1 ns;\n{writes}            writeline(fo, lo);\n        end loop;\n        \
+             file_close(fi);\n        file_close(fo);\n"
+        );
+        files.push(main);
+        expects.push((k, input, expect));
+    }
+    let tb = format!(
+        "library ieee;\nuse ieee.std_logic_1164.all;\nuse std.textio.all;\n\n\
+         entity equiv_tb is\nend entity equiv_tb;\n\n\
+         architecture sim of equiv_tb is\n{decls}begin\n{insts}\
+         \n    run : process\n        file fi : text;\n        file fo : text;\n        \
+         variable li, lo : line;\n{vars}    begin\n{body}        wait;\n    end process;\n\
+         end architecture sim;\n"
+    );
+    std::fs::write(dir.join("equiv_tb.vhd"), tb).expect("tb");
+    let ghdl = |args: &[&str], extra: &[PathBuf]| {
+        let o = Command::new("ghdl")
+            .args(args)
+            .args(extra)
+            .current_dir(dir)
+            .output()
+            .expect("ghdl");
+        assert!(
+            o.status.success(),
+            "ghdl {}: {}{}",
+            args.join(" "),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let mut sources = files.clone();
+    sources.push(dir.join("equiv_tb.vhd"));
+    ghdl(&["-a", "--std=08"], &sources);
+    ghdl(&["-e", "--std=08", "equiv_tb"], &[]);
+    ghdl(&["-r", "--std=08", "equiv_tb", "--assert-level=error"], &[]);
+    let mut out = Vec::new();
+    for (file, (k, input, expect)) in files.into_iter().zip(&expects) {
+        let got = std::fs::read_to_string(dir.join(format!("out{k}.txt"))).unwrap_or_default();
+        // Binary columns back to hex for `compare`.
+        let hex: String = got
+            .lines()
+            .map(|l| {
+                let cols: Vec<String> = l
+                    .split_whitespace()
+                    .map(|c| format!("{:x}", u64::from_str_radix(c, 2).unwrap_or(u64::MAX)))
+                    .collect();
+                cols.join(" ") + "\n"
+            })
+            .collect();
+        let r = compare(&file.display().to_string(), &hex, expect, input).err();
+        out.push((file, r));
+    }
+    (out, total, skipped)
+}
+
+#[test]
+fn comb_vhdl_simulates_like_the_software_controller_and_mutants_are_caught() {
+    if !have("ghdl") {
+        return;
+    }
+    let t = Instant::now();
+    let ds = designs();
+    let dir = tmp("vhdl");
+    let (runs, total, skipped) = vhdl_batch(&ds, &dir, false);
+    let failures: Vec<String> = runs.iter().filter_map(|(_, e)| e.clone()).collect();
+    eprintln!(
+        "VHDL (GHDL): {} comb designs (every stimulus), {skipped} larger ones left to the \
+         formal check, {total} vectors, {:.1} s",
+        runs.len(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Every mutant (a flipped mux: a different function, and every stimulus is applied)
+    // must be caught.
+    let mdir = tmp("vhdl-mutants");
+    let (mutants, _, _) = vhdl_batch(&ds, &mdir, true);
+    let missed: Vec<String> = mutants
+        .iter()
+        .filter(|(_, e)| e.is_none())
+        .map(|(f, _)| f.display().to_string())
+        .collect();
+    eprintln!(
+        "VHDL mutants: {} simulated, {} missed",
+        mutants.len(),
+        missed.len()
+    );
+    assert!(mutants.len() >= 100, "too few mutants: {}", mutants.len());
+    assert!(
+        missed.is_empty(),
+        "mutants not caught: {}",
+        missed.join(", ")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&mdir);
 }
