@@ -976,3 +976,328 @@ fn comb_vhdl_simulates_like_the_software_controller_and_mutants_are_caught() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&mdir);
 }
+
+/// Cycles per seq design in the HDL random walks.
+const SEQ_CYCLES: usize = 2_000;
+
+/// A seeded random walk of a seq design from its reset state: per cycle the reset and tick
+/// flags and the input codes, and the expected state and controller codes (in port order,
+/// inputs left out) before the clock edge. Resets hit about one cycle in 200.
+fn seq_walk(d: &Design, ps: &[Port], seed: u64) -> (Vec<(bool, bool, Vec<u64>)>, Vec<String>) {
+    let e = &d.game.engine;
+    let reset = pick_reset(&d.game, Some(&d.winning)).expect("reset");
+    let inputs: Vec<&Port> = ps.iter().filter(|p| p.role == BitRole::Input).collect();
+    let shown: Vec<&Port> = ps.iter().filter(|p| p.role != BitRole::Input).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut a = vec![false; d.game.bits.len()];
+    let (mut stim, mut expect) = (Vec::new(), Vec::new());
+    for cycle in 0..SEQ_CYCLES {
+        let rst = cycle == 0 || rng.gen_ratio(1, 200);
+        let tick = rng.gen_ratio(7, 8);
+        let codes: Vec<u64> = inputs
+            .iter()
+            .map(|p| rng.gen_range(0..1u64 << p.vars.len()))
+            .collect();
+        for (p, c) in inputs.iter().zip(&codes) {
+            set(&mut a, &p.vars, *c);
+        }
+        d.controller.apply(e, &mut a);
+        stim.push((rst, tick, codes));
+        if cycle > 0 {
+            // Before the first edge the registers are not reset yet.
+            let line: Vec<String> = shown
+                .iter()
+                .map(|p| format!("{:x}", code(&a, &p.vars)))
+                .collect();
+            expect.push(line.join(" "));
+        } else {
+            expect.push(String::from("*"));
+        }
+        if rst {
+            for (v, b) in &reset {
+                a[v.index()] = *b;
+            }
+        } else if tick {
+            let next = d.game.step_bits(&a);
+            for (l, x) in d.game.latches.iter().zip(next) {
+                a[l.cur.index()] = x;
+            }
+        }
+    }
+    (stim, expect)
+}
+
+/// Compare a random walk's outputs, skipping the first cycle (registers not yet reset).
+fn compare_walk(what: &str, got: &str, expect: &[String]) -> Result<(), String> {
+    let got: Vec<&str> = got.lines().collect();
+    if got.len() != expect.len() {
+        return Err(format!(
+            "{what}: {} lines, expected {}",
+            got.len(),
+            expect.len()
+        ));
+    }
+    let parse = |l: &str| -> Option<Vec<u64>> {
+        l.split_whitespace()
+            .map(|w| u64::from_str_radix(w, 16).ok())
+            .collect()
+    };
+    for (k, (g, x)) in got.iter().zip(expect).enumerate().skip(1) {
+        if parse(g) != parse(x) {
+            return Err(format!("{what}: cycle {k}: got `{g}`, expected `{x}`"));
+        }
+    }
+    Ok(())
+}
+
+/// Binary columns of a GHDL output file back to hex.
+fn bin_to_hex(text: &str) -> String {
+    text.lines()
+        .map(|l| {
+            let cols: Vec<String> = l
+                .split_whitespace()
+                .map(|c| format!("{:x}", u64::from_str_radix(c, 2).unwrap_or(u64::MAX)))
+                .collect();
+            cols.join(" ") + "\n"
+        })
+        .collect()
+}
+
+/// One iverilog run and one GHDL run over the random walks of every seq design in `ds`
+/// (one testbench per simulator instantiating them all, one clock per design). `mutate`
+/// flips a mux in each design first (designs where that is impossible are left out).
+/// Per simulated design and simulator: its file and the first difference, if any.
+fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<String>)> {
+    let (iv, gh) = (have("iverilog"), have("ghdl"));
+    // Verilog: one testbench, one clock per design.
+    let mut vtb = String::from(
+        "`timescale 1ns / 1ps\nmodule seq_tb;\n    integer fi, fo, r;\n    reg [63:0] f;\n",
+    );
+    let mut vbody = String::new();
+    // VHDL: one testbench, one clock signal per design.
+    let (mut decls, mut insts, mut vars, mut hbody) =
+        (String::new(), String::new(), String::new(), String::new());
+    let (mut vfiles, mut hfiles, mut runs) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, d) in ds.iter().enumerate() {
+        let vmain = write(d, Target::Verilog, Style::Seq, &dir.join(format!("v{k}")));
+        let hmain = write(d, Target::Vhdl, Style::Seq, &dir.join(format!("h{k}")));
+        if mutate {
+            let v = flip_mux(&std::fs::read_to_string(&vmain).expect("design"));
+            let h = flip_vhdl_mux(&std::fs::read_to_string(&hmain).expect("design"));
+            let (Some(v), Some(h)) = (v, h) else {
+                continue;
+            };
+            std::fs::write(&vmain, v).expect("mutant");
+            std::fs::write(&hmain, h).expect("mutant");
+        }
+        let (vstem, vps) = ports(d, &vmain);
+        let (hstem, hps) = ports(d, &hmain);
+        let (stim, expect) = seq_walk(d, &vps, 1000 + k as u64);
+        let (mut vin, mut hin) = (String::new(), String::new());
+        let inputs: Vec<&Port> = vps.iter().filter(|p| p.role == BitRole::Input).collect();
+        for (rst, tick, codes) in &stim {
+            let _ = write!(vin, "{:x} {:x}", u8::from(*rst), u8::from(*tick));
+            let _ = write!(hin, "{} {}", u8::from(*rst), u8::from(*tick));
+            for (p, c) in inputs.iter().zip(codes) {
+                let _ = write!(vin, " {c:x}");
+                let _ = write!(hin, " {}", bits(*c, p.vars.len()));
+            }
+            vin.push('\n');
+            hin.push('\n');
+        }
+        std::fs::write(dir.join(format!("vin{k}.txt")), vin).expect("vectors");
+        std::fs::write(dir.join(format!("hin{k}.txt")), hin).expect("vectors");
+        // Verilog instance and replay loop.
+        let mut conns = vec![
+            format!(".dcs_clk(c{k})"),
+            format!(".dcs_rst(r{k})"),
+            format!(".dcs_tick(t{k})"),
+        ];
+        let _ = writeln!(
+            vtb,
+            "    reg c{k} = 1'b0, r{k}, t{k};\n    reg [63:0] fr{k}, ft{k};"
+        );
+        let (mut reads, mut outs) = (Vec::new(), Vec::new());
+        for (j, p) in vps.iter().enumerate() {
+            let w = p.vars.len();
+            let sig = format!("d{k}_{j}");
+            if p.role == BitRole::Input {
+                let _ = writeln!(vtb, "    reg [{}:0] {sig};", w - 1);
+                reads.push(sig.clone());
+            } else {
+                let _ = writeln!(vtb, "    wire [{}:0] {sig};", w - 1);
+                outs.push(sig.clone());
+            }
+            conns.push(format!(".{}({sig})", p.name));
+        }
+        let _ = writeln!(vtb, "    {vstem} u{k} ({});", conns.join(", "));
+        let _ = writeln!(
+            vbody,
+            "        fi = $fopen(\"vin{k}.txt\", \"r\"); fo = $fopen(\"vout{k}.txt\", \"w\");\n        \
+             r = $fscanf(fi, \"%h %h\", fr{k}, ft{k});\n        while (r == 2) begin\n            \
+             r{k} = fr{k}[0]; t{k} = ft{k}[0];"
+        );
+        for s in &reads {
+            let _ = writeln!(vbody, "            r = $fscanf(fi, \"%h\", {s});");
+        }
+        let fmt = vec!["%h"; outs.len()].join(" ");
+        let _ = writeln!(
+            vbody,
+            "            #1;\n            $fwrite(fo, \"{fmt}\\n\", {});\n            \
+             c{k} = 1'b1; #1; c{k} = 1'b0; #1;\n            \
+             r = $fscanf(fi, \"%h %h\", fr{k}, ft{k});\n        end\n        $fclose(fi); $fclose(fo);",
+            outs.join(", ")
+        );
+        // VHDL instance and replay loop.
+        let _ = writeln!(decls, "    signal c{k}, r{k}, t{k} : std_logic := '0';");
+        let mut assoc = vec![
+            format!("dcs_clk => c{k}"),
+            format!("dcs_rst => r{k}"),
+            format!("dcs_tick => t{k}"),
+        ];
+        let (mut hreads, mut houts) = (String::new(), Vec::new());
+        let _ = writeln!(vars, "        variable b{k}r, b{k}t : std_logic;");
+        for (j, p) in hps.iter().enumerate() {
+            let w = p.vars.len();
+            let sig = format!("s{k}_{j}");
+            let _ = writeln!(
+                decls,
+                "    signal {sig} : std_logic_vector({} downto 0);",
+                w - 1
+            );
+            assoc.push(format!("{} => {sig}", p.name));
+            if p.role == BitRole::Input {
+                let _ = writeln!(
+                    vars,
+                    "        variable v{k}_{j} : std_logic_vector({} downto 0);",
+                    w - 1
+                );
+                let _ = writeln!(hreads, "            read(li, v{k}_{j}); {sig} <= v{k}_{j};");
+            } else {
+                houts.push(sig);
+            }
+        }
+        let _ = writeln!(
+            insts,
+            "    u{k} : entity work.{hstem} port map ({});",
+            assoc.join(", ")
+        );
+        let mut writes = String::new();
+        for (i, o) in houts.iter().enumerate() {
+            if i > 0 {
+                writes.push_str("            write(lo, string'(\" \"));\n");
+            }
+            let _ = writeln!(writes, "            write(lo, {o});");
+        }
+        let _ = write!(
+            hbody,
+            "        file_open(fi, \"hin{k}.txt\", read_mode);\n        \
+             file_open(fo, \"hout{k}.txt\", write_mode);\n        \
+             while not endfile(fi) loop\n            readline(fi, li);\n            \
+             read(li, b{k}r); read(li, b{k}t); r{k} <= b{k}r; t{k} <= b{k}t;\n{hreads}            \
+             wait for 1 ns;\n{writes}            writeline(fo, lo);\n            \
+             c{k} <= '1'; wait for 1 ns; c{k} <= '0'; wait for 1 ns;\n        end loop;\n        \
+             file_close(fi);\n        file_close(fo);\n"
+        );
+        vfiles.push(vmain);
+        hfiles.push(hmain);
+        runs.push((k, expect));
+    }
+    let _ = write!(
+        vtb,
+        "    initial begin\n{vbody}        $finish;\n    end\nendmodule\n"
+    );
+    std::fs::write(dir.join("seq_tb.v"), vtb).expect("tb");
+    let htb = format!(
+        "library ieee;\nuse ieee.std_logic_1164.all;\nuse std.textio.all;\n\n\
+         entity seq_tb is\nend entity seq_tb;\n\n\
+         architecture sim of seq_tb is\n{decls}begin\n{insts}\
+         \n    run : process\n        file fi : text;\n        file fo : text;\n        \
+         variable li, lo : line;\n{vars}    begin\n{hbody}        wait;\n    end process;\n\
+         end architecture sim;\n"
+    );
+    std::fs::write(dir.join("seq_tb.vhd"), htb).expect("tb");
+    let run = |tool: &str, args: &[&str], extra: &[PathBuf]| {
+        let o = Command::new(tool)
+            .args(args)
+            .args(extra)
+            .current_dir(dir)
+            .output()
+            .expect(tool);
+        assert!(
+            o.status.success(),
+            "{tool} {}: {}{}",
+            args.join(" "),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let mut out = Vec::new();
+    if iv {
+        run("iverilog", &["-g2005", "-o", "sim", "seq_tb.v"], &vfiles);
+        run("vvp", &["-n", "sim"], &[]);
+        for (f, (k, expect)) in vfiles.iter().zip(&runs) {
+            let got = std::fs::read_to_string(dir.join(format!("vout{k}.txt"))).unwrap_or_default();
+            out.push((
+                f.clone(),
+                compare_walk(&f.display().to_string(), &got, expect).err(),
+            ));
+        }
+    }
+    if gh {
+        let mut sources = hfiles.clone();
+        sources.push(dir.join("seq_tb.vhd"));
+        run("ghdl", &["-a", "--std=08"], &sources);
+        run("ghdl", &["-e", "--std=08", "seq_tb"], &[]);
+        run(
+            "ghdl",
+            &["-r", "--std=08", "seq_tb", "--assert-level=error"],
+            &[],
+        );
+        for (f, (k, expect)) in hfiles.iter().zip(&runs) {
+            let got = std::fs::read_to_string(dir.join(format!("hout{k}.txt"))).unwrap_or_default();
+            let r = compare_walk(&f.display().to_string(), &bin_to_hex(&got), expect);
+            out.push((f.clone(), r.err()));
+        }
+    }
+    out
+}
+
+#[test]
+fn seq_verilog_and_vhdl_follow_the_software_model_cycle_by_cycle() {
+    let t = Instant::now();
+    // Designs with more than 2^20 stimuli (uav_attitude: 10,886 muxes) take most of the
+    // simulators' time; their seq RTL is proved formally and replayed cycle by cycle by
+    // the checked-in testbenches (`make testbenches`).
+    let ds: Vec<Design> = designs()
+        .into_iter()
+        .filter(|d| styles(d).contains(&Style::Seq))
+        .filter(|d| {
+            let stim = d.game.signals.iter().filter(|s| s.role != BitRole::Control);
+            stim.map(|s| s.bits.len()).sum::<usize>() <= EXHAUSTIVE_BITS
+        })
+        .collect();
+    let dir = tmp("seq");
+    let runs = seq_batch(&ds, &dir, false);
+    let failures: Vec<String> = runs.iter().filter_map(|(_, e)| e.clone()).collect();
+    eprintln!(
+        "seq random walks: {} designs x {SEQ_CYCLES} cycles, {} simulator runs, {:.1} s",
+        ds.len(),
+        runs.len(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // A flipped mux may sit in logic the walk never reaches, so not every mutant shows;
+    // most must.
+    let mdir = tmp("seq-mutants");
+    let mutants = seq_batch(&ds, &mdir, true);
+    let caught = mutants.iter().filter(|(_, e)| e.is_some()).count();
+    eprintln!("seq mutants: {caught} of {} caught", mutants.len());
+    assert!(
+        mutants.len() >= 100 && caught * 4 >= mutants.len() * 3,
+        "only {caught} of {} seq mutants caught",
+        mutants.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&mdir);
+}
