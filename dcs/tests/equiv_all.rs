@@ -977,13 +977,16 @@ fn comb_vhdl_simulates_like_the_software_controller_and_mutants_are_caught() {
     let _ = std::fs::remove_dir_all(&mdir);
 }
 
+/// One cycle of a random walk: reset flag, tick flag, input codes.
+type Cycle = (bool, bool, Vec<u64>);
+
 /// Cycles per seq design in the HDL random walks.
 const SEQ_CYCLES: usize = 2_000;
 
 /// A seeded random walk of a seq design from its reset state: per cycle the reset and tick
 /// flags and the input codes, and the expected state and controller codes (in port order,
 /// inputs left out) before the clock edge. Resets hit about one cycle in 200.
-fn seq_walk(d: &Design, ps: &[Port], seed: u64) -> (Vec<(bool, bool, Vec<u64>)>, Vec<String>) {
+fn seq_walk(d: &Design, ps: &[Port], seed: u64) -> (Vec<Cycle>, Vec<String>) {
     let e = &d.game.engine;
     let reset = pick_reset(&d.game, Some(&d.winning)).expect("reset");
     let inputs: Vec<&Port> = ps.iter().filter(|p| p.role == BitRole::Input).collect();
