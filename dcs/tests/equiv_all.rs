@@ -128,6 +128,8 @@ fn write(d: &Design, target: Target, style: Style, dir: &Path) -> PathBuf {
 #[derive(Clone, Debug)]
 struct Port {
     name: String,
+    /// Driven by the design (`"direction": "out"` in the port map).
+    output: bool,
     role: BitRole,
     vars: Vec<Var>,
 }
@@ -157,6 +159,7 @@ fn ports(d: &Design, main: &Path) -> (String, Vec<Port>) {
             .expect("signal");
         out.push(Port {
             name: p["port"].as_str().expect("port").to_string(),
+            output: p["direction"].as_str() == Some("out"),
             role,
             vars: s.bits.clone(),
         });
@@ -787,6 +790,104 @@ fn flip_vhdl_mux(text: &str) -> Option<String> {
     done.then_some(out)
 }
 
+/// A batch VHDL testbench under construction: one process replays every design's vector
+/// file in turn (`std.textio`, binary columns).
+#[derive(Default)]
+struct VhdlBench {
+    decls: String,
+    insts: String,
+    vars: String,
+    body: String,
+}
+
+impl VhdlBench {
+    /// Instantiate design `k` (`extra`: associations before the ports, e.g. the clock) and
+    /// replay `in{k}.txt` into `out{k}.txt`: `pre` reads the leading columns, each input
+    /// port is read next, and after 1 ns every output port is written; `post` ends a cycle.
+    fn replay(
+        &mut self,
+        k: usize,
+        stem: &str,
+        ps: &[Port],
+        extra: &[String],
+        pre: &str,
+        post: &str,
+    ) {
+        let mut assoc = extra.to_vec();
+        let (mut reads, mut writes) = (String::new(), String::new());
+        for (j, p) in ps.iter().enumerate() {
+            let sig = format!("s{k}_{j}");
+            let range = format!("std_logic_vector({} downto 0)", p.vars.len() - 1);
+            let _ = writeln!(self.decls, "    signal {sig} : {range};");
+            assoc.push(format!("{} => {sig}", p.name));
+            if p.output {
+                if !writes.is_empty() {
+                    writes.push_str("            write(lo, string'(\" \"));\n");
+                }
+                let _ = writeln!(writes, "            write(lo, {sig});");
+            } else {
+                let _ = writeln!(self.vars, "        variable v{k}_{j} : {range};");
+                let _ = writeln!(reads, "            read(li, v{k}_{j}); {sig} <= v{k}_{j};");
+            }
+        }
+        let _ = writeln!(
+            self.insts,
+            "    u{k} : entity work.{stem} port map ({});",
+            assoc.join(", ")
+        );
+        let _ = write!(
+            self.body,
+            "        file_open(fi, \"in{k}.txt\", read_mode);\n        \
+             file_open(fo, \"out{k}.txt\", write_mode);\n        \
+             while not endfile(fi) loop\n            readline(fi, li);\n{pre}{reads}            \
+             wait for 1 ns;\n{writes}            writeline(fo, lo);\n{post}        end loop;\n        \
+             file_close(fi);\n        file_close(fo);\n"
+        );
+    }
+
+    /// Write the testbench `top` into `dir`, then analyse `designs` and it, elaborate and run.
+    fn run(&self, dir: &Path, top: &str, designs: &[PathBuf]) {
+        let tb = format!(
+            "library ieee;\nuse ieee.std_logic_1164.all;\nuse std.textio.all;\n\n\
+             entity {top} is\nend entity {top};\n\n\
+             architecture sim of {top} is\n{}begin\n{}\
+             \n    run : process\n        file fi : text;\n        file fo : text;\n        \
+             variable li, lo : line;\n{}    begin\n{}        wait;\n    end process;\n\
+             end architecture sim;\n",
+            self.decls, self.insts, self.vars, self.body
+        );
+        let file = dir.join(format!("{top}.vhd"));
+        std::fs::write(&file, tb).expect("tb");
+        let mut sources = designs.to_vec();
+        sources.push(file);
+        run_tool(dir, "ghdl", &["-a", "--std=08"], &sources);
+        run_tool(dir, "ghdl", &["-e", "--std=08", top], &[]);
+        run_tool(
+            dir,
+            "ghdl",
+            &["-r", "--std=08", top, "--assert-level=error"],
+            &[],
+        );
+    }
+}
+
+/// Run a simulator step in `dir`; its failure fails the test with its output.
+fn run_tool(dir: &Path, tool: &str, args: &[&str], extra: &[PathBuf]) {
+    let o = Command::new(tool)
+        .args(args)
+        .args(extra)
+        .current_dir(dir)
+        .output()
+        .expect(tool);
+    assert!(
+        o.status.success(),
+        "{tool} {}: {}{}",
+        args.join(" "),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// One GHDL run over every comb design with at most 2^20 stimuli (one testbench that
 /// instantiates them all, vectors in binary text files). `mutate` flips a mux in each
 /// design first (designs where that is impossible are left out). Per simulated design:
@@ -796,10 +897,7 @@ fn vhdl_batch(
     dir: &Path,
     mutate: bool,
 ) -> (Vec<(PathBuf, Option<String>)>, usize, usize) {
-    let mut decls = String::new();
-    let mut insts = String::new();
-    let mut vars = String::new();
-    let mut body = String::new();
+    let mut bench = VhdlBench::default();
     let mut files = Vec::new();
     let mut expects = Vec::new();
     let (mut total, mut skipped) = (0usize, 0usize);
@@ -841,96 +939,21 @@ fn vhdl_batch(
             bin.push('\n');
         }
         std::fs::write(dir.join(format!("in{k}.txt")), &bin).expect("vectors");
-        let mut assoc = Vec::new();
-        let mut reads = String::new();
-        let mut outs = Vec::new();
-        for (j, p) in ps.iter().enumerate() {
-            let w = p.vars.len();
-            let sig = format!("s{k}_{j}");
-            let _ = writeln!(
-                decls,
-                "    signal {sig} : std_logic_vector({} downto 0);",
-                w - 1
-            );
-            assoc.push(format!("{} => {sig}", p.name));
-            if p.role == BitRole::Control {
-                outs.push(sig);
-            } else {
-                let _ = writeln!(
-                    vars,
-                    "        variable v{k}_{j} : std_logic_vector({} downto 0);",
-                    w - 1
-                );
-                let _ = writeln!(reads, "            read(li, v{k}_{j}); {sig} <= v{k}_{j};");
-            }
-        }
-        let _ = writeln!(
-            insts,
-            "    u{k} : entity work.{stem} port map ({});",
-            assoc.join(", ")
-        );
-        let mut writes = String::new();
-        for (i, o) in outs.iter().enumerate() {
-            if i > 0 {
-                writes.push_str("            write(lo, string'(\" \"));\n");
-            }
-            let _ = writeln!(writes, "            write(lo, {o});");
-        }
-        let _ = write!(
-            body,
-            "        file_open(fi, \"in{k}.txt\", read_mode);\n        \
-             file_open(fo, \"out{k}.txt\", write_mode);\n        \
-             while not endfile(fi) loop\n            readline(fi, li);\n{reads}            \
-             wait for 1 ns;\n{writes}            writeline(fo, lo);\n        end loop;\n        \
-             file_close(fi);\n        file_close(fo);\n"
-        );
+        bench.replay(k, &stem, &ps, &[], "", "");
         files.push(main);
         expects.push((k, input, expect));
     }
-    let tb = format!(
-        "library ieee;\nuse ieee.std_logic_1164.all;\nuse std.textio.all;\n\n\
-         entity equiv_tb is\nend entity equiv_tb;\n\n\
-         architecture sim of equiv_tb is\n{decls}begin\n{insts}\
-         \n    run : process\n        file fi : text;\n        file fo : text;\n        \
-         variable li, lo : line;\n{vars}    begin\n{body}        wait;\n    end process;\n\
-         end architecture sim;\n"
-    );
-    std::fs::write(dir.join("equiv_tb.vhd"), tb).expect("tb");
-    let ghdl = |args: &[&str], extra: &[PathBuf]| {
-        let o = Command::new("ghdl")
-            .args(args)
-            .args(extra)
-            .current_dir(dir)
-            .output()
-            .expect("ghdl");
-        assert!(
-            o.status.success(),
-            "ghdl {}: {}{}",
-            args.join(" "),
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
-    let mut sources = files.clone();
-    sources.push(dir.join("equiv_tb.vhd"));
-    ghdl(&["-a", "--std=08"], &sources);
-    ghdl(&["-e", "--std=08", "equiv_tb"], &[]);
-    ghdl(&["-r", "--std=08", "equiv_tb", "--assert-level=error"], &[]);
+    bench.run(dir, "equiv_tb", &files);
     let mut out = Vec::new();
     for (file, (k, input, expect)) in files.into_iter().zip(&expects) {
         let got = std::fs::read_to_string(dir.join(format!("out{k}.txt"))).unwrap_or_default();
-        // Binary columns back to hex for `compare`.
-        let hex: String = got
-            .lines()
-            .map(|l| {
-                let cols: Vec<String> = l
-                    .split_whitespace()
-                    .map(|c| format!("{:x}", u64::from_str_radix(c, 2).unwrap_or(u64::MAX)))
-                    .collect();
-                cols.join(" ") + "\n"
-            })
-            .collect();
-        let r = compare(&file.display().to_string(), &hex, expect, input).err();
+        let r = compare(
+            &file.display().to_string(),
+            &bin_to_hex(&got),
+            expect,
+            input,
+        )
+        .err();
         out.push((file, r));
     }
     (out, total, skipped)
@@ -1078,8 +1101,7 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
     );
     let mut vbody = String::new();
     // VHDL: one testbench, one clock signal per design.
-    let (mut decls, mut insts, mut vars, mut hbody) =
-        (String::new(), String::new(), String::new(), String::new());
+    let mut bench = VhdlBench::default();
     let (mut vfiles, mut hfiles, mut runs) = (Vec::new(), Vec::new(), Vec::new());
     for (k, d) in ds.iter().enumerate() {
         let vmain = write(d, Target::Verilog, Style::Seq, &dir.join(format!("v{k}")));
@@ -1109,7 +1131,7 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
             hin.push('\n');
         }
         std::fs::write(dir.join(format!("vin{k}.txt")), vin).expect("vectors");
-        std::fs::write(dir.join(format!("hin{k}.txt")), hin).expect("vectors");
+        std::fs::write(dir.join(format!("in{k}.txt")), hin).expect("vectors");
         // Verilog instance and replay loop.
         let mut conns = vec![
             format!(".dcs_clk(c{k})"),
@@ -1151,56 +1173,25 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
              r = $fscanf(fi, \"%h %h\", fr{k}, ft{k});\n        end\n        $fclose(fi); $fclose(fo);",
             outs.join(", ")
         );
-        // VHDL instance and replay loop.
-        let _ = writeln!(decls, "    signal c{k}, r{k}, t{k} : std_logic := '0';");
-        let mut assoc = vec![
-            format!("dcs_clk => c{k}"),
-            format!("dcs_rst => r{k}"),
-            format!("dcs_tick => t{k}"),
-        ];
-        let (mut hreads, mut houts) = (String::new(), Vec::new());
-        let _ = writeln!(vars, "        variable b{k}r, b{k}t : std_logic;");
-        for (j, p) in hps.iter().enumerate() {
-            let w = p.vars.len();
-            let sig = format!("s{k}_{j}");
-            let _ = writeln!(
-                decls,
-                "    signal {sig} : std_logic_vector({} downto 0);",
-                w - 1
-            );
-            assoc.push(format!("{} => {sig}", p.name));
-            if p.role == BitRole::Input {
-                let _ = writeln!(
-                    vars,
-                    "        variable v{k}_{j} : std_logic_vector({} downto 0);",
-                    w - 1
-                );
-                let _ = writeln!(hreads, "            read(li, v{k}_{j}); {sig} <= v{k}_{j};");
-            } else {
-                houts.push(sig);
-            }
-        }
+        // VHDL instance and replay loop (the reset and tick columns first).
         let _ = writeln!(
-            insts,
-            "    u{k} : entity work.{hstem} port map ({});",
-            assoc.join(", ")
+            bench.decls,
+            "    signal c{k}, r{k}, t{k} : std_logic := '0';"
         );
-        let mut writes = String::new();
-        for (i, o) in houts.iter().enumerate() {
-            if i > 0 {
-                writes.push_str("            write(lo, string'(\" \"));\n");
-            }
-            let _ = writeln!(writes, "            write(lo, {o});");
-        }
-        let _ = write!(
-            hbody,
-            "        file_open(fi, \"hin{k}.txt\", read_mode);\n        \
-             file_open(fo, \"hout{k}.txt\", write_mode);\n        \
-             while not endfile(fi) loop\n            readline(fi, li);\n            \
-             read(li, b{k}r); read(li, b{k}t); r{k} <= b{k}r; t{k} <= b{k}t;\n{hreads}            \
-             wait for 1 ns;\n{writes}            writeline(fo, lo);\n            \
-             c{k} <= '1'; wait for 1 ns; c{k} <= '0'; wait for 1 ns;\n        end loop;\n        \
-             file_close(fi);\n        file_close(fo);\n"
+        let _ = writeln!(bench.vars, "        variable b{k}r, b{k}t : std_logic;");
+        bench.replay(
+            k,
+            &hstem,
+            &hps,
+            &[
+                format!("dcs_clk => c{k}"),
+                format!("dcs_rst => r{k}"),
+                format!("dcs_tick => t{k}"),
+            ],
+            &format!(
+                "            read(li, b{k}r); read(li, b{k}t); r{k} <= b{k}r; t{k} <= b{k}t;\n"
+            ),
+            &format!("            c{k} <= '1'; wait for 1 ns; c{k} <= '0'; wait for 1 ns;\n"),
         );
         vfiles.push(vmain);
         hfiles.push(hmain);
@@ -1211,34 +1202,15 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
         "    initial begin\n{vbody}        $finish;\n    end\nendmodule\n"
     );
     std::fs::write(dir.join("seq_tb.v"), vtb).expect("tb");
-    let htb = format!(
-        "library ieee;\nuse ieee.std_logic_1164.all;\nuse std.textio.all;\n\n\
-         entity seq_tb is\nend entity seq_tb;\n\n\
-         architecture sim of seq_tb is\n{decls}begin\n{insts}\
-         \n    run : process\n        file fi : text;\n        file fo : text;\n        \
-         variable li, lo : line;\n{vars}    begin\n{hbody}        wait;\n    end process;\n\
-         end architecture sim;\n"
-    );
-    std::fs::write(dir.join("seq_tb.vhd"), htb).expect("tb");
-    let run = |tool: &str, args: &[&str], extra: &[PathBuf]| {
-        let o = Command::new(tool)
-            .args(args)
-            .args(extra)
-            .current_dir(dir)
-            .output()
-            .expect(tool);
-        assert!(
-            o.status.success(),
-            "{tool} {}: {}{}",
-            args.join(" "),
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
     let mut out = Vec::new();
     if iv {
-        run("iverilog", &["-g2005", "-o", "sim", "seq_tb.v"], &vfiles);
-        run("vvp", &["-n", "sim"], &[]);
+        run_tool(
+            dir,
+            "iverilog",
+            &["-g2005", "-o", "sim", "seq_tb.v"],
+            &vfiles,
+        );
+        run_tool(dir, "vvp", &["-n", "sim"], &[]);
         for (f, (k, expect)) in vfiles.iter().zip(&runs) {
             let got = std::fs::read_to_string(dir.join(format!("vout{k}.txt"))).unwrap_or_default();
             out.push((
@@ -1248,17 +1220,9 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
         }
     }
     if gh {
-        let mut sources = hfiles.clone();
-        sources.push(dir.join("seq_tb.vhd"));
-        run("ghdl", &["-a", "--std=08"], &sources);
-        run("ghdl", &["-e", "--std=08", "seq_tb"], &[]);
-        run(
-            "ghdl",
-            &["-r", "--std=08", "seq_tb", "--assert-level=error"],
-            &[],
-        );
+        bench.run(dir, "seq_tb", &hfiles);
         for (f, (k, expect)) in hfiles.iter().zip(&runs) {
-            let got = std::fs::read_to_string(dir.join(format!("hout{k}.txt"))).unwrap_or_default();
+            let got = std::fs::read_to_string(dir.join(format!("out{k}.txt"))).unwrap_or_default();
             let r = compare_walk(&f.display().to_string(), &bin_to_hex(&got), expect);
             out.push((f.clone(), r.err()));
         }
