@@ -653,10 +653,7 @@ fn comb_verilog_simulates_like_the_software_controller() {
     let t = Instant::now();
     let ds = designs();
     let dir = tmp("verilog");
-    let mut tb = String::from(
-        "`timescale 1ns / 1ps\nmodule equiv_tb;\n    integer fi, fo, r;\n    reg [63:0] f;\n",
-    );
-    let mut body = String::new();
+    let mut bench = VerilogBench::new();
     let mut files = Vec::new();
     let mut expects = Vec::new();
     let mut total = 0usize;
@@ -679,66 +676,13 @@ fn comb_verilog_simulates_like_the_software_controller() {
         let (input, expect, count) = vectors(d, &ps, Style::Comb, k as u64);
         total += count;
         std::fs::write(dir.join(format!("in{k}.txt")), &input).expect("vectors");
-        let mut conns = Vec::new();
-        let mut reads = Vec::new();
-        let mut outs = Vec::new();
-        for (j, p) in ps.iter().enumerate() {
-            let w = p.vars.len();
-            let sig = format!("d{k}_{j}");
-            if p.role == BitRole::Control {
-                let _ = writeln!(tb, "    wire [{}:0] {sig};", w - 1);
-                outs.push(sig.clone());
-            } else {
-                let _ = writeln!(tb, "    reg [{}:0] {sig};", w - 1);
-                reads.push(sig.clone());
-            }
-            conns.push(format!(".{}({sig})", p.name));
-        }
-        let _ = writeln!(tb, "    {stem} u{k} ({});", conns.join(", "));
-        let _ = writeln!(
-            body,
-            "        fi = $fopen(\"in{k}.txt\", \"r\"); fo = $fopen(\"out{k}.txt\", \"w\");\n        \
-             r = $fscanf(fi, \"%h\", f);\n        while (r == 1) begin"
-        );
-        for s in &reads {
-            let _ = writeln!(body, "            r = $fscanf(fi, \"%h\", {s});");
-        }
-        let fmt = vec!["%h"; outs.len()].join(" ");
-        let _ = writeln!(
-            body,
-            "            #1;\n            $fwrite(fo, \"{fmt}\\n\", {});\n            \
-             r = $fscanf(fi, \"%h\", f);\n        end\n        $fclose(fi); $fclose(fo);",
-            outs.join(", ")
-        );
+        let flag = format!("f{k}");
+        let (i, o) = (format!("in{k}.txt"), format!("out{k}.txt"));
+        bench.replay(k, &stem, &ps, &[], (&i, &o), &[flag], "", "");
         files.push(main);
         expects.push((k, input, expect));
     }
-    let _ = write!(
-        tb,
-        "    initial begin\n{body}        $finish;\n    end\nendmodule\n"
-    );
-    std::fs::write(dir.join("equiv_tb.v"), tb).expect("tb");
-    let o = Command::new("iverilog")
-        .args(["-g2005", "-o", "sim", "equiv_tb.v"])
-        .args(&files)
-        .current_dir(&dir)
-        .output()
-        .expect("iverilog");
-    assert!(
-        o.status.success(),
-        "iverilog: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let o = Command::new("vvp")
-        .args(["-n", "sim"])
-        .current_dir(&dir)
-        .output()
-        .expect("vvp");
-    assert!(
-        o.status.success(),
-        "vvp: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    bench.run(&dir, "equiv_tb", &files);
     let mut failures = Vec::new();
     for (file, (k, input, expect)) in files.iter().zip(&expects) {
         let got = std::fs::read_to_string(dir.join(format!("out{k}.txt"))).unwrap_or_default();
@@ -788,6 +732,85 @@ fn flip_vhdl_mux(text: &str) -> Option<String> {
         out.push('\n');
     }
     done.then_some(out)
+}
+
+/// A batch Verilog testbench under construction: one `initial` block replays every
+/// design's vector file in turn (`$fscanf`/`$fwrite`, hex columns).
+struct VerilogBench {
+    decls: String,
+    body: String,
+}
+
+impl VerilogBench {
+    fn new() -> Self {
+        VerilogBench {
+            decls: String::from("    integer fi, fo, r;\n"),
+            body: String::new(),
+        }
+    }
+
+    /// Instantiate design `k` (`extra`: connections before the ports) and replay `file`
+    /// into `out`: each line starts with the columns read into `flags` (then `pre` runs),
+    /// each input port is read next, and after 1 ns every output port is written; `post`
+    /// ends a cycle.
+    #[allow(clippy::too_many_arguments)]
+    fn replay(
+        &mut self,
+        k: usize,
+        stem: &str,
+        ps: &[Port],
+        extra: &[String],
+        (file, out): (&str, &str),
+        flags: &[String],
+        pre: &str,
+        post: &str,
+    ) {
+        let mut conns = extra.to_vec();
+        let (mut reads, mut outs) = (String::new(), Vec::new());
+        for (j, p) in ps.iter().enumerate() {
+            let sig = format!("d{k}_{j}");
+            let kind = if p.output { "wire" } else { "reg" };
+            let _ = writeln!(self.decls, "    {kind} [{}:0] {sig};", p.vars.len() - 1);
+            if p.output {
+                outs.push(sig.clone());
+            } else {
+                let _ = writeln!(reads, "            r = $fscanf(fi, \"%h\", {sig});");
+            }
+            conns.push(format!(".{}({sig})", p.name));
+        }
+        for f in flags {
+            let _ = writeln!(self.decls, "    reg [63:0] {f};");
+        }
+        let _ = writeln!(self.decls, "    {stem} u{k} ({});", conns.join(", "));
+        let scan = format!(
+            "r = $fscanf(fi, \"{}\", {});",
+            vec!["%h"; flags.len()].join(" "),
+            flags.join(", ")
+        );
+        let fmt = vec!["%h"; outs.len()].join(" ");
+        let _ = writeln!(
+            self.body,
+            "        fi = $fopen(\"{file}\", \"r\"); fo = $fopen(\"{out}\", \"w\");\n        \
+             {scan}\n        while (r == {n}) begin\n{pre}{reads}            #1;\n            \
+             $fwrite(fo, \"{fmt}\\n\", {});\n{post}            {scan}\n        end\n        \
+             $fclose(fi); $fclose(fo);",
+            outs.join(", "),
+            n = flags.len()
+        );
+    }
+
+    /// Write the testbench `top` into `dir`, compile it with `designs` and run it.
+    fn run(&self, dir: &Path, top: &str, designs: &[PathBuf]) {
+        let tb = format!(
+            "`timescale 1ns / 1ps\nmodule {top};\n{}    initial begin\n{}        $finish;\n    \
+             end\nendmodule\n",
+            self.decls, self.body
+        );
+        let file = format!("{top}.v");
+        std::fs::write(dir.join(&file), tb).expect("tb");
+        run_tool(dir, "iverilog", &["-g2005", "-o", "sim", &file], designs);
+        run_tool(dir, "vvp", &["-n", "sim"], &[]);
+    }
 }
 
 /// A batch VHDL testbench under construction: one process replays every design's vector
@@ -1096,10 +1119,7 @@ fn bin_to_hex(text: &str) -> String {
 fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<String>)> {
     let (iv, gh) = (have("iverilog"), have("ghdl"));
     // Verilog: one testbench, one clock per design.
-    let mut vtb = String::from(
-        "`timescale 1ns / 1ps\nmodule seq_tb;\n    integer fi, fo, r;\n    reg [63:0] f;\n",
-    );
-    let mut vbody = String::new();
+    let mut vbench = VerilogBench::new();
     // VHDL: one testbench, one clock signal per design.
     let mut bench = VhdlBench::default();
     let (mut vfiles, mut hfiles, mut runs) = (Vec::new(), Vec::new(), Vec::new());
@@ -1132,46 +1152,21 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
         }
         std::fs::write(dir.join(format!("vin{k}.txt")), vin).expect("vectors");
         std::fs::write(dir.join(format!("in{k}.txt")), hin).expect("vectors");
-        // Verilog instance and replay loop.
-        let mut conns = vec![
-            format!(".dcs_clk(c{k})"),
-            format!(".dcs_rst(r{k})"),
-            format!(".dcs_tick(t{k})"),
-        ];
-        let _ = writeln!(
-            vtb,
-            "    reg c{k} = 1'b0, r{k}, t{k};\n    reg [63:0] fr{k}, ft{k};"
-        );
-        let (mut reads, mut outs) = (Vec::new(), Vec::new());
-        for (j, p) in vps.iter().enumerate() {
-            let w = p.vars.len();
-            let sig = format!("d{k}_{j}");
-            if p.role == BitRole::Input {
-                let _ = writeln!(vtb, "    reg [{}:0] {sig};", w - 1);
-                reads.push(sig.clone());
-            } else {
-                let _ = writeln!(vtb, "    wire [{}:0] {sig};", w - 1);
-                outs.push(sig.clone());
-            }
-            conns.push(format!(".{}({sig})", p.name));
-        }
-        let _ = writeln!(vtb, "    {vstem} u{k} ({});", conns.join(", "));
-        let _ = writeln!(
-            vbody,
-            "        fi = $fopen(\"vin{k}.txt\", \"r\"); fo = $fopen(\"vout{k}.txt\", \"w\");\n        \
-             r = $fscanf(fi, \"%h %h\", fr{k}, ft{k});\n        while (r == 2) begin\n            \
-             r{k} = fr{k}[0]; t{k} = ft{k}[0];"
-        );
-        for s in &reads {
-            let _ = writeln!(vbody, "            r = $fscanf(fi, \"%h\", {s});");
-        }
-        let fmt = vec!["%h"; outs.len()].join(" ");
-        let _ = writeln!(
-            vbody,
-            "            #1;\n            $fwrite(fo, \"{fmt}\\n\", {});\n            \
-             c{k} = 1'b1; #1; c{k} = 1'b0; #1;\n            \
-             r = $fscanf(fi, \"%h %h\", fr{k}, ft{k});\n        end\n        $fclose(fi); $fclose(fo);",
-            outs.join(", ")
+        // Verilog instance and replay loop (the reset and tick columns first).
+        let _ = writeln!(vbench.decls, "    reg c{k} = 1'b0, r{k}, t{k};");
+        vbench.replay(
+            k,
+            &vstem,
+            &vps,
+            &[
+                format!(".dcs_clk(c{k})"),
+                format!(".dcs_rst(r{k})"),
+                format!(".dcs_tick(t{k})"),
+            ],
+            (&format!("vin{k}.txt"), &format!("vout{k}.txt")),
+            &[format!("fr{k}"), format!("ft{k}")],
+            &format!("            r{k} = fr{k}[0]; t{k} = ft{k}[0];\n"),
+            &format!("            c{k} = 1'b1; #1; c{k} = 1'b0; #1;\n"),
         );
         // VHDL instance and replay loop (the reset and tick columns first).
         let _ = writeln!(
@@ -1197,20 +1192,9 @@ fn seq_batch(ds: &[Design], dir: &Path, mutate: bool) -> Vec<(PathBuf, Option<St
         hfiles.push(hmain);
         runs.push((k, expect));
     }
-    let _ = write!(
-        vtb,
-        "    initial begin\n{vbody}        $finish;\n    end\nendmodule\n"
-    );
-    std::fs::write(dir.join("seq_tb.v"), vtb).expect("tb");
     let mut out = Vec::new();
     if iv {
-        run_tool(
-            dir,
-            "iverilog",
-            &["-g2005", "-o", "sim", "seq_tb.v"],
-            &vfiles,
-        );
-        run_tool(dir, "vvp", &["-n", "sim"], &[]);
+        vbench.run(dir, "seq_tb", &vfiles);
         for (f, (k, expect)) in vfiles.iter().zip(&runs) {
             let got = std::fs::read_to_string(dir.join(format!("vout{k}.txt"))).unwrap_or_default();
             out.push((
