@@ -323,26 +323,35 @@ fn eval_aig(aig: &synth::Aig, inputs: &[bool]) -> Vec<bool> {
         .collect()
 }
 
-/// Flip the operands of the first mux whose operands differ.
-fn flip_mux(text: &str) -> Option<String> {
+/// Rewrite the first line that `flip` changes (the first mux whose operands differ).
+fn flip_first(text: &str, flip: impl Fn(&str) -> Option<String>) -> Option<String> {
     let mut done = false;
     let mut out = String::new();
     for l in text.lines() {
-        let mut line = l.to_string();
-        if !done && l.trim_start().starts_with("assign dcs_n") {
-            if let (Some(q), Some(c)) = (l.find(" ? "), l.rfind(" : ")) {
-                let a = &l[q + 3..c];
-                let b = l[c + 3..].trim_end_matches(';');
-                if a != b {
-                    line = format!("{} ? {b} : {a};", &l[..q]);
-                    done = true;
-                }
+        match flip(l).filter(|_| !done) {
+            Some(line) => {
+                out.push_str(&line);
+                done = true;
             }
+            None => out.push_str(l),
         }
-        out.push_str(&line);
         out.push('\n');
     }
     done.then_some(out)
+}
+
+/// Flip the operands of the first Verilog mux (`assign n = c ? a : b;`) whose operands
+/// differ.
+fn flip_mux(text: &str) -> Option<String> {
+    flip_first(text, |l| {
+        if !l.trim_start().starts_with("assign dcs_n") {
+            return None;
+        }
+        let (q, c) = (l.find(" ? ")?, l.rfind(" : ")?);
+        let a = &l[q + 3..c];
+        let b = l[c + 3..].trim_end_matches(';');
+        (a != b).then(|| format!("{} ? {b} : {a};", &l[..q]))
+    })
 }
 
 #[test]
@@ -664,12 +673,7 @@ fn comb_verilog_simulates_like_the_software_controller() {
         // iverilog needs about an hour for 10^6 vectors of a 10,000-mux design on this
         // machine: designs with more than 2^20 stimuli (uav_attitude) are left to the
         // formal check and the C simulation here.
-        let stim_bits: usize = ps
-            .iter()
-            .filter(|p| p.role != BitRole::Control)
-            .map(|p| p.vars.len())
-            .sum();
-        if stim_bits > EXHAUSTIVE_BITS {
+        if stimulus_bits(&ps) > EXHAUSTIVE_BITS {
             skipped += 1;
             continue;
         }
@@ -700,6 +704,14 @@ fn comb_verilog_simulates_like_the_software_controller() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// State and input bits a comb design reads.
+fn stimulus_bits(ps: &[Port]) -> usize {
+    ps.iter()
+        .filter(|p| p.role != BitRole::Control)
+        .map(|p| p.vars.len())
+        .sum()
+}
+
 /// Binary digits of `c`, `w` wide, most significant first (VHDL's `read` of a
 /// `std_logic_vector` wants exactly the vector's length).
 fn bits(c: u64, w: usize) -> String {
@@ -712,26 +724,15 @@ fn bits(c: u64, w: usize) -> String {
 /// Swap the two operands of the first VHDL mux (`x <= a when c = '1' else b;`) whose
 /// operands differ.
 fn flip_vhdl_mux(text: &str) -> Option<String> {
-    let mut done = false;
-    let mut out = String::new();
-    for l in text.lines() {
-        let mut line = l.to_string();
-        if !done && l.trim_start().starts_with("dcs_n") {
-            if let (Some(a0), Some(w), Some(e)) =
-                (l.find(" <= "), l.find(" when "), l.rfind(" else "))
-            {
-                let a = &l[a0 + 4..w];
-                let b = l[e + 6..].trim_end_matches(';');
-                if a != b {
-                    line = format!("{} <= {b}{} else {a};", &l[..a0], &l[w..e]);
-                    done = true;
-                }
-            }
+    flip_first(text, |l| {
+        if !l.trim_start().starts_with("dcs_n") {
+            return None;
         }
-        out.push_str(&line);
-        out.push('\n');
-    }
-    done.then_some(out)
+        let (a0, w, e) = (l.find(" <= ")?, l.find(" when ")?, l.rfind(" else ")?);
+        let a = &l[a0 + 4..w];
+        let b = l[e + 6..].trim_end_matches(';');
+        (a != b).then(|| format!("{} <= {b}{} else {a};", &l[..a0], &l[w..e]))
+    })
 }
 
 /// A batch Verilog testbench under construction: one `initial` block replays every
@@ -927,12 +928,7 @@ fn vhdl_batch(
     for (k, d) in ds.iter().enumerate() {
         let main = write(d, Target::Vhdl, Style::Comb, &dir.join(format!("d{k}")));
         let (stem, ps) = ports(d, &main);
-        let stim_bits: usize = ps
-            .iter()
-            .filter(|p| p.role != BitRole::Control)
-            .map(|p| p.vars.len())
-            .sum();
-        if stim_bits > EXHAUSTIVE_BITS {
+        if stimulus_bits(&ps) > EXHAUSTIVE_BITS {
             // As for iverilog: 10^6 vectors of the largest designs are left to the formal
             // check and the C simulation.
             skipped += 1;
