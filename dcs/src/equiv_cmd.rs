@@ -12,7 +12,7 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
     let design = hdl_gen::load(
         model,
         &hdl_gen::Limits {
-            max_nodes: limits.max_nodes,
+            max_nodes: limits.node_limit(),
             timeout: limits.timeout,
         },
     )?;

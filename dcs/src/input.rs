@@ -22,7 +22,7 @@ pub struct Loaded<E: Engine> {
 /// The budget the limits describe, clock starting now.
 pub fn budget(limits: &Limits) -> Budget {
     Budget::new(
-        Some(limits.max_nodes),
+        Some(limits.node_limit()),
         limits.timeout.map(Duration::from_secs_f64),
     )
     .with_threads(limits.threads)

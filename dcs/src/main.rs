@@ -107,7 +107,23 @@ pub enum PreimageChoice {
     Substituted,
 }
 
+/// Default node limit of biodivine: its operations take about 90 bytes per result node
+/// (result array, unique table, task cache; measured in docs/engines.md), and all live
+/// diagrams are separate arrays, so 3 M nodes stays under 500 MB.
+pub const BIODIVINE_DEFAULT_NODES: usize = 3_000_000;
+/// Default node limit of oxidd: live nodes of the shared manager, whose node store, unique
+/// table and apply cache take about 40 bytes per node (docs/engines.md).
+pub const OXIDD_DEFAULT_NODES: usize = 8_000_000;
+
 impl Limits {
+    /// The node limit: `--max-nodes`, or the engine's memory-safe default.
+    pub fn node_limit(&self) -> usize {
+        self.max_nodes.unwrap_or(match self.engine {
+            EngineChoice::Biodivine => BIODIVINE_DEFAULT_NODES,
+            EngineChoice::Oxidd => OXIDD_DEFAULT_NODES,
+        })
+    }
+
     /// Synthesis options for these command-line settings.
     pub fn synth_options(&self) -> synth::SynthOptions {
         synth::SynthOptions {
@@ -126,10 +142,11 @@ pub struct Limits {
     /// BDD engine.
     #[arg(long, value_enum, default_value = "biodivine")]
     pub engine: EngineChoice,
-    /// Largest BDD (in nodes) any single operation may build; exceeding it exits with 3.
-    /// The default keeps a run well inside the machine's memory.
-    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
-    pub max_nodes: usize,
+    /// Largest BDD (in nodes) any single operation may build (biodivine), or live nodes in
+    /// the manager (oxidd); exceeding it exits with 3. The default depends on the engine and
+    /// keeps a run under about 500 MB of memory (docs/engines.md).
+    #[arg(long, value_name = "N")]
+    pub max_nodes: Option<usize>,
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
@@ -156,6 +173,14 @@ enum Command {
         /// Write the controller file (JSON) here.
         #[arg(short = 'o', long = "output", value_name = "controller.json")]
         output: Option<PathBuf>,
+        /// Print statistics on stderr as synthesis runs: the game's and the relation's sizes,
+        /// then one line per fixpoint iteration (iterate nodes, peak nodes, seconds).
+        #[arg(long)]
+        stats: bool,
+        /// Compute the exact winning region also on unrealizable games (by default the safety
+        /// fixpoint stops as soon as an initial state leaves it).
+        #[arg(long)]
+        full_fixpoint: bool,
         #[command(flatten)]
         limits: Limits,
     },
@@ -276,8 +301,19 @@ fn main() -> ExitCode {
             file,
             json,
             output,
+            stats,
+            full_fixpoint,
             limits,
-        } => synth_cmd::run(&file, json, output.as_deref(), &limits),
+        } => synth_cmd::run(
+            &file,
+            &synth_cmd::SynthArgs {
+                json,
+                output: output.as_deref(),
+                stats,
+                full_fixpoint,
+            },
+            &limits,
+        ),
         Command::Verify {
             file,
             controller,

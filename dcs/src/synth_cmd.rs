@@ -10,7 +10,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
     optimize, parse_model_bytes, synthesize, triangulate_with, BitRole, ControllerFile,
-    CounterTrace, Engine, Error, Horizon, Model, Optimal, OptimalOptions, Progress, SynthOptions,
+    CounterTrace, Engine, Error, Horizon, IterationReport, Model, Optimal, OptimalOptions,
+    Progress, SynthOptions, Trace,
 };
 
 /// A spinner on stderr when stderr is a terminal.
@@ -31,9 +32,55 @@ pub fn progress() -> (Option<Progress>, Option<ProgressBar>) {
     (Some(cb), Some(bar))
 }
 
+/// The `dcs synth` switches besides the limits.
+#[derive(Clone, Copy, Debug)]
+pub struct SynthArgs<'a> {
+    /// Print one JSON report after the verdict line.
+    pub json: bool,
+    /// Write the controller file here.
+    pub output: Option<&'a Path>,
+    /// Statistics on stderr (`--stats`).
+    pub stats: bool,
+    /// The exact winning region also on unrealizable games (`--full-fixpoint`).
+    pub full_fixpoint: bool,
+}
+
 /// Run `dcs synth`.
-pub fn run(file: &Path, json: bool, output: Option<&Path>, limits: &Limits) -> synth::Result<u8> {
-    crate::with_engine!(limits.engine, go(file, json, output, limits))
+pub fn run(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::Result<u8> {
+    crate::with_engine!(limits.engine, go(file, args, limits))
+}
+
+/// `--stats`: one stderr line per fixpoint iteration, timed from `start`.
+fn stats_trace(start: Instant) -> Trace {
+    Arc::new(move |r: &IterationReport<'_>| {
+        eprintln!(
+            "stats: {:8.3} s {} {}: {} nodes, peak {} nodes",
+            start.elapsed().as_secs_f64(),
+            r.phase,
+            r.iteration,
+            r.nodes,
+            r.peak_nodes
+        );
+    })
+}
+
+/// `--stats`: the loaded game's sizes.
+fn print_game_stats<E: Engine>(game: &synth::Game<E>, seconds: f64) {
+    let e = &game.engine;
+    let funcs: Vec<E::Bdd> = game.latches.iter().map(|l| l.func.clone()).collect();
+    let safe: Vec<E::Bdd> = game.safe.iter().map(|s| s.bdd.clone()).collect();
+    eprintln!(
+        "stats: {seconds:8.3} s game: {} state, {} uncontrollable, {} controllable bits; \
+         next-state functions {} nodes (shared), safety {} nodes, assumption {} nodes, \
+         peak {} nodes",
+        game.latches.len(),
+        count(game, BitRole::Input),
+        count(game, BitRole::Control),
+        e.to_dag(&funcs).len(),
+        e.to_dag(&safe).len(),
+        e.node_count(&game.assume),
+        e.peak_nodes()
+    );
 }
 
 fn count(loaded_game: &synth::Game<impl Engine>, role: BitRole) -> usize {
@@ -75,12 +122,8 @@ pub fn print_trace(t: &CounterTrace) {
     say!("  violated: {}", t.violated);
 }
 
-fn go<E: Engine>(
-    file: &Path,
-    json: bool,
-    output: Option<&Path>,
-    limits: &Limits,
-) -> synth::Result<u8> {
+fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::Result<u8> {
+    let SynthArgs { json, output, .. } = *args;
     let total = Instant::now();
     let Loaded {
         game,
@@ -89,9 +132,14 @@ fn go<E: Engine>(
         extraction,
         ..
     } = input::load::<E>(file, limits)?;
+    if args.stats {
+        print_game_stats(&game, total.elapsed().as_secs_f64());
+    }
     let (cb, bar) = progress();
     let opts = SynthOptions {
         progress: cb,
+        trace: args.stats.then(|| stats_trace(total)),
+        early_stop: !args.full_fixpoint,
         ..limits.synth_options()
     };
     let t = Instant::now();
@@ -164,6 +212,7 @@ fn go<E: Engine>(
                 "peak_nodes": st.peak_nodes,
             },
             "winning_states": st.winning_states,
+            "stopped_early": st.stopped_early,
             "iterations": st.iterations,
             "phase_seconds": st.seconds,
             "counter_trace": sol.counter,
@@ -188,7 +237,14 @@ fn go<E: Engine>(
             count(&game, BitRole::Input),
             count(&game, BitRole::Control)
         );
-        say!("winning states: {}", st.winning_states);
+        if st.stopped_early {
+            say!(
+                "winning states: none from the initial states (stopped early; at most {} states, --full-fixpoint for the exact region)",
+                st.winning_states
+            );
+        } else {
+            say!("winning states: {}", st.winning_states);
+        }
         say!(
             "BDD nodes: winning region {}, permissive controller {}, triangulated controller {}, peak {}",
             st.winning_nodes,

@@ -70,7 +70,7 @@ pub use model::{
 };
 pub use solve::{
     optimize, resolve_horizon, synthesize, triangulate, triangulate_with, verify, Check,
-    Controller, CostValue, CounterTrace, Extraction, Horizon, Optimal, OptimalOptions,
-    OptimalStats, Preimage, Progress, Representation, Solution, Stats, SynthOptions, TraceStep,
-    ValueFunction, Verdict, VerifyReport,
+    Controller, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
+    OptimalOptions, OptimalStats, Preimage, Progress, Representation, Solution, Stats,
+    SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport,
 };

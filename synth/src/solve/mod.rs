@@ -19,8 +19,8 @@ pub use optimal::{
 };
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
-    Check, Controller, CounterTrace, Preimage, Progress, Solution, Stats, SynthOptions, TraceStep,
-    Verdict, VerifyReport,
+    Check, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution, Stats,
+    SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 pub use verify::verify;
 
@@ -51,6 +51,14 @@ impl<'a, E: Engine> Ctx<'a, E> {
         let adm = e.exists(&g.assume, &inputs)?;
         let valid = valid_states(g)?;
         let relation = preimage::Relation::new(g)?;
+        if let Some(t) = &opts.trace {
+            t(&IterationReport {
+                phase: "relation",
+                iteration: relation.len(),
+                nodes: relation.nodes(e),
+                peak_nodes: e.peak_nodes(),
+            });
+        }
         Ok(Ctx {
             g,
             inputs,
@@ -105,8 +113,24 @@ impl<'a, E: Engine> Ctx<'a, E> {
     }
 
     fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
+        if self.opts.progress.is_none() && self.opts.trace.is_none() {
+            return;
+        }
+        let nodes = self.e().node_count(set);
         if let Some(p) = &self.opts.progress {
-            p(phase, it, self.e().node_count(set));
+            p(phase, it, nodes);
+        }
+        self.report(phase, it, nodes);
+    }
+
+    fn report(&self, phase: &str, iteration: usize, nodes: usize) {
+        if let Some(t) = &self.opts.trace {
+            t(&IterationReport {
+                phase,
+                iteration,
+                nodes,
+                peak_nodes: self.e().peak_nodes(),
+            });
         }
     }
 
@@ -117,11 +141,18 @@ impl<'a, E: Engine> Ctx<'a, E> {
             .push((phase.to_string(), started.elapsed().as_secs_f64()));
     }
 
-    /// `νZ. Z ∩ CPre_K(Z)` from `start`; returns the iterates (first = start).
-    fn safety(&mut self, k: &E::Bdd, start: &E::Bdd) -> Result<Vec<E::Bdd>, Exhausted> {
+    /// `νZ. Z ∩ CPre_K(Z)` from `start`; returns the iterates (first = start) and whether
+    /// it stopped early because an initial state left the iterate (only when `early` is set).
+    fn safety_from(
+        &mut self,
+        k: &E::Bdd,
+        start: &E::Bdd,
+        early: bool,
+    ) -> Result<(Vec<E::Bdd>, bool), Exhausted> {
         let t = Instant::now();
         let e = self.e();
         let mut iterates = vec![start.clone()];
+        let mut stopped = false;
         loop {
             e.budget().check_time()?;
             let z = iterates.last().expect("nonempty");
@@ -130,10 +161,22 @@ impl<'a, E: Engine> Ctx<'a, E> {
             if &next == z {
                 break;
             }
+            // Every later iterate is a subset of this one: once an initial state has left,
+            // the winning region cannot contain it.
+            let lost = early && !e.implies(&self.g.init, &next)?;
             iterates.push(next);
+            if lost {
+                stopped = true;
+                break;
+            }
         }
         self.record("safety", iterates.len(), t);
-        Ok(iterates)
+        Ok((iterates, stopped))
+    }
+
+    /// `νZ. Z ∩ CPre_K(Z)` from `start`, to the fixpoint; returns the iterates.
+    fn safety(&mut self, k: &E::Bdd, start: &E::Bdd) -> Result<Vec<E::Bdd>, Exhausted> {
+        Ok(self.safety_from(k, start, false)?.0)
     }
 
     /// Attractor layers `A_0 = base`, `A_{k+1} = A_k ∪ (within ∩ CPre_K(A_k))`, with the
@@ -243,8 +286,29 @@ pub fn synthesize<E: Engine>(
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
 
     // 1. Safety.
-    let safety = cx.safety(&k0, &cx.valid.clone())?;
+    let (safety, stopped) = cx.safety_from(&k0, &cx.valid.clone(), opts.early_stop)?;
     let w_s = safety.last().expect("nonempty").clone();
+    if stopped {
+        // An initial state is losing: no later phase can change the verdict.
+        let t = Instant::now();
+        let counter = explain::safety_trace(&cx, &k0, &safety)?;
+        cx.record("counter-trace", 1, t);
+        let permissive = e.and(&k0, &w_s)?;
+        let mut stats = cx.stats;
+        stats.winning_nodes = e.node_count(&w_s);
+        stats.controller_nodes = e.node_count(&permissive);
+        stats.winning_states = game.count_states(&w_s);
+        stats.peak_nodes = e.peak_nodes();
+        stats.stopped_early = true;
+        return Ok(Solution {
+            verdict: Verdict::Unrealizable,
+            realizable: false,
+            winning: w_s,
+            permissive,
+            stats,
+            counter: Some(counter),
+        });
+    }
     let mut w = w_s.clone();
     let t = Instant::now();
     let mut k = cx.confine(&k0, &w)?;

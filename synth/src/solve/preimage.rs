@@ -36,6 +36,16 @@ impl<E: Engine> Relation<E> {
         Ok(Relation { parts })
     }
 
+    /// Number of parts.
+    pub(crate) fn len(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// Nodes of all parts (each counted alone).
+    pub(crate) fn nodes(&self, e: &E) -> usize {
+        self.parts.iter().map(|p| e.node_count(&p.bdd)).sum()
+    }
+
     /// `∃C ∃X'. k ∧ y(X') ∧ relation`, for `y` over current-state variables.
     pub(crate) fn exists_moves(
         &self,

@@ -6,6 +6,22 @@ use serde::Serialize;
 /// A progress callback: (phase, iteration, nodes of the iterate).
 pub type Progress = std::sync::Arc<dyn Fn(&str, usize, usize) + Send + Sync>;
 
+/// One fixpoint iteration (or one setup step), as reported to [`SynthOptions::trace`].
+#[derive(Clone, Copy, Debug)]
+pub struct IterationReport<'a> {
+    /// The phase (`safety`, `relation`, `attractive`, ...).
+    pub phase: &'a str,
+    /// Iteration number within the phase (for `relation`: the number of parts).
+    pub iteration: usize,
+    /// Nodes of the iterate (for `relation`: of all parts together, unshared).
+    pub nodes: usize,
+    /// The engine's peak so far ([`crate::Engine::peak_nodes`]).
+    pub peak_nodes: usize,
+}
+
+/// A statistics callback, called with every [`IterationReport`] (`dcs synth --stats`).
+pub type Trace = std::sync::Arc<dyn Fn(&IterationReport<'_>) + Send + Sync>;
+
 /// How the controllable pre-image `∃C. K ∧ Y(f)` is computed.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
 pub enum Preimage {
@@ -29,6 +45,13 @@ pub struct SynthOptions {
     pub preimage: Preimage,
     /// Called after every fixpoint iteration with (phase, iteration, nodes of the iterate).
     pub progress: Option<Progress>,
+    /// Called after every fixpoint iteration with its statistics.
+    pub trace: Option<Trace>,
+    /// Stop the safety fixpoint as soon as an initial state leaves the iterate (the game is
+    /// then unrealizable). The verdict and the counter-trace are those of the full fixpoint,
+    /// but `winning` is the last iterate (a superset of the winning region) and `permissive`
+    /// is not confined to it. Off by default (exact regions); `dcs synth` turns it on.
+    pub early_stop: bool,
 }
 
 impl Default for SynthOptions {
@@ -37,6 +60,8 @@ impl Default for SynthOptions {
             deadlock_free: true,
             preimage: Preimage::default(),
             progress: None,
+            trace: None,
+            early_stop: false,
         }
     }
 }
@@ -47,6 +72,8 @@ impl std::fmt::Debug for SynthOptions {
             .field("deadlock_free", &self.deadlock_free)
             .field("preimage", &self.preimage)
             .field("progress", &self.progress.is_some())
+            .field("trace", &self.trace.is_some())
+            .field("early_stop", &self.early_stop)
             .finish()
     }
 }
@@ -75,6 +102,9 @@ pub struct Stats {
     pub peak_nodes: usize,
     /// Number of winning states.
     pub winning_states: f64,
+    /// The safety fixpoint stopped early: an initial state left the iterate
+    /// ([`SynthOptions::early_stop`]).
+    pub stopped_early: bool,
 }
 
 /// One tick of a counter-strategy trace (values as the model writes them).
