@@ -150,6 +150,10 @@ pub struct Limits {
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// Memory budget in MB (resident set, polled every 10 ms on Linux); exceeding it exits
+    /// with 3. 0 turns the check off.
+    #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_MEMORY_MB)]
+    pub max_memory: u64,
     /// Worker threads for one BDD operation (oxidd's parallel apply; biodivine ignores it).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub threads: usize,
@@ -262,15 +266,45 @@ pub enum ControllerChoice {
     Bdd,
 }
 
-/// A BDD operation cannot be interrupted from inside, so the time budget is also enforced
-/// from outside: a watchdog ends the process with status 3 shortly after the deadline.
-fn watchdog(limits: &Limits) {
+/// Default `--max-memory`: keeps every run under 500 MB with room for the 10 ms between polls.
+pub const DEFAULT_MAX_MEMORY_MB: u64 = 450;
+
+/// Resident set size of this process in MB, from `/proc/self/status` (`None` where there is
+/// no procfs).
+fn resident_mb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024)
+}
+
+/// A BDD operation cannot be interrupted from inside, so the time and memory budgets are also
+/// enforced from outside: watchdogs end the process with status 3 shortly after the deadline,
+/// or as soon as the resident set passes `--max-memory` (a single biodivine operation keeps
+/// all its intermediate nodes, so no node limit bounds its memory). `dcs route` takes only
+/// the time watchdog (`memory` false).
+fn watchdog(limits: &Limits, memory: bool) {
     if let Some(secs) = limits.timeout {
         let grace = std::time::Duration::from_secs_f64(secs + 0.5);
         std::thread::spawn(move || {
             std::thread::sleep(grace);
             eprintln!("resource limit reached: time budget of {secs:.1} s exceeded");
             std::process::exit(3);
+        });
+    }
+    let mb = limits.max_memory;
+    if memory && mb > 0 && resident_mb().is_some() {
+        let check = move || {
+            if resident_mb().is_some_and(|r| r > mb) {
+                eprintln!("resource limit reached: memory budget of {mb} MB exceeded");
+                eprintln!("  help: raise --max-memory, or simplify the model");
+                std::process::exit(3);
+            }
+        };
+        check();
+        std::thread::spawn(move || loop {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            check();
         });
     }
 }
@@ -292,8 +326,8 @@ fn main() -> ExitCode {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
         | Command::Run { limits, .. }
-        | Command::Equiv { limits, .. } => watchdog(limits),
-        Command::Route(a) => watchdog(&a.limits),
+        | Command::Equiv { limits, .. } => watchdog(limits, true),
+        Command::Route(a) => watchdog(&a.limits, false),
         Command::Sim { .. } | Command::Model { .. } => {}
     }
     let result = match cli.command {

@@ -157,6 +157,51 @@ fn usage_errors_exit_2_and_limits_exit_3() {
     let o = dcs(&["synth", good.to_str().unwrap(), "--max-nodes", "1"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("node limit"), "{}", stderr(&o));
+    if std::path::Path::new("/proc/self/status").exists() {
+        // Every process is larger than 1 MB: the memory watchdog fires at once.
+        let o = dcs(&["synth", good.to_str().unwrap(), "--max-memory", "1"]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("memory budget of 1 MB"),
+            "{}",
+            stderr(&o)
+        );
+        let o = dcs(&["synth", good.to_str().unwrap(), "--max-memory", "0"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn stats_trace_and_early_stop() {
+    let bad = scratch("bad-early.aag", BAD_AAG.as_bytes());
+    let bad = bad.to_str().unwrap();
+    for engine in ["biodivine", "oxidd"] {
+        let o = dcs(&["synth", bad, "--json", "--stats", "--engine", engine]);
+        assert_eq!(o.status.code(), Some(20), "{}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains("stats:") && err.contains(" game: "), "{err}");
+        assert!(err.contains(" safety 1: "), "{err}");
+        let out = stdout(&o);
+        assert_eq!(out.lines().next(), Some("UNREALIZABLE"));
+        let v: serde_json::Value =
+            serde_json::from_str(out.lines().nth(1).unwrap_or("")).expect("json");
+        assert_eq!(v["stopped_early"], true, "{out}");
+        assert!(v["counter_trace"]["steps"].as_array().is_some(), "{out}");
+        // The full fixpoint gives the same verdict.
+        let o = dcs(&[
+            "synth",
+            bad,
+            "--json",
+            "--full-fixpoint",
+            "--engine",
+            engine,
+        ]);
+        assert_eq!(o.status.code(), Some(20), "{}", stderr(&o));
+        let out = stdout(&o);
+        let v: serde_json::Value =
+            serde_json::from_str(out.lines().nth(1).unwrap_or("")).expect("json");
+        assert_eq!(v["stopped_early"], false, "{out}");
+    }
 }
 
 #[test]

@@ -12,15 +12,22 @@ use synth::{
     Verdict,
 };
 
-/// Compare one model; `Ok((realizable, counter-trace checked))`, or `Err` with the first
-/// disagreements.
-fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), String> {
+/// Compare one model; `Ok((realizable, counter-trace checked, stopped early))`, or `Err` with the first
+/// disagreements. With `early` (`SynthOptions::early_stop`) an unrealizable verdict may come
+/// from a partial safety fixpoint: its region must then contain the oracle's (it is a safety
+/// iterate), its `stopped_early` flag must be honest, and K is not compared.
+fn compare<E: Engine>(
+    m: &Model,
+    preimage: Preimage,
+    early: bool,
+) -> Result<(bool, bool, bool), String> {
     let o = Oracle::new(m);
     let want = o.solve();
     let game: Game<E> =
         encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
     let opts = SynthOptions {
         preimage,
+        early_stop: early,
         ..SynthOptions::default()
     };
     let sol = synthesize(&game, &opts).map_err(|e| format!("synthesize failed: {e}"))?;
@@ -51,9 +58,23 @@ fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), Str
         ));
     }
 
+    if sol.stats.stopped_early && (!early || sol.realizable) {
+        note("stopped early without early_stop, or with a realizable verdict".into());
+    }
+    // A partial fixpoint: its region is a superset of the winning region, K is not confined.
+    let partial = sol.stats.stopped_early;
     for s in 0..o.ns() {
         let a = lay.assignment(&game, &o, s, None, None);
         let got = eng.eval(&sol.winning, &a);
+        if partial {
+            if want.region[s] && !got {
+                note(format!(
+                    "region (stopped early): winning state {} is outside the iterate",
+                    o.show_state(s)
+                ));
+            }
+            continue;
+        }
         if got != want.region[s] {
             note(format!(
                 "region: state {} is {} by synthesis, {} by the oracle",
@@ -65,7 +86,7 @@ fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), Str
     }
 
     // The permissive controller on every valid (s, u, c).
-    for s in 0..o.ns() {
+    for s in (0..o.ns()).filter(|_| !partial) {
         for u in 0..o.nu() {
             for c in 0..o.nc() {
                 let a = lay.assignment(&game, &o, s, Some(u), Some(c));
@@ -90,7 +111,7 @@ fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), Str
 
     // Invalid control codes must never be allowed.
     let cbits: Vec<synth::Var> = game.controls.iter().map(|c| c.var).collect();
-    if cbits.len() <= 12 {
+    if cbits.len() <= 12 && !partial {
         for s in (0..o.ns()).filter(|s| want.region[*s]) {
             for u in (0..o.nu()).filter(|u| o.assume[s * o.nu() + *u]) {
                 let mut a = lay.assignment(&game, &o, s, Some(u), None);
@@ -126,7 +147,7 @@ fn compare<E: Engine>(m: &Model, preimage: Preimage) -> Result<(bool, bool), Str
     }
 
     if errs.is_empty() {
-        Ok((want.realizable, traced))
+        Ok((want.realizable, traced, partial))
     } else {
         Err(errs.join("\n"))
     }
@@ -222,7 +243,7 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models_oxidd() {
 }
 
 fn run<E: Engine>() {
-    let (mut real, mut unreal, mut traces) = (0, 0, 0);
+    let (mut real, mut unreal, mut traces, mut early) = (0, 0, 0, 0);
     let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
     let mut failures: Vec<(u64, String)> = vec![];
     for seed in 0..1000u64 {
@@ -233,21 +254,25 @@ fn run<E: Engine>() {
             .count();
         kinds[sections] += 1;
         // Both pre-image computations must agree with the oracle.
-        match compare::<E>(&m, Preimage::Partitioned) {
-            Ok((r, t)) => {
+        match compare::<E>(&m, Preimage::Partitioned, false) {
+            Ok((r, t, _)) => {
                 real += usize::from(r);
                 unreal += usize::from(!r);
                 traces += usize::from(t);
             }
             Err(e) => failures.push((seed, e)),
         }
-        if let Err(e) = compare::<E>(&m, Preimage::Substituted) {
+        if let Err(e) = compare::<E>(&m, Preimage::Substituted, false) {
             failures.push((seed, format!("(substituted pre-image) {e}")));
+        }
+        match compare::<E>(&m, Preimage::Partitioned, true) {
+            Ok((_, _, stopped)) => early += usize::from(stopped),
+            Err(e) => failures.push((seed, format!("(early stop) {e}"))),
         }
     }
     println!(
         "differential ({}): {real} realizable, {unreal} unrealizable, {} mismatches; \
-         {traces} safety counter-traces checked; \
+         {traces} safety counter-traces checked, {early} early stops; \
          sections: {} safety only, {} one liveness, {} two",
         E::NAME,
         failures.len(),
@@ -269,4 +294,5 @@ fn run<E: Engine>() {
         failures.iter().map(|f| f.0).collect::<Vec<_>>()
     );
     assert!(real >= 200 && unreal >= 200, "verdict split too lopsided");
+    assert!(early >= 50, "early stop exercised on only {early} models");
 }
