@@ -65,10 +65,10 @@ pub(crate) fn safety_trace<E: Engine>(
             });
         }
         // The environment picks an input for which no allowed choice stays in Z_level.
-        let good = cx.exists_moves(k0, &iterates[level])?;
-        let bad = e.apply(Op::AndNot, &g.assume, &good)?;
-        let bad_here = e.restrict(&bad, &xs);
+        // Computed in this state only (the cofactor of the whole pre-image, much cheaper).
+        let good = cx.exists_moves_at(k0, &iterates[level], &xs)?;
         let env = e.restrict(&g.assume, &xs);
+        let bad_here = e.apply(Op::AndNot, &env, &good)?;
         let pick = e.pick_cube(&bad_here).or_else(|| e.pick_cube(&env));
         if let Some(c) = pick {
             set(&mut a, &c);

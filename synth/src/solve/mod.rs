@@ -96,6 +96,21 @@ impl<'a, E: Engine> Ctx<'a, E> {
         self.relation.exists_moves(self.g, k, y, &self.controls)
     }
 
+    /// [`Ctx::exists_moves`] in one state (`at` fixes every current-state bit).
+    pub(crate) fn exists_moves_at(
+        &self,
+        k: &E::Bdd,
+        y: &E::Bdd,
+        at: &[(Var, bool)],
+    ) -> Result<E::Bdd, Exhausted> {
+        if self.opts.preimage == Preimage::Substituted {
+            let m = self.exists_moves(k, y)?;
+            return Ok(self.e().restrict(&m, at));
+        }
+        self.relation
+            .exists_moves_at(self.g, k, y, &self.controls, at)
+    }
+
     /// `CPre_K(Y)`, through the partitioned relation with early quantification.
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();

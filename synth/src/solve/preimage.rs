@@ -54,9 +54,36 @@ impl<E: Engine> Relation<E> {
         y: &E::Bdd,
         controls: &[Var],
     ) -> Result<E::Bdd, Exhausted> {
+        self.exists_moves_at(g, k, y, controls, &[])
+    }
+
+    /// [`Relation::exists_moves`] cofactored by `at` (e.g. one full state): every part and
+    /// `k` are cofactored before the product, which is the cofactor of the product, and far
+    /// cheaper when `at` fixes the current state (counter-trace steps).
+    pub(crate) fn exists_moves_at(
+        &self,
+        g: &Game<E>,
+        k: &E::Bdd,
+        y: &E::Bdd,
+        controls: &[Var],
+        at: &[(Var, bool)],
+    ) -> Result<E::Bdd, Exhausted> {
         let e = &g.engine;
         let y_next = g.to_next(y)?;
         let ysup: BTreeSet<Var> = e.support(&y_next).into_iter().collect();
+        let part = |bdd: &E::Bdd, support: Option<&BTreeSet<Var>>| -> Part<E> {
+            if at.is_empty() {
+                if let Some(support) = support {
+                    return Part {
+                        bdd: bdd.clone(),
+                        support: support.clone(),
+                    };
+                }
+            }
+            let bdd = e.restrict(bdd, at);
+            let support = e.support(&bdd).into_iter().collect();
+            Part { bdd, support }
+        };
         // Only latches whose next variable occurs in Y matter: for the others,
         // ∃x'. (x' ↔ f) is true.
         let mut items: Vec<Part<E>> = g
@@ -64,15 +91,9 @@ impl<E: Engine> Relation<E> {
             .iter()
             .zip(&self.parts)
             .filter(|(l, _)| ysup.contains(&l.next))
-            .map(|(_, p)| Part {
-                bdd: p.bdd.clone(),
-                support: p.support.clone(),
-            })
+            .map(|(_, p)| part(&p.bdd, Some(&p.support)))
             .collect();
-        items.push(Part {
-            bdd: k.clone(),
-            support: e.support(k).into_iter().collect(),
-        });
+        items.push(part(k, None));
         let mut quantify: BTreeSet<Var> = g
             .latches
             .iter()
@@ -108,9 +129,13 @@ impl<E: Engine> Relation<E> {
             let Some((_, j, dead)) = best else { break };
             let item = items.swap_remove(j);
             acc = e.apply_exists(Op::And, &acc, &item.bdd, &dead)?;
-            acc_sup = e.support(&acc).into_iter().collect();
+            // The support of the product is within both supports minus the quantified
+            // variables; the superset is enough for scheduling and saves a walk over the
+            // accumulated diagram after every product (measured: 15 % of the time on oxidd).
+            acc_sup.extend(item.support.iter().copied());
             for v in &dead {
                 quantify.remove(v);
+                acc_sup.remove(v);
             }
         }
         let rest: Vec<Var> = quantify
