@@ -19,13 +19,21 @@ pub struct Loaded<E: Engine> {
     pub extraction: Extraction,
 }
 
-/// The budget the limits describe, clock starting now.
+/// The budget the limits describe, clock starting now, with `--max-nodes` or else the
+/// former fixed default of 20 M nodes (`dcs route`, whose value functions are not games).
 pub fn budget(limits: &Limits) -> Budget {
-    Budget::new(
-        Some(limits.node_limit()),
-        limits.timeout.map(Duration::from_secs_f64),
-    )
-    .with_threads(limits.threads)
+    budget_with(limits, limits.max_nodes.unwrap_or(20_000_000))
+}
+
+/// The budget of the game commands: `--max-nodes` or the engine's memory-safe default
+/// ([`Limits::node_limit`]).
+pub fn game_budget(limits: &Limits) -> Budget {
+    budget_with(limits, limits.node_limit())
+}
+
+fn budget_with(limits: &Limits, max_nodes: usize) -> Budget {
+    Budget::new(Some(max_nodes), limits.timeout.map(Duration::from_secs_f64))
+        .with_threads(limits.threads)
 }
 
 /// Read a file's bytes.
@@ -35,7 +43,7 @@ pub fn read(path: &Path) -> synth::Result<Vec<u8>> {
 
 /// Load any supported input.
 pub fn load<E: Engine>(path: &Path, limits: &Limits) -> synth::Result<Loaded<E>> {
-    let input = load_input_with::<E>(path, budget(limits), limits.order.into())?;
+    let input = load_input_with::<E>(path, game_budget(limits), limits.order.into())?;
     Ok(Loaded {
         extraction: input.origin.extraction(),
         game: input.game,

@@ -107,13 +107,13 @@ pub enum PreimageChoice {
     Substituted,
 }
 
-/// Default node limit of biodivine: its operations take about 90 bytes per result node
-/// (result array, unique table, task cache; measured in docs/engines.md), and all live
-/// diagrams are separate arrays, so 3 M nodes stays under 500 MB.
+/// Default node limit of biodivine (largest result). Its fused quantifying operations keep
+/// every intermediate node, so memory is bounded by `--max-memory`, not by this limit
+/// (docs/engines.md: 750 MB with no result above 1 M nodes on `genbuf8b14y`).
 pub const BIODIVINE_DEFAULT_NODES: usize = 3_000_000;
-/// Default node limit of oxidd: live nodes of the shared manager, whose node store, unique
-/// table and apply cache take about 40 bytes per node (docs/engines.md).
-pub const OXIDD_DEFAULT_NODES: usize = 8_000_000;
+/// Default node limit of oxidd: live nodes of the shared manager, measured at 37–78 bytes
+/// per live node above a 48 MB floor (docs/engines.md), so 5 M nodes stays near 450 MB.
+pub const OXIDD_DEFAULT_NODES: usize = 5_000_000;
 
 impl Limits {
     /// The node limit: `--max-nodes`, or the engine's memory-safe default.
