@@ -12,7 +12,8 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
     let design = hdl_gen::load(
         model,
         &hdl_gen::Limits {
-            max_nodes: limits.node_limit(),
+            // The former fixed default: designs are checked, not games solved.
+            max_nodes: limits.max_nodes.unwrap_or(20_000_000),
             timeout: limits.timeout,
         },
     )?;
