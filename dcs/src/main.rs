@@ -107,7 +107,23 @@ pub enum PreimageChoice {
     Substituted,
 }
 
+/// Default node limit of biodivine (largest result). Its fused quantifying operations keep
+/// every intermediate node, so memory is bounded by `--max-memory`, not by this limit
+/// (docs/engines.md: 750 MB with no result above 1 M nodes on `genbuf8b14y`).
+pub const BIODIVINE_DEFAULT_NODES: usize = 3_000_000;
+/// Default node limit of oxidd: live nodes of the shared manager, measured at 37–78 bytes
+/// per live node above a 48 MB floor (docs/engines.md), so 5 M nodes stays near 450 MB.
+pub const OXIDD_DEFAULT_NODES: usize = 5_000_000;
+
 impl Limits {
+    /// The node limit: `--max-nodes`, or the engine's memory-safe default.
+    pub fn node_limit(&self) -> usize {
+        self.max_nodes.unwrap_or(match self.engine {
+            EngineChoice::Biodivine => BIODIVINE_DEFAULT_NODES,
+            EngineChoice::Oxidd => OXIDD_DEFAULT_NODES,
+        })
+    }
+
     /// Synthesis options for these command-line settings.
     pub fn synth_options(&self) -> synth::SynthOptions {
         synth::SynthOptions {
@@ -126,13 +142,18 @@ pub struct Limits {
     /// BDD engine.
     #[arg(long, value_enum, default_value = "biodivine")]
     pub engine: EngineChoice,
-    /// Largest BDD (in nodes) any single operation may build; exceeding it exits with 3.
-    /// The default keeps a run well inside the machine's memory.
-    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
-    pub max_nodes: usize,
+    /// Largest BDD (in nodes) any single operation may build (biodivine), or live nodes in
+    /// the manager (oxidd); exceeding it exits with 3. The default depends on the engine and
+    /// keeps a run under about 500 MB of memory (docs/engines.md).
+    #[arg(long, value_name = "N")]
+    pub max_nodes: Option<usize>,
     /// Time budget in seconds; exceeding it exits with 3.
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// Memory budget in MB (resident set, polled every 10 ms on Linux); exceeding it exits
+    /// with 3. 0 turns the check off.
+    #[arg(long, value_name = "MB", default_value_t = DEFAULT_MAX_MEMORY_MB)]
+    pub max_memory: u64,
     /// Worker threads for one BDD operation (oxidd's parallel apply; biodivine ignores it).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub threads: usize,
@@ -156,6 +177,14 @@ enum Command {
         /// Write the controller file (JSON) here.
         #[arg(short = 'o', long = "output", value_name = "controller.json")]
         output: Option<PathBuf>,
+        /// Print statistics on stderr as synthesis runs: the game's and the relation's sizes,
+        /// then one line per fixpoint iteration (iterate nodes, peak nodes, seconds).
+        #[arg(long)]
+        stats: bool,
+        /// Compute the exact winning region also on unrealizable games (by default the safety
+        /// fixpoint stops as soon as an initial state leaves it).
+        #[arg(long)]
+        full_fixpoint: bool,
         #[command(flatten)]
         limits: Limits,
     },
@@ -237,15 +266,45 @@ pub enum ControllerChoice {
     Bdd,
 }
 
-/// A BDD operation cannot be interrupted from inside, so the time budget is also enforced
-/// from outside: a watchdog ends the process with status 3 shortly after the deadline.
-fn watchdog(limits: &Limits) {
+/// Default `--max-memory`: keeps every run under 500 MB with room for the 10 ms between polls.
+pub const DEFAULT_MAX_MEMORY_MB: u64 = 450;
+
+/// Resident set size of this process in MB, from `/proc/self/status` (`None` where there is
+/// no procfs).
+fn resident_mb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024)
+}
+
+/// A BDD operation cannot be interrupted from inside, so the time and memory budgets are also
+/// enforced from outside: watchdogs end the process with status 3 shortly after the deadline,
+/// or as soon as the resident set passes `--max-memory` (a single biodivine operation keeps
+/// all its intermediate nodes, so no node limit bounds its memory). `dcs route` takes only
+/// the time watchdog (`memory` false).
+fn watchdog(limits: &Limits, memory: bool) {
     if let Some(secs) = limits.timeout {
         let grace = std::time::Duration::from_secs_f64(secs + 0.5);
         std::thread::spawn(move || {
             std::thread::sleep(grace);
             eprintln!("resource limit reached: time budget of {secs:.1} s exceeded");
             std::process::exit(3);
+        });
+    }
+    let mb = limits.max_memory;
+    if memory && mb > 0 && resident_mb().is_some() {
+        let check = move || {
+            if resident_mb().is_some_and(|r| r > mb) {
+                eprintln!("resource limit reached: memory budget of {mb} MB exceeded");
+                eprintln!("  help: raise --max-memory, or simplify the model");
+                std::process::exit(3);
+            }
+        };
+        check();
+        std::thread::spawn(move || loop {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            check();
         });
     }
 }
@@ -267,8 +326,8 @@ fn main() -> ExitCode {
         Command::Synth { limits, .. }
         | Command::Verify { limits, .. }
         | Command::Run { limits, .. }
-        | Command::Equiv { limits, .. } => watchdog(limits),
-        Command::Route(a) => watchdog(&a.limits),
+        | Command::Equiv { limits, .. } => watchdog(limits, true),
+        Command::Route(a) => watchdog(&a.limits, false),
         Command::Sim { .. } | Command::Model { .. } => {}
     }
     let result = match cli.command {
@@ -276,8 +335,19 @@ fn main() -> ExitCode {
             file,
             json,
             output,
+            stats,
+            full_fixpoint,
             limits,
-        } => synth_cmd::run(&file, json, output.as_deref(), &limits),
+        } => synth_cmd::run(
+            &file,
+            &synth_cmd::SynthArgs {
+                json,
+                output: output.as_deref(),
+                stats,
+                full_fixpoint,
+            },
+            &limits,
+        ),
         Command::Verify {
             file,
             controller,
