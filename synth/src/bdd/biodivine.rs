@@ -326,6 +326,9 @@ impl Engine for Biodivine {
             NodeRef::True => return Ok(self.constant(true)),
             NodeRef::Node(i) => i,
         };
+        if let Some(b) = self.import_ordered(dag, start) {
+            return Ok(b);
+        }
         // Rebuild through the engine's own operations so the result is canonical even if
         // the DAG was not reduced or not ordered like this engine expects.
         let mut memo: HashMap<u32, Bdd> = HashMap::new();
@@ -358,5 +361,65 @@ impl Engine for Biodivine {
             }
         }
         Ok(memo.remove(&start).expect("root built"))
+    }
+}
+
+impl Biodivine {
+    /// The fast path of [`Engine::import_dag`]: when every node of the DAG reachable from
+    /// `root` has children strictly below it in this engine's order (`Dag` from `to_dag` or
+    /// from the ADDs of optimal control), build the node array directly and canonicalize it
+    /// with one apply (linear), instead of one `ite` per node. `None` sends the caller to the
+    /// general path.
+    fn import_ordered(&self, dag: &Dag, root: u32) -> Option<Bdd> {
+        let n = self.set.num_vars();
+        let num = BddVariable::from_index(n as usize);
+        let mut nodes = vec![BddNode::mk_zero(n), BddNode::mk_one(n)];
+        let mut at: HashMap<u32, u32> = HashMap::new();
+        // Children first (explicit stack), checking the order on the way.
+        let mut stack: Vec<(u32, bool)> = vec![(root, false)];
+        while let Some((i, done)) = stack.pop() {
+            if at.contains_key(&i) {
+                continue;
+            }
+            let d = *dag.nodes.get(i as usize)?;
+            if d.var.0 >= u32::from(n) {
+                return None;
+            }
+            let var = BddVariable::from_index(d.var.0 as usize);
+            if !done {
+                stack.push((i, true));
+                for c in [d.hi, d.lo] {
+                    if let NodeRef::Node(j) = c {
+                        // Strictly increasing variables along edges (so no cycles either).
+                        if dag.nodes.get(j as usize)?.var.0 <= d.var.0 {
+                            return None;
+                        }
+                        stack.push((j, false));
+                    }
+                }
+                continue;
+            }
+            let link = |r: NodeRef| -> Option<(biodivine_lib_bdd::BddPointer, BddVariable)> {
+                match r {
+                    NodeRef::False => Some((biodivine_lib_bdd::BddPointer::zero(), num)),
+                    NodeRef::True => Some((biodivine_lib_bdd::BddPointer::one(), num)),
+                    NodeRef::Node(j) => {
+                        let k = *at.get(&j)?;
+                        let v = nodes.get(k as usize)?.var;
+                        Some((biodivine_lib_bdd::BddPointer::from_index(k as usize), v))
+                    }
+                }
+            };
+            let (lo, lv) = link(d.lo)?;
+            let (hi, hv) = link(d.hi)?;
+            if lv <= var || hv <= var {
+                return None;
+            }
+            at.insert(i, nodes.len() as u32);
+            nodes.push(BddNode::mk_node(var, lo, hi));
+        }
+        let raw = Bdd::from_nodes(&nodes).ok()?;
+        // One apply rebuilds it reduced and in the engine's canonical layout.
+        Some(raw.and(&raw))
     }
 }

@@ -363,10 +363,9 @@ struct AddRun<'a, E: Engine> {
     g: &'a Game<E>,
     sol: &'a Solution<E>,
     adds: Adds,
-    /// ζ (∞ where undefined).
-    cost: AddId,
-    /// 0 on K, ∞ elsewhere.
-    k_inf: AddId,
+    /// ζ on K, ∞ elsewhere (and where ζ is undefined): `K`'s restriction and the cost fused
+    /// into one diagram, so each step adds it to `V[next]` in one apply.
+    kc: AddId,
     /// 0/1 of the assumption.
     assume: AddId,
     /// 0/1 of the winning region.
@@ -375,6 +374,11 @@ struct AddRun<'a, E: Engine> {
     subst: Vec<Option<AddId>>,
     u_mask: Vec<bool>,
     c_mask: Vec<bool>,
+    /// Next-state variables (the pull-back through the relation abstracts them).
+    next_mask: Vec<bool>,
+    /// Current-state variable → its next-state variable, when that renaming preserves the
+    /// variable order (else the pull-back composes with the next-state functions).
+    to_next: Option<Vec<Option<u32>>>,
     /// The current value function.
     v: AddId,
     live_after_gc: usize,
@@ -391,6 +395,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let mut adds = Adds::new(*e.budget());
         let cost = cost_add(e, &mut adds, bits)?;
         let k_inf = adds.of_bdd(e, &sol.permissive, 0, INF)?;
+        let kc = adds.apply(Bin::Plus, k_inf, cost)?;
         let assume = adds.of_bdd(e, &g.assume, 1, 0)?;
         let win = adds.of_bdd(e, domain, 1, 0)?;
         let n = e.num_vars() as usize;
@@ -413,6 +418,20 @@ impl<'a, E: Engine> AddRun<'a, E> {
                 *m = true;
             }
         }
+        let mut next_mask = vec![false; n];
+        let mut map = vec![None; n];
+        let mut pairs: Vec<(u32, u32)> = g.latches.iter().map(|l| (l.cur.0, l.next.0)).collect();
+        pairs.sort_unstable();
+        for (c, x) in &pairs {
+            if let Some(m) = next_mask.get_mut(*x as usize) {
+                *m = true;
+            }
+            if let Some(m) = map.get_mut(*c as usize) {
+                *m = Some(*x);
+            }
+        }
+        let monotone = pairs.windows(2).all(|w| w[0].1 < w[1].1);
+        let to_next = monotone.then_some(map);
         let zero = adds.term(0);
         let inf = adds.term(INF);
         let v = adds.ite(win, zero, inf)?;
@@ -420,33 +439,77 @@ impl<'a, E: Engine> AddRun<'a, E> {
             g,
             sol,
             adds,
-            cost,
-            k_inf,
+            kc,
             assume,
             win,
             subst,
             u_mask,
             c_mask,
+            next_mask,
+            to_next,
             v,
             live_after_gc: 0,
         })
     }
 
     /// `η = if K then ζ + V[next] else ∞`, and `V' = Max_U ∘ Min_C(η)` (∞ outside the winning
-    /// region; a winning state without admissible inputs has value 0).
-    fn step(&mut self, v: AddId) -> std::result::Result<(AddId, AddId), AddError> {
+    /// region; a winning state without admissible inputs has value 0). With `rows` (0 on the
+    /// states whose value is wanted, ∞ elsewhere), η and `V'` are only computed there (∞
+    /// elsewhere): the until-target fixpoint only reads them on its frontier. Returns η,
+    /// `Min_C η` and `V'`.
+    fn step(
+        &mut self,
+        v: AddId,
+        rows: Option<AddId>,
+    ) -> std::result::Result<(AddId, AddId, AddId), AddError> {
         let a = &mut self.adds;
         let pulled = a.compose(v, &self.subst)?;
-        let restricted = a.apply(Bin::Plus, self.k_inf, pulled)?;
-        let eta = a.apply(Bin::Plus, restricted, self.cost)?;
+        let kc = match rows {
+            Some(r) => a.apply(Bin::Plus, self.kc, r)?,
+            None => self.kc,
+        };
+        let eta = a.apply(Bin::Plus, kc, pulled)?;
         let m = a.abstract_vars(Bin::Min, eta, &self.c_mask)?;
-        let neg = a.term(NEG_INF);
-        let masked = a.ite(self.assume, m, neg)?;
-        let mx = a.abstract_vars(Bin::Max, masked, &self.u_mask)?;
-        let mx = a.map(mx, |x| if x == NEG_INF { 0 } else { x })?;
+        let out = self.max_u(m)?;
+        Ok((eta, m, out))
+    }
+
+    /// The until-target step on the candidates, through the relation: `pulled =
+    /// Min_X' (rel_rows + V')` (`rel_rows`: 0 on `K ∧ T` restricted to the candidates, ∞
+    /// elsewhere; `v_next`: `V` renamed to next-state variables) is `V[next]` on the candidate
+    /// moves, `m = Min_C (ζ + pulled)` and the argmin `ζ + pulled = m` are fused, so η is
+    /// never built. Returns the argmin (0/1 over X, U, C) and `V'`.
+    fn step_rel(
+        &mut self,
+        v_next: AddId,
+        rel_rows: AddId,
+    ) -> std::result::Result<(AddId, AddId), AddError> {
+        let a = &mut self.adds;
+        let pulled = a.min_plus(rel_rows, v_next, &self.next_mask)?;
+        let m = a.min_plus(self.kc, pulled, &self.c_mask)?;
+        let best = a.eq_plus(self.kc, pulled, m)?;
+        let out = self.max_u(m)?;
+        Ok((best, out))
+    }
+
+    /// `Max_U` over admissible inputs of `m(X, U)` (0 where no input is admissible), ∞
+    /// outside the winning region.
+    fn max_u(&mut self, m: AddId) -> std::result::Result<AddId, AddError> {
+        let a = &mut self.adds;
+        let mx = if self.u_mask.contains(&true) {
+            let neg = a.term(NEG_INF);
+            let masked = a.ite(self.assume, m, neg)?;
+            let mx = a.abstract_vars(Bin::Max, masked, &self.u_mask)?;
+            a.map(mx, |x| if x == NEG_INF { 0 } else { x })?
+        } else {
+            // No inputs: the maximum is over the one (empty) input, or over none (value 0)
+            // where the assumption fails; `m` is never `−∞` (costs and values are finite or
+            // `+∞`).
+            let zero = a.term(0);
+            a.ite(self.assume, m, zero)?
+        };
         let inf = a.term(INF);
-        let out = a.ite(self.win, mx, inf)?;
-        Ok((eta, out))
+        a.ite(self.win, mx, inf)
     }
 
     /// Copying garbage collection when the arena has grown well past the live diagrams.
@@ -455,7 +518,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
         if n < 1 << 20 || n < 3 * self.live_after_gc {
             return Ok(());
         }
-        let mut roots: Vec<AddId> = vec![self.cost, self.k_inf, self.assume, self.win, self.v];
+        let mut roots: Vec<AddId> = vec![self.kc, self.assume, self.win, self.v];
         let subst_at: Vec<usize> = (0..self.subst.len())
             .filter(|i| self.subst[*i].is_some())
             .collect();
@@ -463,13 +526,12 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let fixed = roots.len();
         roots.extend(extra.iter().copied());
         self.adds.compact(&mut roots)?;
-        self.cost = roots[0];
-        self.k_inf = roots[1];
-        self.assume = roots[2];
-        self.win = roots[3];
-        self.v = roots[4];
+        self.kc = roots[0];
+        self.assume = roots[1];
+        self.win = roots[2];
+        self.v = roots[3];
         for (j, i) in subst_at.iter().enumerate() {
-            self.subst[*i] = Some(roots[5 + j]);
+            self.subst[*i] = Some(roots[4 + j]);
         }
         extra.copy_from_slice(&roots[fixed..]);
         self.live_after_gc = self.adds.arena_nodes();
@@ -491,7 +553,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let mut its = 0;
         for _ in 0..n.max(1) {
             self.g.engine.budget().check_time()?;
-            let (et, nv) = self.step(self.v)?;
+            let (et, _, nv) = self.step(self.v, None)?;
             its += 1;
             let stationary = nv == self.v && eta.is_some();
             self.v = nv;
@@ -505,7 +567,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
         }
         let eta = match eta {
             Some(e) => e,
-            None => self.step(self.v)?.0,
+            None => self.step(self.v, None)?.0,
         };
         Ok((self.argmin(eta)?, its))
     }
@@ -535,8 +597,10 @@ impl<'a, E: Engine> AddRun<'a, E> {
         from_cur.extend(g.state_vars());
         let outside = e.apply(crate::bdd::Op::AndNot, domain, target)?;
         let mut changed = e.and(target, domain)?;
-        // Q(s, u, c): η of the iteration at which V(s) last improved.
-        let mut q = inf;
+        // The choices that attain η of the iteration at which V(s) last improved (all of K
+        // where V(s) never improves): `K ∧ (Q = Min_C Q)` of docs/optimal.md, kept as a BDD
+        // and updated on each iteration's improved states.
+        let mut keep = self.sol.permissive.clone();
         let mut its = 0usize;
         loop {
             e.budget().check_time()?;
@@ -549,28 +613,44 @@ impl<'a, E: Engine> AddRun<'a, E> {
             if e.is_const(&cand, false) {
                 break;
             }
-            let img = e.apply_exists(crate::bdd::Op::And, &cand, &rel, &from_cur)?;
+            let rel_c = e.and(&cand, &rel)?;
+            let img = e.exists(&rel_c, &from_cur)?;
             let succ = g.to_cur(&img)?;
             let succ_a = self.adds.of_bdd(e, &succ, 1, 0)?;
             let cand_a = self.adds.of_bdd(e, &cand, 1, 0)?;
             let inf = self.adds.term(INF);
             let vr = self.adds.ite(succ_a, self.v, inf)?;
-            let (eta, nv) = self.step(vr)?;
+            // η is only needed on the candidates: `nv` keeps `V` elsewhere, and `ch ⊆ cand`.
+            let (best, nv) = match self.to_next.take() {
+                Some(map) => {
+                    let r = (|| {
+                        let rel_rows = self.adds.of_bdd(e, &rel_c, 0, INF)?;
+                        let v_next = self.adds.rename(vr, &map)?;
+                        self.step_rel(v_next, rel_rows)
+                    })();
+                    self.to_next = Some(map);
+                    r?
+                }
+                None => {
+                    let cand_rows = self.adds.of_bdd(e, &cand, 0, INF)?;
+                    let (eta, m, nv) = self.step(vr, Some(cand_rows))?;
+                    (self.adds.apply(Bin::Eq, eta, m)?, nv)
+                }
+            };
             its += 1;
             let nv = self.adds.ite(cand_a, nv, self.v)?;
             let ch = self.adds.apply(Bin::Lt, nv, self.v)?;
             if self.adds.value(ch) == Some(0) {
                 break;
             }
-            q = self.adds.ite(ch, eta, q)?;
             self.v = nv;
             changed = self.adds.bdd_of(e, ch, |x| x != 0)?;
-            let mut extra = [q];
-            self.maybe_gc(&mut extra)?;
-            [q] = extra;
+            let best = self.adds.bdd_of(e, best, |x| x != 0)?;
+            keep = e.ite(&changed, &best, &keep)?;
+            self.maybe_gc(&mut [])?;
         }
         // Outside the target: the choices that attain the first-improvement value.
-        let keep = self.argmin(q)?;
+        let keep = e.and(&self.sol.permissive, &keep)?;
         let ok = e.or(&keep, &e.and(&self.sol.permissive, target)?)?;
         Ok((ok, its))
     }

@@ -7,8 +7,10 @@
 //! is the root-most level. Diagrams are converted from and to the [`Engine`]'s BDDs through
 //! the engine-neutral [`Dag`] (`Engine::to_dag` / `Engine::import_dag`).
 //!
-//! Every operation memoizes in a table local to the call and checks the budget (node limit
-//! of the whole arena, deadline) as it creates nodes.
+//! `apply` and `ite` memoize in a persistent direct-mapped computed table (cleared by
+//! compaction, lossy on collisions, so it only saves work); abstraction, compose and `map`
+//! memoize in a table local to the call. Every operation checks the budget (node limit of
+//! the whole arena, deadline) as it creates nodes.
 
 use crate::bdd::{Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Var};
 use std::collections::HashMap;
@@ -42,9 +44,20 @@ struct Node {
 #[derive(Default, Clone, Copy)]
 pub(crate) struct Fx(u64);
 
+/// The 64-bit finalizer of MurmurHash3: the multiply–rotate state alone leaves the low bits
+/// (the bucket index) depending only on the low bits of the last word, so diagram nodes that
+/// differ in high bits collided into long probe sequences.
+fn fmix64(mut x: u64) -> u64 {
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    x ^ (x >> 33)
+}
+
 impl Hasher for Fx {
     fn finish(&self) -> u64 {
-        self.0
+        fmix64(self.0)
     }
     fn write(&mut self, bytes: &[u8]) {
         for b in bytes {
@@ -117,10 +130,42 @@ fn bin(op: Bin, a: i64, b: i64) -> R<i64> {
     })
 }
 
+/// One slot of the computed table: `op(a, b, c) = r` (`tag` 0 = empty).
+#[derive(Copy, Clone, Default)]
+struct Cached {
+    tag: u32,
+    a: u32,
+    b: u32,
+    c: u32,
+    r: u32,
+}
+
+const TAG_ITE: u32 = 16;
+const TAG_EQ_PLUS: u32 = 17;
+/// `min_plus` over the variable set of index `i` has tag `TAG_MIN_PLUS | i << 8`.
+const TAG_MIN_PLUS: u32 = 18;
+
+fn tag_of(op: Bin) -> u32 {
+    match op {
+        Bin::Plus => 1,
+        Bin::Min => 2,
+        Bin::Max => 3,
+        Bin::Eq => 4,
+        Bin::Lt => 5,
+    }
+}
+
+/// Smallest and largest computed table (slots).
+const CACHE_MIN: usize = 1 << 14;
+const CACHE_MAX: usize = 1 << 22;
+
 /// An arena of ADD nodes.
 pub(crate) struct Adds {
     nodes: Vec<Node>,
     unique: FxMap<Node, AddId>,
+    cache: Vec<Cached>,
+    /// The variable sets of `min_plus` seen so far (their index is part of its cache key).
+    masks: Vec<Vec<bool>>,
     terms: Vec<i64>,
     term_ids: FxMap<i64, AddId>,
     budget: Budget,
@@ -134,11 +179,56 @@ impl Adds {
         Adds {
             nodes: Vec::new(),
             unique: FxMap::default(),
+            cache: vec![Cached::default(); CACHE_MIN],
+            masks: Vec::new(),
             terms: Vec::new(),
             term_ids: FxMap::default(),
             budget,
             ticks: 0,
             peak: 0,
+        }
+    }
+
+    fn slot(&self, tag: u32, a: AddId, b: AddId, c: AddId) -> usize {
+        let h = (u64::from(tag) << 32 | u64::from(a.0))
+            ^ (u64::from(b.0) << 32 | u64::from(c.0)).rotate_left(17);
+        (fmix64(h) as usize) & (self.cache.len() - 1)
+    }
+
+    fn cached(&self, tag: u32, a: AddId, b: AddId, c: AddId) -> Option<AddId> {
+        let e = self.cache.get(self.slot(tag, a, b, c))?;
+        (e.tag == tag && e.a == a.0 && e.b == b.0 && e.c == c.0).then_some(AddId(e.r))
+    }
+
+    fn remember(&mut self, tag: u32, a: AddId, b: AddId, c: AddId, r: AddId) {
+        let i = self.slot(tag, a, b, c);
+        if let Some(e) = self.cache.get_mut(i) {
+            *e = Cached {
+                tag,
+                a: a.0,
+                b: b.0,
+                c: c.0,
+                r: r.0,
+            };
+        }
+    }
+
+    /// Grow the computed table with the arena (entries are re-inserted).
+    fn grow_cache(&mut self) {
+        let want = self
+            .nodes
+            .len()
+            .next_power_of_two()
+            .clamp(CACHE_MIN, CACHE_MAX);
+        if want <= self.cache.len() {
+            return;
+        }
+        let old = std::mem::replace(&mut self.cache, vec![Cached::default(); want]);
+        for e in old.into_iter().filter(|e| e.tag != 0) {
+            let i = self.slot(e.tag, AddId(e.a), AddId(e.b), AddId(e.c));
+            if let Some(x) = self.cache.get_mut(i) {
+                *x = e;
+            }
         }
     }
 
@@ -203,21 +293,26 @@ impl Adds {
             return Ok(lo);
         }
         let n = Node { var, lo, hi };
-        if let Some(id) = self.unique.get(&n) {
-            return Ok(*id);
-        }
+        let len = self.nodes.len();
+        let slot = match self.unique.entry(n) {
+            std::collections::hash_map::Entry::Occupied(o) => return Ok(*o.get()),
+            std::collections::hash_map::Entry::Vacant(v) => v,
+        };
         self.ticks = self.ticks.wrapping_add(1);
         if self.ticks % 4096 == 0 {
             self.budget.check_time()?;
         }
         if let Some(limit) = self.budget.max_nodes {
-            if self.nodes.len() >= limit {
+            if len >= limit {
                 return Err(Exhausted::Nodes { limit }.into());
             }
         }
-        let id = AddId(self.nodes.len() as u32);
+        let id = AddId(len as u32);
+        slot.insert(id);
         self.nodes.push(n);
-        self.unique.insert(n, id);
+        if self.nodes.len() > 2 * self.cache.len() && self.cache.len() < CACHE_MAX {
+            self.grow_cache();
+        }
         Ok(id)
     }
 
@@ -332,17 +427,6 @@ impl Adds {
 
     /// `a op b` pointwise.
     pub(crate) fn apply(&mut self, op: Bin, a: AddId, b: AddId) -> R<AddId> {
-        let mut memo: FxMap<(AddId, AddId), AddId> = FxMap::default();
-        self.apply_rec(op, a, b, &mut memo)
-    }
-
-    fn apply_rec(
-        &mut self,
-        op: Bin,
-        a: AddId,
-        b: AddId,
-        memo: &mut FxMap<(AddId, AddId), AddId>,
-    ) -> R<AddId> {
         if let (Some(x), Some(y)) = (self.value(a), self.value(b)) {
             let v = bin(op, x, y)?;
             return Ok(self.term(v));
@@ -382,56 +466,50 @@ impl Adds {
                     return Ok(self.term(zero));
                 }
             }
-            Bin::Eq | Bin::Lt => {}
+            Bin::Eq | Bin::Lt => {
+                if a == b {
+                    return Ok(self.term(i64::from(op == Bin::Eq)));
+                }
+            }
         }
-        let key = if matches!(op, Bin::Plus | Bin::Min | Bin::Max | Bin::Eq) && b < a {
+        let (a, b) = if matches!(op, Bin::Plus | Bin::Min | Bin::Max | Bin::Eq) && b < a {
             (b, a)
         } else {
             (a, b)
         };
-        if let Some(r) = memo.get(&key) {
-            return Ok(*r);
+        let tag = tag_of(op);
+        if let Some(r) = self.cached(tag, a, b, a) {
+            return Ok(r);
         }
         let v = self.level(a).min(self.level(b));
         let (a0, a1) = self.cof(a, v);
         let (b0, b1) = self.cof(b, v);
-        let lo = self.apply_rec(op, a0, b0, memo)?;
-        let hi = self.apply_rec(op, a1, b1, memo)?;
+        let lo = self.apply(op, a0, b0)?;
+        let hi = self.apply(op, a1, b1)?;
         let r = self.mk(v, lo, hi)?;
-        memo.insert(key, r);
+        self.remember(tag, a, b, a, r);
         Ok(r)
     }
 
     /// `if c then t else e`, where `c` is a 0/1 diagram (non-zero = true).
     pub(crate) fn ite(&mut self, c: AddId, t: AddId, e: AddId) -> R<AddId> {
-        let mut memo: FxMap<(AddId, AddId, AddId), AddId> = FxMap::default();
-        self.ite_rec(c, t, e, &mut memo)
-    }
-
-    fn ite_rec(
-        &mut self,
-        c: AddId,
-        t: AddId,
-        e: AddId,
-        memo: &mut FxMap<(AddId, AddId, AddId), AddId>,
-    ) -> R<AddId> {
         if let Some(v) = self.value(c) {
             return Ok(if v != 0 { t } else { e });
         }
         if t == e {
             return Ok(t);
         }
-        if let Some(r) = memo.get(&(c, t, e)) {
-            return Ok(*r);
+        if let Some(r) = self.cached(TAG_ITE, c, t, e) {
+            return Ok(r);
         }
         let v = self.level(c).min(self.level(t)).min(self.level(e));
         let (c0, c1) = self.cof(c, v);
         let (t0, t1) = self.cof(t, v);
         let (e0, e1) = self.cof(e, v);
-        let lo = self.ite_rec(c0, t0, e0, memo)?;
-        let hi = self.ite_rec(c1, t1, e1, memo)?;
+        let lo = self.ite(c0, t0, e0)?;
+        let hi = self.ite(c1, t1, e1)?;
         let r = self.mk(v, lo, hi)?;
-        memo.insert((c, t, e), r);
+        self.remember(TAG_ITE, c, t, e, r);
         Ok(r)
     }
 
@@ -439,7 +517,11 @@ impl Adds {
     /// `Max`).
     pub(crate) fn abstract_vars(&mut self, op: Bin, a: AddId, vars: &[bool]) -> R<AddId> {
         let mut memo: FxMap<AddId, AddId> = FxMap::default();
-        self.abs_rec(op, a, vars, &mut memo)
+        // Below the last abstracted variable a diagram is unchanged: stop there.
+        let Some(last) = vars.iter().rposition(|x| *x) else {
+            return Ok(a);
+        };
+        self.abs_rec(op, a, vars, last as u32, &mut memo)
     }
 
     fn abs_rec(
@@ -447,17 +529,18 @@ impl Adds {
         op: Bin,
         a: AddId,
         vars: &[bool],
+        last: u32,
         memo: &mut FxMap<AddId, AddId>,
     ) -> R<AddId> {
-        if a.is_term() {
+        if a.is_term() || self.level(a) > last {
             return Ok(a);
         }
         if let Some(r) = memo.get(&a) {
             return Ok(*r);
         }
         let n = self.node(a);
-        let lo = self.abs_rec(op, n.lo, vars, memo)?;
-        let hi = self.abs_rec(op, n.hi, vars, memo)?;
+        let lo = self.abs_rec(op, n.lo, vars, last, memo)?;
+        let hi = self.abs_rec(op, n.hi, vars, last, memo)?;
         let r = if vars.get(n.var as usize).copied().unwrap_or(false) {
             self.apply(op, lo, hi)?
         } else {
@@ -467,20 +550,94 @@ impl Adds {
         Ok(r)
     }
 
-    /// Vector compose: every variable `v` with `subst[v] = Some(f)` (a 0/1 diagram) is
-    /// replaced by `f`, all at once.
-    pub(crate) fn compose(&mut self, a: AddId, subst: &[Option<AddId>]) -> R<AddId> {
-        let mut memo: FxMap<AddId, AddId> = FxMap::default();
-        let mut ite_memo: FxMap<(AddId, AddId, AddId), AddId> = FxMap::default();
-        self.compose_rec(a, subst, &mut memo, &mut ite_memo)
+    /// `Min_vars (a + b)` without building `a + b` (the ADD analogue of and-exists: with `a`
+    /// a 0/∞ transition relation and `b` a value over next-state variables, the pull-back
+    /// `V[next]`; with `a` the cost and `vars` the controllables, `Min_C (ζ + V[next])`).
+    pub(crate) fn min_plus(&mut self, a: AddId, b: AddId, vars: &[bool]) -> R<AddId> {
+        let Some(last) = vars.iter().rposition(|x| *x) else {
+            return self.apply(Bin::Plus, a, b);
+        };
+        let id = match self.masks.iter().position(|m| m.as_slice() == vars) {
+            Some(i) => i,
+            None => {
+                self.masks.push(vars.to_vec());
+                self.masks.len() - 1
+            }
+        };
+        let tag = TAG_MIN_PLUS | (id as u32) << 8;
+        self.min_plus_rec(a, b, vars, last as u32, tag)
     }
 
-    fn compose_rec(
+    fn min_plus_rec(&mut self, a: AddId, b: AddId, vars: &[bool], last: u32, tag: u32) -> R<AddId> {
+        if self.value(a) == Some(INF) || self.value(b) == Some(INF) {
+            return Ok(self.term(INF));
+        }
+        let v = self.level(a).min(self.level(b));
+        if v > last {
+            return self.apply(Bin::Plus, a, b);
+        }
+        let (a, b) = if b < a { (b, a) } else { (a, b) };
+        if let Some(r) = self.cached(tag, a, b, a) {
+            return Ok(r);
+        }
+        let (a0, a1) = self.cof(a, v);
+        let (b0, b1) = self.cof(b, v);
+        let lo = self.min_plus_rec(a0, b0, vars, last, tag)?;
+        let hi = self.min_plus_rec(a1, b1, vars, last, tag)?;
+        let r = if vars.get(v as usize).copied().unwrap_or(false) {
+            self.apply(Bin::Min, lo, hi)?
+        } else {
+            self.mk(v, lo, hi)?
+        };
+        self.remember(tag, a, b, a, r);
+        Ok(r)
+    }
+
+    /// The 0/1 diagram of `a + b = m` without building `a + b` (the argmin of a step).
+    pub(crate) fn eq_plus(&mut self, a: AddId, b: AddId, m: AddId) -> R<AddId> {
+        self.eq_plus_rec(a, b, m)
+    }
+
+    fn eq_plus_rec(&mut self, a: AddId, b: AddId, m: AddId) -> R<AddId> {
+        let inf = self.term(INF);
+        // `∞ + x = ∞` whatever `x` is: one key for all of them.
+        let (a, b) = if self.value(a) == Some(INF) || self.value(b) == Some(INF) {
+            (inf, inf)
+        } else if b < a {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        if let (Some(x), Some(y), Some(z)) = (self.value(a), self.value(b), self.value(m)) {
+            let s = bin(Bin::Plus, x, y)?;
+            return Ok(self.term(i64::from(s == z)));
+        }
+        if let Some(r) = self.cached(TAG_EQ_PLUS, a, b, m) {
+            return Ok(r);
+        }
+        let v = self.level(a).min(self.level(b)).min(self.level(m));
+        let (a0, a1) = self.cof(a, v);
+        let (b0, b1) = self.cof(b, v);
+        let (m0, m1) = self.cof(m, v);
+        let lo = self.eq_plus_rec(a0, b0, m0)?;
+        let hi = self.eq_plus_rec(a1, b1, m1)?;
+        let r = self.mk(v, lo, hi)?;
+        self.remember(TAG_EQ_PLUS, a, b, m, r);
+        Ok(r)
+    }
+
+    /// Rename variables by `map` (indexed by variable; unmapped variables stay). The caller
+    /// guarantees that `map` preserves the order of the variables of `a`.
+    pub(crate) fn rename(&mut self, a: AddId, map: &[Option<u32>]) -> R<AddId> {
+        let mut memo: FxMap<AddId, AddId> = FxMap::default();
+        self.rename_rec(a, map, &mut memo)
+    }
+
+    fn rename_rec(
         &mut self,
         a: AddId,
-        subst: &[Option<AddId>],
+        map: &[Option<u32>],
         memo: &mut FxMap<AddId, AddId>,
-        ite_memo: &mut FxMap<(AddId, AddId, AddId), AddId>,
     ) -> R<AddId> {
         if a.is_term() {
             return Ok(a);
@@ -489,8 +646,36 @@ impl Adds {
             return Ok(*r);
         }
         let n = self.node(a);
-        let lo = self.compose_rec(n.lo, subst, memo, ite_memo)?;
-        let hi = self.compose_rec(n.hi, subst, memo, ite_memo)?;
+        let lo = self.rename_rec(n.lo, map, memo)?;
+        let hi = self.rename_rec(n.hi, map, memo)?;
+        let var = map.get(n.var as usize).copied().flatten().unwrap_or(n.var);
+        let r = self.mk(var, lo, hi)?;
+        memo.insert(a, r);
+        Ok(r)
+    }
+
+    /// Vector compose: every variable `v` with `subst[v] = Some(f)` (a 0/1 diagram) is
+    /// replaced by `f`, all at once.
+    pub(crate) fn compose(&mut self, a: AddId, subst: &[Option<AddId>]) -> R<AddId> {
+        let mut memo: FxMap<AddId, AddId> = FxMap::default();
+        self.compose_rec(a, subst, &mut memo)
+    }
+
+    fn compose_rec(
+        &mut self,
+        a: AddId,
+        subst: &[Option<AddId>],
+        memo: &mut FxMap<AddId, AddId>,
+    ) -> R<AddId> {
+        if a.is_term() {
+            return Ok(a);
+        }
+        if let Some(r) = memo.get(&a) {
+            return Ok(*r);
+        }
+        let n = self.node(a);
+        let lo = self.compose_rec(n.lo, subst, memo)?;
+        let hi = self.compose_rec(n.hi, subst, memo)?;
         let c = match subst.get(n.var as usize).copied().flatten() {
             Some(f) => f,
             None => {
@@ -498,7 +683,7 @@ impl Adds {
                 self.mk(n.var, zero, one)?
             }
         };
-        let r = self.ite_rec(c, hi, lo, ite_memo)?;
+        let r = self.ite(c, hi, lo)?;
         memo.insert(a, r);
         Ok(r)
     }
@@ -552,6 +737,7 @@ impl Adds {
         let old_terms = std::mem::take(&mut self.terms);
         self.unique = FxMap::default();
         self.term_ids = FxMap::default();
+        self.cache.fill(Cached::default());
         let mut map: FxMap<AddId, AddId> = FxMap::default();
         for r in roots.iter_mut() {
             *r = self.copy_from(*r, &old_nodes, &old_terms, &mut map)?;
@@ -638,6 +824,57 @@ mod tests {
         for (asg, want) in all(3).iter().zip(before) {
             let got: Vec<i64> = roots.iter().map(|r| m.eval(*r, asg)).collect();
             assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn fused_ops_match_pointwise() {
+        use rand::{Rng, SeedableRng};
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let n = 5;
+        let e = Biodivine::new(n as u32, Budget::unlimited());
+        for _ in 0..40 {
+            let mut m = Adds::new(Budget::unlimited());
+            // Random ADDs as sums of random BDD indicators with random weights (some ∞).
+            let rand_add = |m: &mut Adds, r: &mut rand_chacha::ChaCha8Rng| {
+                let mut acc = m.term(0);
+                for _ in 0..3 {
+                    let mut f = e.constant(r.gen_bool(0.5));
+                    for v in 0..n {
+                        let lit = e.literal(Var(v as u32), r.gen_bool(0.5));
+                        f = match r.gen_range(0..3) {
+                            0 => e.and(&f, &lit).unwrap(),
+                            1 => e.or(&f, &lit).unwrap(),
+                            _ => e.apply(crate::bdd::Op::Xor, &f, &lit).unwrap(),
+                        };
+                    }
+                    let w = if r.gen_bool(0.15) {
+                        INF
+                    } else {
+                        r.gen_range(-3..6)
+                    };
+                    let x = m.of_bdd(&e, &f, w, 0).unwrap();
+                    acc = m.apply(Bin::Plus, acc, x).unwrap();
+                }
+                acc
+            };
+            let a = rand_add(&mut m, &mut r);
+            let b = rand_add(&mut m, &mut r);
+            let vars: Vec<bool> = (0..n).map(|_| r.gen_bool(0.4)).collect();
+            let mp = m.min_plus(a, b, &vars).unwrap();
+            let sum = m.apply(Bin::Plus, a, b).unwrap();
+            let want = m.abstract_vars(Bin::Min, sum, &vars).unwrap();
+            assert_eq!(mp, want, "min_plus is canonical and equal");
+            let eq = m.eq_plus(a, b, want).unwrap();
+            let want_eq = m.apply(Bin::Eq, sum, want).unwrap();
+            assert_eq!(eq, want_eq);
+            // Rename every variable one level down where the next level is free.
+            let top = vec![Some(1), None, None, None, None];
+            let only0 = m.of_bdd(&e, &e.var(Var(0)), 3, 5).unwrap();
+            let ren = m.rename(only0, &top).unwrap();
+            for asg in all(n) {
+                assert_eq!(m.eval(ren, &asg), if asg[1] { 3 } else { 5 });
+            }
         }
     }
 
