@@ -6,7 +6,7 @@ MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
 .PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
-	rtl rtl-check testbenches abc-check fpga tables
+	rtl rtl-check testbenches abc-check fpga tables route-check route-check-all
 
 all: build
 
@@ -79,3 +79,12 @@ TABLES_README ?= README.md
 tables: build
 	@[ "$(TABLES_README)" = README.md ] || cp README.md $(TABLES_README)
 	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout 30
+
+## route-check: exact optima of the symbolic routing method on the shared gr17 and E-n13-k4
+## (about 15 s of CPU each; burma14 runs in `make test`, skipped without ../shared).
+route-check:
+	$(CARGO) test -p dcs-sim --lib route::dcs::tests -- --ignored gr17_optimum e_n13_k4_optimum
+
+## route-check-all: route-check plus P-n16-k8 (minutes; not run by CI).
+route-check-all:
+	$(CARGO) test -p dcs-sim --lib route::dcs::tests -- --ignored

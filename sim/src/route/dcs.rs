@@ -559,23 +559,24 @@ mod tests {
         shared_case("tsplib/burma14.tsp", None, 3323);
     }
 
-    // Minutes with the symbolic method (docs/optimal.md): run with `--ignored`.
+    // 15-20 s of CPU (docs/optimal.md): too slow for `make test`; `make route-check` (run by
+    // .ci/run when ../shared exists) runs it.
     #[test]
-    #[ignore]
+    #[ignore = "slow: make route-check"]
     fn gr17_optimum() {
         shared_case("tsplib/gr17.tsp", None, 2085);
     }
 
-    // Passed once here (alone); minutes when the machine is busy: run with `--ignored`.
+    // About 14 s of CPU: `make route-check`.
     #[test]
-    #[ignore]
+    #[ignore = "slow: make route-check"]
     fn e_n13_k4_optimum() {
         shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
     }
 
-    // Minutes with the symbolic method (docs/optimal.md): run with `--ignored`.
+    // Minutes of CPU with the symbolic method (docs/optimal.md): `make route-check-all`.
     #[test]
-    #[ignore]
+    #[ignore = "minutes: make route-check-all"]
     fn p_n16_k8_optimum() {
         shared_case("cvrp/P-n16-k8.vrp", Some(8), 450);
     }
