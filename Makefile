@@ -83,8 +83,8 @@ tables: build
 ## route-check: exact optima of the symbolic routing method on the shared gr17 and E-n13-k4
 ## (about 15 s of CPU each; burma14 runs in `make test`, skipped without ../shared).
 route-check:
-	$(CARGO) test -p dcs-sim --lib route::dcs::tests -- --ignored gr17_optimum e_n13_k4_optimum
+	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::gr17_optimum route::dcs::tests::e_n13_k4_optimum
 
 ## route-check-all: route-check plus P-n16-k8 (minutes; not run by CI).
 route-check-all:
-	$(CARGO) test -p dcs-sim --lib route::dcs::tests -- --ignored
+	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::
