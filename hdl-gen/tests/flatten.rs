@@ -1,6 +1,7 @@
 //! The flattened lowering (`hdlgen --flatten`): no mux selects on a controller bit, and an
 //! interpreter of the netlist reproduces every reference vector of the software controller
-//! (exhaustive for `comb` designs of at most 16 stimulus bits; 10,000 cycles with resets and
+//! (exhaustive for `comb` designs of at most 16 stimulus bits, else corners plus 11,000 closed-loop
+//! and random vectors; 10,000 cycles with resets and
 //! disabled ticks for `seq`). The chained lowering is run through the same interpreter, so a
 //! wrong interpreter cannot make both pass by accident.
 
@@ -121,9 +122,14 @@ fn replay(nl: &Netlist, v: &Vectors) -> usize {
 fn check(rel: &str, style: Style) {
     let d = model(rel);
     let v = testbench(&d, &netlist(&d, style, Lowering::Chained)).expect("vectors");
+    // Comb designs of at most 16 stimulus bits get every input combination; larger ones
+    // (uav_altitude: 22 bits) the corner cases, 1,000 closed-loop and 10,000 random vectors.
+    let stimulus = d.game.latches.len() + d.game.inputs.len();
     assert!(
-        style == Style::Seq || v.exhaustive,
-        "{rel}: small model expected"
+        style == Style::Seq || v.exhaustive || (stimulus > 16 && v.rows.len() >= 10_000),
+        "{rel}: {} vectors for {stimulus} stimulus bits, exhaustive {}",
+        v.rows.len(),
+        v.exhaustive
     );
     for lowering in [Lowering::Chained, Lowering::Flat, Lowering::Direct] {
         let nl = netlist(&d, style, lowering);

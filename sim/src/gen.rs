@@ -117,9 +117,10 @@ impl AxisSpec {
 
 impl AxisSpec {
     /// The same abstraction for several independent axes in one model (variables suffixed
-    /// `_<axis>`): the sound replacements of the hand-written `models/uav_altitude.ctrln`
-    /// (axis `z`: thrust) and `models/uav_attitude.ctrln` (axes `x`, `y`: the paper's
-    /// attitude level, whose torques set the horizontal accelerations).
+    /// `_<axis>`): the sound replacements of the paper's hand-written altitude model (axis `z`:
+    /// thrust; it is the body of `models/uav_altitude.ctrln`) and of
+    /// `models/uav_attitude.ctrln` (axes `x`, `y`: the paper's attitude level, whose torques
+    /// set the horizontal accelerations).
     pub fn model_text_axes(&self, title: &str, axes: &[&str]) -> String {
         let mut s = String::new();
         let _ = writeln!(
