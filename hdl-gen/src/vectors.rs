@@ -290,6 +290,9 @@ pub(crate) struct TbFields {
     pub(crate) checks: Vec<Slice>,
     /// Port connections in order.
     pub(crate) conns: Vec<String>,
+    /// Ports of zero-width variables (`int[0..0]`): one padding bit each, neither driven nor
+    /// compared, but connected (VHDL needs a declared signal for them).
+    pub(crate) pads: Vec<String>,
 }
 
 impl TbFields {
@@ -321,10 +324,18 @@ impl TbFields {
             conns.push("dcs_clk".into());
         }
         conns.extend(ports.iter().cloned());
+        let pads = v
+            .fields
+            .iter()
+            .filter(|f| f.width == 0)
+            .filter_map(|f| f.port)
+            .filter_map(|p| ports.get(p).cloned())
+            .collect();
         TbFields {
             stim: pick(false),
             checks: pick(true),
             conns,
+            pads,
         }
     }
 }

@@ -285,6 +285,7 @@ impl Backend for Verilog {
             stim,
             checks,
             conns,
+            ..
         } = TbFields::new(nl, ports, v);
         let cond = if checks.is_empty() {
             "1'b0".to_string()

@@ -50,6 +50,7 @@ struct TbView {
     stim: Vec<Slice>,
     checks: Vec<Slice>,
     conns: Vec<String>,
+    pads: Vec<String>,
     cond: String,
 }
 
@@ -131,11 +132,16 @@ impl Backend for Vhdl {
                 if p.role == PortRole::State {
                     let bits = nl.reset.get(k).cloned().unwrap_or_default();
                     k += 1;
-                    let lit: String = bits
+                    let mut lit: String = bits
                         .iter()
                         .rev()
                         .map(|b| if *b { '1' } else { '0' })
                         .collect();
+                    if lit.is_empty() {
+                        // A zero-width variable (`int[0..0]`) is one padding bit: reset it to
+                        // 0 (`""` does not fit a one-bit vector).
+                        lit.push('0');
+                    }
                     regs.push(Reg {
                         name: format!("dcs_s{i}"),
                         msb: p.width.saturating_sub(1),
@@ -191,6 +197,7 @@ impl Backend for Vhdl {
             stim,
             checks,
             conns,
+            pads,
         } = TbFields::new(nl, ports, v);
         let cond = if checks.is_empty() {
             "true".to_string()
@@ -212,6 +219,7 @@ impl Backend for Vhdl {
             stim,
             checks,
             conns,
+            pads,
             cond,
         };
         Ok(vec![OutFile {

@@ -102,13 +102,29 @@ fn vhdl_analyzes_and_testbench_passes() {
     if !have("ghdl") {
         return;
     }
-    let d = model(RESERVED);
+    analyze_and_simulate_vhdl(RESERVED, "reserved");
+}
+
+/// The zero-width model in VHDL: its reset literal once came out as `""` (which does not fit
+/// the one padding bit) and its testbench connected an undeclared signal.
+#[test]
+fn zero_width_variables_in_vhdl_analyze_and_testbench_passes() {
+    if !have("ghdl") {
+        return;
+    }
+    analyze_and_simulate_vhdl("tests/models/zero_width.ctrln", "zero_width");
+}
+
+/// Comb and seq VHDL of a model: `ghdl -a --std=08` accepts design and testbench, and the
+/// testbench passes.
+fn analyze_and_simulate_vhdl(rel: &str, stem: &str) {
+    let d = model(rel);
     for style in [Style::Comb, Style::Seq] {
-        let dir = tmp(&format!("vhd-{}", style.as_str()));
+        let dir = tmp(&format!("vhd-{stem}-{}", style.as_str()));
         let out = generate(&d, Target::Vhdl, style, true).expect("gen");
         write(&dir, &out.files);
         write(&dir, &out.testbench);
-        let n = format!("dcs_reserved_{}", style.as_str());
+        let n = format!("dcs_{stem}_{}", style.as_str());
         let (ok, log) = run(
             &dir,
             &format!("ghdl -a --std=08 {n}.vhd {n}_tb.vhd && ghdl -e --std=08 {n}_tb && ghdl -r --std=08 {n}_tb --assert-level=error"),

@@ -25,6 +25,9 @@ architecture sim of {{ name }}_tb is
 {%- for c in checks %}
     signal {{ c.name }} : std_logic_vector({{ c.msb }} downto 0);
 {%- endfor %}
+{%- for p in pads %}
+    signal {{ p }} : std_logic_vector(0 downto 0) := (others => '0');
+{%- endfor %}
 begin
     dut : entity work.{{ name }}
         port map (
