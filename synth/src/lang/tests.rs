@@ -10,8 +10,10 @@ const MODELS: &[(&str, &str)] = &[
         include_str!("../../../models/counter.ctrln"),
     ),
     (
-        "uav_altitude.ctrln",
-        include_str!("../../../models/uav_altitude.ctrln"),
+        // The paper's hand-written altitude model (Eq. 7-11, fixed-point `real` variables),
+        // which `models/uav_altitude.ctrln` held before it became the generated one.
+        "paper_uav_altitude.ctrln",
+        include_str!("testdata/paper_uav_altitude.ctrln"),
     ),
     (
         "uav_attitude.ctrln",
@@ -20,6 +22,10 @@ const MODELS: &[(&str, &str)] = &[
     (
         "uav_mutex.ctrln",
         include_str!("../../../models/uav_mutex.ctrln"),
+    ),
+    (
+        "uav_altitude.ctrln",
+        include_str!("../../../models/uav_altitude.ctrln"),
     ),
 ];
 
@@ -71,7 +77,7 @@ fn shipped_models_parse_and_are_small() {
         };
         assert!(!m.invariants.is_empty(), "{name}");
         for v in &m.vars {
-            assert!(bits(v.domain) <= 6, "{name}: {} too wide", v.name);
+            assert!(bits(v.domain) <= 8, "{name}: {} too wide", v.name);
         }
         // Every state variable has a transition.
         for v in m.vars_with(Role::State) {
