@@ -6,7 +6,7 @@ MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
 .PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
-	rtl rtl-check testbenches abc-check fpga tables
+	rtl rtl-check testbenches abc-check fpga tables verilate cosim bench-cosim
 
 all: build
 
@@ -28,7 +28,7 @@ demo: build
 	$(DCS) sim scenarios/collab3.toml --plot out/collab3.png
 
 ## test: formatting, lints and every test (what CI runs).
-test: deps fmt-check clippy unit rtl-check testbenches
+test: deps fmt-check clippy unit cosim rtl-check testbenches
 
 fmt-check:
 	$(CARGO) fmt --all -- --check
@@ -39,13 +39,28 @@ clippy:
 unit:
 	DCS_REQUIRE_TOOLS=1 $(CARGO) test --workspace
 
+## verilate: Verilate every rtl/ design and every scenario's controllers (comb and seq), compile
+## them and their C with the cc crate, and build dcs with them in (`dcs sim --controller
+## c|verilator`, `--lockstep`, `--vcd`). Objects are cached in target/cosim-cache by design.
+verilate: deps
+	$(CARGO) build --release -p dcs --features cosim
+
+## cosim: clippy with the native harness on, its lockstep and mutation tests, the CLI tests.
+cosim: deps
+	$(CARGO) clippy -p dcs-cosim -p dcs --all-targets --features dcs/cosim -- -D warnings
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs-cosim -p dcs --features dcs/cosim --test lockstep --test cosim_cli
+
+## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
+bench-cosim: deps
+	$(CARGO) bench -p dcs-cosim --features native
+
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
 snapshots:
 	UPDATE_SNAPSHOTS=1 $(CARGO) test --workspace snapshot
 
 ## bench: criterion benchmarks (timings live here and in the README, never in tests).
-bench:
-	$(CARGO) bench --workspace
+bench: bench-cosim
+	$(CARGO) bench --workspace --exclude dcs-cosim
 
 ## bench-syntcomp: every shared SYNTCOMP game, verdict checked against INDEX.tsv.
 bench-syntcomp: build

@@ -186,9 +186,16 @@ enum Command {
     Sim {
         /// Scenario file (`scenario.toml`).
         file: PathBuf,
-        /// Controller implementation (the synthesized BDD controllers).
+        /// Controller implementation in the loop (`c` and `verilator` need `make verilate`).
         #[arg(long, value_enum, default_value = "bdd")]
         controller: ControllerChoice,
+        /// Run the software, C and Verilated controllers side by side; stop at the first
+        /// output or state mismatch.
+        #[arg(long)]
+        lockstep: bool,
+        /// Write a waveform of every controller port (VCD).
+        #[arg(long, value_name = "out.vcd")]
+        vcd: Option<PathBuf>,
         /// Write one CSV row per tick and UAV here.
         #[arg(long, value_name = "out.csv")]
         trace: Option<PathBuf>,
@@ -235,6 +242,10 @@ enum Command {
 pub enum ControllerChoice {
     /// The triangulated BDDs, evaluated by the software step function.
     Bdd,
+    /// The generated C, compiled in (`make verilate`).
+    C,
+    /// The Verilated RTL, compiled in (`make verilate`).
+    Verilator,
 }
 
 /// A BDD operation cannot be interrupted from inside, so the time budget is also enforced
@@ -251,6 +262,17 @@ fn watchdog(limits: &Limits) {
 }
 
 fn sim_exit(result: Result<u8, sim::SimError>) -> ExitCode {
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(err) => {
+            let code = err.exit_code() as u8;
+            eprintln!("{:?}", miette::Report::new(err));
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn cosim_exit(result: Result<u8, cosim::CosimError>) -> ExitCode {
     match result {
         Ok(code) => ExitCode::from(code),
         Err(err) => {
@@ -291,19 +313,29 @@ fn main() -> ExitCode {
         } => run::run(&file, &inputs, &limits),
         Command::Sim {
             file,
-            controller: ControllerChoice::Bdd,
+            controller,
+            lockstep,
+            vcd,
             trace,
             plot,
             json,
             seed,
         } => {
-            return sim_exit(sim_cmd::run(&sim_cmd::SimArgs {
+            let controller = match controller {
+                ControllerChoice::Bdd => cosim::Choice::Bdd,
+                ControllerChoice::C => cosim::Choice::C,
+                ControllerChoice::Verilator => cosim::Choice::Verilator,
+            };
+            return cosim_exit(sim_cmd::run(&sim_cmd::SimArgs {
                 file: &file,
                 trace: trace.as_deref(),
                 plot: plot.as_deref(),
                 json,
                 seed,
-            }))
+                controller,
+                lockstep,
+                vcd: vcd.as_deref(),
+            }));
         }
         Command::Route(a) => return route_cmd::run(&a),
         Command::Equiv {

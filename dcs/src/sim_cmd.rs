@@ -2,8 +2,9 @@
 //! mission model of a scenario).
 
 use crate::input;
+use cosim::{Choice, CosimError, Setup};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::{parse_scenario, plot, simulate, Controllers, Scenario, SimError, SimOptions};
+use sim::{parse_scenario, plot, simulate, Scenario, SimError, SimOptions};
 use std::io::{IsTerminal, Write};
 use std::path::Path;
 
@@ -61,12 +62,23 @@ pub struct SimArgs<'a> {
     pub json: bool,
     /// Wind seed.
     pub seed: u64,
+    /// The implementation in the loop.
+    pub controller: Choice,
+    /// Run every implementation in lockstep.
+    pub lockstep: bool,
+    /// Waveform output.
+    pub vcd: Option<&'a Path>,
 }
 
 /// Run `dcs sim`.
-pub fn run(a: &SimArgs<'_>) -> Result<u8, SimError> {
+pub fn run(a: &SimArgs<'_>) -> Result<u8, CosimError> {
     let sc = load(a.file)?;
-    let mut ctl = Controllers::new(&sc)?;
+    let setup = Setup {
+        controller: a.controller,
+        lockstep: a.lockstep,
+        vcd: a.vcd.is_some(),
+    };
+    let (mut ctl, session) = cosim::controllers(&sc, &a.file.display().to_string(), &setup)?;
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(sc.max_time.ceil() as u64);
         if let Ok(style) =
@@ -108,6 +120,25 @@ pub fn run(a: &SimArgs<'_>) -> Result<u8, SimError> {
     if let Some(p) = a.plot {
         plot(&sc, &res, p)?;
     }
+    if let (Some(p), Some(text)) = (a.vcd, session.vcd_text()) {
+        std::fs::write(p, text).map_err(|e| io_err(p, e))?;
+    }
+    let log = session.log();
+    let ticks = res.ticks.max(1) as f64;
+    let mut per_impl = serde_json::Map::new();
+    if a.lockstep {
+        for (k, ns) in &log.ns {
+            per_impl.insert(k.clone(), serde_json::json!(ns / ticks));
+        }
+    } else {
+        per_impl.insert(
+            a.controller.as_str().to_string(),
+            serde_json::json!(res.ns_per_tick),
+        );
+    }
+    if let Some(m) = &log.first {
+        eprintln!("{m}");
+    }
     let mut stdout = std::io::stdout().lock();
     let w = if a.json {
         let v = serde_json::json!({
@@ -120,8 +151,13 @@ pub fn run(a: &SimArgs<'_>) -> Result<u8, SimError> {
             "path_length_m": { "total": res.path_length_m, "per_uav": res.path_length_per_uav_m },
             "ticks": res.ticks,
             "sim_time_s": res.sim_time_s,
-            "controller": res.controller,
+            "controller": a.controller.as_str(),
+            "implementations": session.implementations,
             "ns_per_tick": res.ns_per_tick,
+            "lockstep": a.lockstep,
+            "lockstep_mismatches": log.mismatches,
+            "lockstep_first_mismatch": log.first,
+            "ns_per_tick_by_implementation": per_impl,
             "synthesis_s": ctl.synthesis_s,
             "deliveries": res.deliveries,
             "seed": res.seed,
@@ -142,15 +178,17 @@ pub fn run(a: &SimArgs<'_>) -> Result<u8, SimError> {
                 .join(" + "),
             res.ticks,
             res.sim_time_s,
-            res.controller,
+            a.controller.as_str(),
             res.ns_per_tick,
             ctl.synthesis_s
         )
     };
     w.map_err(|e| io_err(Path::new("<stdout>"), e))?;
-    Ok(if res.mission_complete && res.safety_violations == 0 {
-        0
-    } else {
-        EXIT_SIM_FAILED
-    })
+    Ok(
+        if res.mission_complete && res.safety_violations == 0 && log.mismatches == 0 {
+            0
+        } else {
+            EXIT_SIM_FAILED
+        },
+    )
 }

@@ -65,11 +65,26 @@ pub struct Synthesized {
 /// state and input bits, writes the controllable bits. The default is the compiled
 /// software controller; other implementations (a generated C or Verilator model) plug in
 /// through [`AxisController::set_evaluator`] and [`MissionController::set_evaluator`].
+///
+/// A controller whose state the loop keeps ([`MissionController`]) calls
+/// [`Evaluator::advance`] at the end of every tick, after writing the software next state
+/// into `a`: a sequential implementation (registers) clocks there and writes its register
+/// state back, and a checking implementation (lockstep) compares.
 pub trait Evaluator: std::fmt::Debug {
     /// A short name for reports (`bdd`, ...).
     fn name(&self) -> &str;
     /// One tick.
     fn apply(&mut self, a: &mut Packed);
+    /// End of the tick: `a` holds the next state computed by the software step function;
+    /// an implementation with its own registers clocks them and writes them into the state
+    /// bits of `a` (the default does nothing).
+    fn advance(&mut self, _a: &mut Packed) {}
+    /// Go back to the initial state (sequential implementations; the default does nothing).
+    fn reset(&mut self) {}
+    /// True when the implementation asks the run to stop (a lockstep mismatch).
+    fn halted(&self) -> bool {
+        false
+    }
 }
 
 /// The compiled software controller as an [`Evaluator`] (named `bdd`).
@@ -194,6 +209,11 @@ impl AxisController {
     /// Generate and synthesize the axis model.
     pub fn new(spec: AxisSpec) -> Result<Self, SimError> {
         let syn = Synthesized::build("axis", &spec.model_text())?;
+        Self::from_synthesized(spec, syn)
+    }
+
+    /// The axis controller of an already synthesized [`AxisSpec::model_text`].
+    pub fn from_synthesized(spec: AxisSpec, syn: Synthesized) -> Result<Self, SimError> {
         let sig = [
             syn.need("p")?,
             syn.need("v")?,
@@ -220,6 +240,11 @@ impl AxisController {
     /// The name of the step function in use.
     pub fn evaluator(&self) -> &str {
         self.eval.name()
+    }
+
+    /// True when the step function asks the run to stop (a lockstep mismatch).
+    pub fn halted(&self) -> bool {
+        self.eval.halted()
     }
 
     /// The synthesized controller and game.
@@ -348,7 +373,11 @@ pub struct MissionView {
 impl MissionController {
     /// Synthesize the free mission model text ([`crate::mission_text`]) for `n` UAVs.
     pub fn new(text: &str, n: usize) -> Result<Self, SimError> {
-        let syn = Synthesized::build("mission", text)?;
+        Self::free(Synthesized::build("mission", text)?, n)
+    }
+
+    /// The free mission controller of an already synthesized [`crate::mission_text`].
+    pub fn free(syn: Synthesized, n: usize) -> Result<Self, SimError> {
         let mut pos = Vec::new();
         let mut dst = Vec::new();
         let mut load = Vec::new();
@@ -367,7 +396,15 @@ impl MissionController {
         routes: Vec<Vec<usize>>,
         boxes: Vec<Option<usize>>,
     ) -> Result<Self, SimError> {
-        let syn = Synthesized::build("mission", text)?;
+        Self::routes(Synthesized::build("mission", text)?, routes, boxes)
+    }
+
+    /// The route mission controller of an already synthesized [`crate::routes_text`].
+    pub fn routes(
+        syn: Synthesized,
+        routes: Vec<Vec<usize>>,
+        boxes: Vec<Option<usize>>,
+    ) -> Result<Self, SimError> {
         let n = routes.len();
         let mut step = Vec::new();
         let mut mv = Vec::new();
@@ -424,9 +461,21 @@ impl MissionController {
         })
     }
 
-    /// Replace the step function (the compiled software controller by default).
-    pub fn set_evaluator(&mut self, eval: Box<dyn Evaluator>) {
+    /// Replace the step function (the compiled software controller by default); the new
+    /// one is reset.
+    pub fn set_evaluator(&mut self, mut eval: Box<dyn Evaluator>) {
+        eval.reset();
         self.eval = eval;
+    }
+
+    /// The name of the step function in use.
+    pub fn evaluator(&self) -> &str {
+        self.eval.name()
+    }
+
+    /// True when the step function asks the run to stop (a lockstep mismatch).
+    pub fn halted(&self) -> bool {
+        self.eval.halted()
     }
 
     /// The synthesized controller and game.
@@ -437,6 +486,7 @@ impl MissionController {
     /// Go back to the initial state.
     pub fn reset(&mut self) {
         self.assign.clone_from(&self.init);
+        self.eval.reset();
     }
 
     /// The current discrete state.
@@ -521,6 +571,7 @@ impl MissionController {
         for (l, b) in g.latches.iter().zip(&self.next) {
             self.assign.set(l.cur, *b);
         }
+        self.eval.advance(&mut self.assign);
         safe
     }
 

@@ -1,7 +1,9 @@
 //! The closed loop: plant + synthesized axis controllers + mission manager, with seeded
 //! wind, safety monitoring on the continuous state, and an optional trace.
 
-use crate::control::{AxisController, AxisMode, AxisState, MissionController, SimError};
+use crate::control::{
+    AxisController, AxisMode, AxisState, MissionController, SimError, Synthesized,
+};
 use crate::gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
 use crate::plant::{
     derivative_nonlinear, derivative_small_angle, rk4, Actuation, Dynamics, Params, State, Trig,
@@ -187,17 +189,30 @@ pub fn mission_model(sc: &Scenario) -> String {
 impl Controllers {
     /// Generate and synthesize the scenario's controllers.
     pub fn new(sc: &Scenario) -> Result<Self, SimError> {
+        Self::new_with(sc, &mut |_, syn| Ok(syn))
+    }
+
+    /// [`Controllers::new`], handing each synthesized controller (`"axis"`, then
+    /// `"mission"`) to `prepare` before it goes into the loop (`dcs-cosim` lowers them to
+    /// RTL there).
+    pub fn new_with(
+        sc: &Scenario,
+        prepare: &mut dyn FnMut(&str, Synthesized) -> Result<Synthesized, SimError>,
+    ) -> Result<Self, SimError> {
         let t = Instant::now();
-        let axis = AxisController::new(axis_spec(sc))?;
+        let spec = axis_spec(sc);
+        let syn = prepare("axis", Synthesized::build("axis", &spec.model_text())?)?;
+        let axis = AxisController::from_synthesized(spec, syn)?;
+        let syn = prepare("mission", Synthesized::build("mission", &mission_model(sc))?)?;
         let mission = if sc.uavs.len() == 1 {
-            MissionController::new(&mission_text(sc), 1)?
+            MissionController::free(syn, 1)?
         } else {
             let routes = plan_routes(sc);
             let loc = locations(sc);
             let boxes = (0..loc.points.len())
                 .map(|l| (l >= loc.box0 && l < loc.target0).then(|| l - loc.box0))
                 .collect();
-            MissionController::with_routes(&routes_text(sc, &routes), routes, boxes)?
+            MissionController::routes(syn, routes, boxes)?
         };
         Ok(Controllers {
             axis,
@@ -454,6 +469,11 @@ pub fn simulate(
         }
         ctl.mission.view_into(&mut after);
         ctl_ns += t0.elapsed().as_nanos();
+        if ctl.axis.halted() || ctl.mission.halted() {
+            // A checking evaluator (lockstep) found a mismatch: stop after this tick.
+            tick += 1;
+            break;
+        }
         for i in 0..n {
             if view.load[i] > 0 && after.load[i] != view.load[i] {
                 deliveries.push((
@@ -555,7 +575,7 @@ pub fn simulate(
         ticks: tick,
         sim_time_s: tick as f64 * dt,
         controller: match opt.axis_mode {
-            AxisMode::Bdd => "bdd".into(),
+            AxisMode::Bdd => ctl.axis.evaluator().to_string(),
             AxisMode::Weak => "weak".into(),
         },
         ns_per_tick: if tick == 0 {
