@@ -203,7 +203,10 @@ impl Controllers {
         let spec = axis_spec(sc);
         let syn = prepare("axis", Synthesized::build("axis", &spec.model_text())?)?;
         let axis = AxisController::from_synthesized(spec, syn)?;
-        let syn = prepare("mission", Synthesized::build("mission", &mission_model(sc))?)?;
+        let syn = prepare(
+            "mission",
+            Synthesized::build("mission", &mission_model(sc))?,
+        )?;
         let mission = if sc.uavs.len() == 1 {
             MissionController::free(syn, 1)?
         } else {

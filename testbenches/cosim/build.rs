@@ -121,6 +121,30 @@ mod native {
         Ok(())
     }
 
+    /// The latency size sweep ([`super::rtl::sweep_model`]), only when `DCS_COSIM_SWEEP` is
+    /// set (`make bench-cosim`): the tests do not need it.
+    fn sweep_items(items: &mut Vec<Item>) -> Res<()> {
+        println!("cargo:rerun-if-env-changed=DCS_COSIM_SWEEP");
+        if std::env::var_os("DCS_COSIM_SWEEP").is_none() {
+            return Ok(());
+        }
+        for k in super::rtl::SWEEP {
+            let which = format!("sweep{k}");
+            let syn = sim::Synthesized::build(&which, &super::rtl::sweep_model(k))
+                .map_err(|e| format!("{e:?}"))?;
+            let (_, rtls) = lower_all(&which, syn);
+            for r in rtls.map_err(|e| format!("{which}: {e}"))? {
+                items.push(Item {
+                    origin: format!("size sweep: {k} counters ({})", r.style.as_str()),
+                    target: r.target,
+                    files: r.files,
+                    fingerprint: r.fingerprint,
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn rtl_items(items: &mut Vec<Item>) -> Res<()> {
         let dir = root().join("rtl");
         println!("cargo:rerun-if-changed={}", dir.display());
@@ -184,9 +208,9 @@ mod native {
             ),
             (
                 "rtl/counter/c/dcs_counter_seq.c",
-                "flipped next-state mux",
-                "const unsigned dcs_n38 = ((unsigned)(s->mode >> 0) & 1u) ? dcs_n36 : dcs_n37;",
-                "const unsigned dcs_n38 = ((unsigned)(s->mode >> 0) & 1u) ? dcs_n37 : dcs_n36;",
+                "wrong reset value",
+                "s->mode = (uint8_t)0x0u;",
+                "s->mode = (uint8_t)0x1u;",
             ),
         ];
         for (file, what, from, to) in cases {
@@ -320,14 +344,19 @@ mod native {
             .unwrap_or_default()
     }
 
-    /// Everything besides the design text that changes the objects: this build script (the
-    /// shims, the flags), the tools and the compiler settings.
+    /// The version of the shims and of the compile flags below: bump it whenever
+    /// `vl_shim`, `c_shim`, `verilate` or the `cc::Build` settings change, so the cache
+    /// does not hand out objects built the old way.
+    const SHIM_VERSION: &str = "shim-2 O3/O1>2000/slow-O0/runtime-O2 c++17 c99";
+
+    /// Everything besides the design text that changes the objects: the shim version, the
+    /// tools and the compiler settings.
     fn flags_key() -> String {
         let env = |k: &str| std::env::var(k).unwrap_or_default();
         format!(
             "{:016x}",
             hash64(&[
-                include_str!("build.rs"),
+                SHIM_VERSION,
                 &tool_version("verilator"),
                 &tool_version("cc"),
                 &tool_version("c++"),
@@ -368,6 +397,7 @@ mod native {
         let mut items = Vec::new();
         scenario_items(&mut items)?;
         rtl_items(&mut items)?;
+        sweep_items(&mut items)?;
         let mut seen = HashSet::new();
         items.retain(|i| seen.insert((i.fingerprint, i.target)));
         let cache = cache_root(out);

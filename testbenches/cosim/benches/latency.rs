@@ -6,15 +6,15 @@
 //!
 //! Without the `native` feature only the software rows run.
 
-use cosim::{by_design, lookup, lower_all, Choice, Entry, Native, Setup};
+use cosim::{by_design, lookup, lower_all, sweep_model, Choice, Entry, Native, Rtl, Setup, SWEEP};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use hdl_gen::{Style, Target};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::{parse_scenario, simulate, SimOptions, Synthesized};
 use std::path::PathBuf;
-use synth::Packed;
 use std::time::Duration;
+use synth::Packed;
 
 const VECTORS: usize = 1024;
 
@@ -26,6 +26,22 @@ struct Subject {
     label: String,
     syn: Synthesized,
     entries: Vec<(String, &'static Entry)>,
+}
+
+/// The built-in designs of a lowered controller, named `c-comb`, `verilator-seq`, ...
+fn native_entries(rtls: Vec<Rtl>) -> Vec<(String, &'static Entry)> {
+    let mut entries = Vec::new();
+    for r in rtls {
+        let b = if r.target == Target::C {
+            Native::C
+        } else {
+            Native::Verilator
+        };
+        if let Some(e) = lookup(r.fingerprint, b) {
+            entries.push((format!("{}-{}", b.as_str(), r.style.as_str()), e));
+        }
+    }
+    entries
 }
 
 fn subjects() -> Vec<Subject> {
@@ -47,6 +63,18 @@ fn subjects() -> Vec<Subject> {
             entries,
         });
     }
+    // The parametrised size sweep (built in with DCS_COSIM_SWEEP=1, `make bench-cosim`).
+    for k in SWEEP {
+        let which = format!("sweep{k}");
+        let syn = Synthesized::build(&which, &sweep_model(k)).unwrap();
+        let (syn, rtls) = lower_all(&which, syn);
+        let entries = native_entries(rtls.unwrap());
+        out.push(Subject {
+            label: format!("counters{k}"),
+            syn,
+            entries,
+        });
+    }
     let mut seen = std::collections::HashSet::new();
     for name in ["delivery5", "collab3", "vrp10"] {
         let p = root().join(format!("scenarios/{name}.toml"));
@@ -60,17 +88,7 @@ fn subjects() -> Vec<Subject> {
             }
             let syn = Synthesized::build(which, &text).unwrap();
             let (syn, rtls) = lower_all(which, syn);
-            let mut entries = Vec::new();
-            for r in rtls.unwrap() {
-                let b = if r.target == Target::C {
-                    Native::C
-                } else {
-                    Native::Verilator
-                };
-                if let Some(e) = lookup(r.fingerprint, b) {
-                    entries.push((format!("{}-{}", b.as_str(), r.style.as_str()), e));
-                }
-            }
+            let entries = native_entries(rtls.unwrap());
             let label = if which == "axis" {
                 "axis".to_string()
             } else {
@@ -92,10 +110,14 @@ fn per_tick(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(1));
     for s in subjects() {
-        let nodes = s.syn.ctl.funcs.len();
-        let muxes = s.entries.first().map(|(_, e)| e.muxes).unwrap_or(0);
+        // Named by the comb design's mux count (= shared BDD nodes of the controller).
+        let muxes = s
+            .entries
+            .iter()
+            .find(|(_, e)| e.style == Style::Comb)
+            .map(|(_, e)| e.muxes)
+            .unwrap_or(s.syn.compiled.node_count() as u64);
         let id = format!("{}_{}mux", s.label, muxes);
-        let _ = nodes;
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let assigns: Vec<Packed> = (0..VECTORS)
             .map(|_| {

@@ -30,7 +30,7 @@ pub use ffi::Instance;
 pub use lockstep::{BitDiff, Lanes, Lockstep, Log, Mismatch, SharedLog, SoftwareModel};
 pub use native::{impl_name, NativeImpl};
 pub use registry::{by_design, entries, lookup, mutants, native_built, Entry, Native, PortInfo};
-pub use rtl::{fingerprint, lower_all, Rtl, VARIANTS};
+pub use rtl::{fingerprint, lower_all, sweep_model, Rtl, SWEEP, VARIANTS};
 pub use vcd::{Recorder, SharedVcd, Vcd};
 
 use hdl_gen::{GenError, Style};
@@ -244,7 +244,8 @@ pub fn controllers(
         } else {
             Style::Seq
         };
-        let software = || -> Box<dyn Evaluator> { Box::new(SoftwareEvaluator(syn.compiled.clone())) };
+        let software =
+            || -> Box<dyn Evaluator> { Box::new(SoftwareEvaluator(syn.compiled.clone())) };
         let primary: Box<dyn Evaluator> = match setup.controller {
             Choice::Bdd => software(),
             Choice::C => find(Native::C, loop_style)?,

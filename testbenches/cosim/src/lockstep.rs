@@ -310,7 +310,14 @@ impl Lockstep {
         }
     }
 
-    fn record(&mut self, who: &str, reference: &str, what: &str, seen: &Packed, bits: Vec<BitDiff>) {
+    fn record(
+        &mut self,
+        who: &str,
+        reference: &str,
+        what: &str,
+        seen: &Packed,
+        bits: Vec<BitDiff>,
+    ) {
         let m = Mismatch {
             tick: self.calls / self.per_tick,
             controller: self.controller.clone(),
@@ -378,7 +385,13 @@ impl Lockstep {
             let d = self.model.diff(true, &shadow_before, &self.scratch);
             if !d.is_empty() {
                 let who = self.seq[k].name.clone();
-                self.record(&who, "bdd (software model)", "controls or state", &shadow_before, d);
+                self.record(
+                    &who,
+                    "bdd (software model)",
+                    "controls or state",
+                    &shadow_before,
+                    d,
+                );
                 return;
             }
             // After the edge: the registers equal the software next state.
@@ -387,10 +400,19 @@ impl Lockstep {
             self.seq[k].imp.advance(&mut self.scratch);
             self.seq[k].ns += (t.elapsed().as_nanos() as f64 - oh).max(0.0);
             let d = self.model.diff(true, &self.expect_next, &self.scratch);
-            let d: Vec<BitDiff> = d.into_iter().filter(|b| self.is_state(&b.variable)).collect();
+            let d: Vec<BitDiff> = d
+                .into_iter()
+                .filter(|b| self.is_state(&b.variable))
+                .collect();
             if !d.is_empty() {
                 let who = self.seq[k].name.clone();
-                self.record(&who, "bdd (software model)", "next state", &shadow_before, d);
+                self.record(
+                    &who,
+                    "bdd (software model)",
+                    "next state",
+                    &shadow_before,
+                    d,
+                );
                 return;
             }
         }
@@ -452,7 +474,10 @@ impl Evaluator for Lockstep {
         self.primary.ns += (t.elapsed().as_nanos() as f64 - self.overhead_ns).max(0.0);
         if self.primary_seq && !self.halted {
             let d = self.model.diff(true, &want, a);
-            let d: Vec<BitDiff> = d.into_iter().filter(|b| self.is_state(&b.variable)).collect();
+            let d: Vec<BitDiff> = d
+                .into_iter()
+                .filter(|b| self.is_state(&b.variable))
+                .collect();
             if !d.is_empty() {
                 self.calls = self.calls.saturating_sub(1);
                 let who = self.primary.name.clone();

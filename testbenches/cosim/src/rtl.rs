@@ -91,3 +91,42 @@ pub fn lower_all(path: &str, syn: Synthesized) -> (Synthesized, Result<Vec<Rtl>,
     };
     (syn, out)
 }
+
+/// The sizes of the latency size sweep ([`sweep_model`]): 1 to 5 counters.
+pub const SWEEP: [usize; 5] = [1, 2, 3, 4, 5];
+
+/// A parametrised family of growing controllers for the latency size sweep: `k` copies of
+/// the two-mode counter of `models/counter.ctrln` (widened to `0..63`, bound 60) in one
+/// model. The copies are independent, but the static variable order interleaves their bits,
+/// so the controller grows faster than `k` (9, 44, 140, 376 and 928 comb muxes for k = 1..5).
+/// Built in only when `DCS_COSIM_SWEEP` is set at build time (`make bench-cosim`).
+pub fn sweep_model(k: usize) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("!typedef\n  Mode = {up, down};\n!state\n");
+    let each = |s: &mut String, f: &dyn Fn(usize) -> String| {
+        for i in 0..k {
+            s.push_str(&f(i));
+        }
+    };
+    each(&mut s, &|i| {
+        format!("  x{i} : int[0..63];\n  m{i} : Mode;\n")
+    });
+    s.push_str("!input\n");
+    each(&mut s, &|i| format!("  t{i} : bool;\n  d{i} : bool;\n"));
+    s.push_str("!controllable\n");
+    each(&mut s, &|i| format!("  f{i} : bool = false;\n"));
+    s.push_str("!transition\n");
+    each(&mut s, &|i| {
+        format!(
+            "  m{i} := if f{i} then (if m{i} = up then down else up) else m{i};\n  x{i} := if not t{i} then x{i} else if m{i} = up then min(x{i} + (if d{i} then 2 else 1), 63) else max(x{i} - 1, 0);\n"
+        )
+    });
+    s.push_str("!initial\n");
+    each(&mut s, &|i| format!("  x{i} = 0;\n  m{i} = up;\n"));
+    s.push_str("!assertion\n");
+    each(&mut s, &|i| format!("  d{i} -> x{i} < 40;\n"));
+    s.push_str("!invariant\n");
+    each(&mut s, &|i| format!("  x{i} <= 60;\n"));
+    let _ = writeln!(s);
+    s
+}

@@ -4,10 +4,10 @@
 //! variable, time in milliseconds of simulated time.
 
 use sim::{Evaluator, Synthesized};
-use synth::{Packed, Signal};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::{Arc, Mutex};
+use synth::{Packed, Signal};
 
 #[derive(Debug, Clone)]
 struct Var {
@@ -188,7 +188,12 @@ impl Evaluator for Recorder {
         let tick = self.calls / n;
         let k = self.scopes.get((self.calls % n) as usize).copied();
         if let (Some(k), Ok(mut v)) = (k, self.vcd.lock()) {
-            v.sample(k, (tick as f64 * self.dt_ms).round() as u64, &self.signals, a);
+            v.sample(
+                k,
+                (tick as f64 * self.dt_ms).round() as u64,
+                &self.signals,
+                a,
+            );
         }
         self.calls += 1;
     }

@@ -319,11 +319,10 @@ mod native {
         );
         for e in list {
             let lane = Box::new(NativeImpl::bind(e, &syn).unwrap());
-            let (comb, seq): (Vec<Box<dyn Evaluator>>, Vec<Box<dyn Evaluator>>) =
-                match e.style {
-                    hdl_gen::Style::Comb => (vec![lane], vec![]),
-                    hdl_gen::Style::Seq => (vec![], vec![lane]),
-                };
+            let (comb, seq): (Vec<Box<dyn Evaluator>>, Vec<Box<dyn Evaluator>>) = match e.style {
+                hdl_gen::Style::Comb => (vec![lane], vec![]),
+                hdl_gen::Style::Seq => (vec![], vec![lane]),
+            };
             let log = new_log();
             let lanes = Lanes {
                 primary: software(&syn),

@@ -1,0 +1,39 @@
+#!/usr/bin/env python3
+"""Print the README latency table from criterion's results of `make bench-cosim`
+(target/criterion/tick/<design>_<N>mux/<implementation>/new/estimates.json, median ns)."""
+import json
+import pathlib
+import re
+import sys
+
+root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
+impls = ["bdd", "c-comb", "c-seq", "verilator-comb", "verilator-seq"]
+rows = []
+for d in sorted((root / "tick").glob("*_*mux")):
+    m = re.match(r"(.+)_(\d+)mux$", d.name)
+    if not m:
+        continue
+    cells = {}
+    for i in impls:
+        f = d / i / "new" / "estimates.json"
+        if f.exists():
+            cells[i] = json.loads(f.read_text())["median"]["point_estimate"]
+    rows.append((int(m.group(2)), m.group(1), cells))
+rows.sort()
+print("| design | comb muxes | " + " | ".join(f"{i} (ns)" for i in impls) + " |")
+print("|---|---|" + "---|" * len(impls))
+for n, name, cells in rows:
+    print(f"| {name} | {n} | " + " | ".join(f"{cells[i]:.1f}" if i in cells else "-" for i in impls) + " |")
+loop = root / "closed_loop"
+if loop.exists():
+    print()
+    print("| closed loop (whole tick with the plant) | ns per tick |")
+    print("|---|---|")
+    for d in sorted(loop.glob("*/*")):
+        f = d / "new" / "estimates.json"
+        b = d / "new" / "benchmark.json"
+        if f.exists() and b.exists():
+            est = json.loads(f.read_text())["median"]["point_estimate"]
+            thr = json.loads(b.read_text()).get("throughput") or {}
+            n = thr.get("Elements", 1)
+            print(f"| {d.parent.name} {d.name} | {est / n:.0f} |")
