@@ -59,13 +59,19 @@ fn software(syn: &Synthesized) -> Box<dyn Evaluator> {
 }
 
 /// Drive a lockstep like the mission manager does (control, software next state, advance)
-/// for `ticks`, on seeded random inputs.
+/// for `ticks`, on seeded random inputs. The loop's state is also drawn at random every tick
+/// (a random walk from reset would get stuck outside the winning region, where it no longer
+/// reaches every state), so the comb lanes are compared on random states; the seq lanes run
+/// their own trajectory beside the shadow from reset, on the same random inputs.
 fn drive(ls: &mut Lockstep, syn: &Synthesized, ticks: usize, seed: u64) -> usize {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut model = SoftwareModel::new(syn);
     let mut a = model.reset_state().clone();
     ls.reset();
     for t in 0..ticks {
+        for l in &syn.game.latches {
+            a.set(l.cur, rng.gen());
+        }
         for v in &syn.game.inputs {
             a.set(*v, rng.gen());
         }
