@@ -48,11 +48,13 @@ verilate: deps
 ## cosim: clippy with the native harness on, its lockstep and mutation tests, the CLI tests.
 cosim: deps
 	$(CARGO) clippy -p dcs-cosim -p dcs --all-targets --features dcs/cosim -- -D warnings
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs-cosim -p dcs --features dcs/cosim --test lockstep --test cosim_cli
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs-cosim --features native --test lockstep
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs --features cosim --test cosim_cli
 
 ## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
 bench-cosim: deps
-	$(CARGO) bench -p dcs-cosim --features native
+	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native
+	python3 scripts/cosim_table.py target/criterion
 
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
 snapshots:
