@@ -54,7 +54,10 @@ impl Evaluator for Corrupt {
     }
 }
 
-fn software(syn: &Synthesized) -> Box<dyn Evaluator> {
+/// One implementation in a lockstep.
+type Lane = Box<dyn Evaluator>;
+
+fn software(syn: &Synthesized) -> Lane {
     Box::new(SoftwareEvaluator(syn.compiled.clone()))
 }
 
@@ -325,7 +328,7 @@ mod native {
         );
         for e in list {
             let lane = Box::new(NativeImpl::bind(e, &syn).unwrap());
-            let (comb, seq): (Vec<Box<dyn Evaluator>>, Vec<Box<dyn Evaluator>>) = match e.style {
+            let (comb, seq): (Vec<Lane>, Vec<Lane>) = match e.style {
                 hdl_gen::Style::Comb => (vec![lane], vec![]),
                 hdl_gen::Style::Seq => (vec![], vec![lane]),
             };
