@@ -6,7 +6,7 @@ MODELS := $(wildcard models/*.ctrln)
 JOBS  ?= 2
 
 .PHONY: all build demo test lint fmt-check clippy unit bench bench-syntcomp deps snapshots \
-	rtl rtl-check testbenches abc-check fpga tables route-check route-check-all verilate cosim \
+	rtl rtl-check testbenches abc-check fpga tables route-check verilate cosim \
 	bench-cosim
 
 all: build
@@ -94,15 +94,14 @@ fpga: build
 ## tables: the routing tables of the paper's Section 5 (make tables writes them into README.md;
 ## CI writes them into out/README.tables.md with TABLES_README=out/README.tables.md).
 TABLES_README ?= README.md
+## TABLES_DCS_TIMEOUT: seconds per symbolic routing run in `make tables` (the README's tables use 30).
+TABLES_DCS_TIMEOUT ?= 30
 tables: build
 	@[ "$(TABLES_README)" = README.md ] || cp README.md $(TABLES_README)
-	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout 30
+	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout $(TABLES_DCS_TIMEOUT)
 
 ## route-check: exact optima of the symbolic routing method on the shared gr17 and E-n13-k4
 ## (about 15 s of CPU each; burma14 runs in `make test`, skipped without ../shared).
 route-check:
 	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::gr17_optimum route::dcs::tests::e_n13_k4_optimum
 
-## route-check-all: route-check plus P-n16-k8 (minutes; not run by CI).
-route-check-all:
-	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::
