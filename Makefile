@@ -77,7 +77,7 @@ rtl: build
 ## rtl-check: fail when the checked-in rtl/ or testbenches/ differ from a fresh generation.
 rtl-check: build
 	scripts/gen-rtl.sh $(HDLGEN) out/rtl-check/rtl out/rtl-check/testbenches
-	diff -r rtl out/rtl-check/rtl && diff -r testbenches out/rtl-check/testbenches
+	diff -r rtl out/rtl-check/rtl && diff -r -x cosim testbenches out/rtl-check/testbenches
 
 ## testbenches: run every testbench of rtl/ (iverilog, verilator, ghdl, gcc).
 testbenches: build

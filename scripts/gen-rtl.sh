@@ -5,7 +5,10 @@
 # Usage: scripts/gen-rtl.sh HDLGEN RTL_DIR TB_DIR
 set -euo pipefail
 hdlgen=$1 rtl=$2 tb=$3
-rm -rf "$rtl" "$tb"
+# testbenches/cosim is the hand-written cosimulation crate, not generated: keep it.
+rm -rf "$rtl"
+mkdir -p "$tb"
+find "$tb" -mindepth 1 -maxdepth 1 ! -name cosim -exec rm -rf {} +
 for m in models/*.ctrln; do
   name=$(basename "$m" .ctrln)
   for t in verilog vhdl c; do

@@ -1,0 +1,132 @@
+//! Lowering a synthesized controller to the RTL and C texts the registry is keyed by. This
+//! file is compiled twice: into the library (run time) and into `build.rs` (build time), so
+//! both sides produce the texts with the same code.
+
+use hdl_gen::{generate, Design, GenError, OutFile, Style, Target};
+use sim::Synthesized;
+
+/// Every (target, style) pair a controller is built for.
+pub const VARIANTS: [(Target, Style); 4] = [
+    (Target::Verilog, Style::Comb),
+    (Target::Verilog, Style::Seq),
+    (Target::C, Style::Comb),
+    (Target::C, Style::Seq),
+];
+
+/// One generated design: its files (sources and port map) and their fingerprint.
+#[derive(Clone, Debug)]
+pub struct Rtl {
+    /// The target language.
+    pub target: Target,
+    /// Comb or seq.
+    pub style: Style,
+    /// The generated files, sorted by name.
+    pub files: Vec<OutFile>,
+    /// [`fingerprint`] of `files`.
+    pub fingerprint: u128,
+}
+
+/// FNV-1a (128 bit) over every file's name, length and text, in name order: equal
+/// fingerprints mean (up to a hash collision) the same generated design.
+pub fn fingerprint(files: &[OutFile]) -> u128 {
+    const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013b;
+    let mut h: u128 = 0x6c62_272e_07bb_0142_62b8_2175_6295_c58d;
+    let mut sorted: Vec<&OutFile> = files.iter().collect();
+    sorted.sort_by(|a, b| a.name.cmp(&b.name));
+    for f in sorted {
+        let len = (f.name.len() as u64).to_le_bytes();
+        let tlen = (f.text.len() as u64).to_le_bytes();
+        for b in len
+            .iter()
+            .chain(f.name.as_bytes())
+            .chain(&tlen)
+            .chain(f.text.as_bytes())
+        {
+            h ^= u128::from(*b);
+            h = h.wrapping_mul(PRIME);
+        }
+    }
+    h
+}
+
+/// Lower `syn` to every [`VARIANTS`] pair in memory (the default lowering of
+/// [`hdl_gen::generate`]). The synthesized controller is handed back unchanged.
+pub fn lower_all(path: &str, syn: Synthesized) -> (Synthesized, Result<Vec<Rtl>, GenError>) {
+    let Synthesized {
+        game,
+        ctl,
+        winning,
+        permissive,
+        compiled,
+        winning_compiled,
+    } = syn;
+    let design = Design {
+        game,
+        controller: ctl,
+        winning,
+        aig: None,
+        path: path.to_string(),
+    };
+    let out = VARIANTS
+        .iter()
+        .map(|&(target, style)| {
+            let mut files = generate(&design, target, style, false)?.files;
+            files.sort_by(|a, b| a.name.cmp(&b.name));
+            let fingerprint = fingerprint(&files);
+            Ok(Rtl {
+                target,
+                style,
+                files,
+                fingerprint,
+            })
+        })
+        .collect();
+    let syn = Synthesized {
+        game: design.game,
+        ctl: design.controller,
+        winning: design.winning,
+        permissive,
+        compiled,
+        winning_compiled,
+    };
+    (syn, out)
+}
+
+/// The sizes of the latency size sweep ([`sweep_model`]): 1 to 5 counters.
+pub const SWEEP: [usize; 5] = [1, 2, 3, 4, 5];
+
+/// A parametrised family of growing controllers for the latency size sweep: `k` copies of
+/// the two-mode counter of `models/counter.ctrln` (widened to `0..63`, bound 60) in one
+/// model. The copies are independent, but the static variable order interleaves their bits,
+/// so the controller grows faster than `k` (9, 44, 140, 376 and 928 comb muxes for k = 1..5).
+/// Built in only when `DCS_COSIM_SWEEP` is set at build time (`make bench-cosim`).
+pub fn sweep_model(k: usize) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("!typedef\n  Mode = {up, down};\n!state\n");
+    let each = |s: &mut String, f: &dyn Fn(usize) -> String| {
+        for i in 0..k {
+            s.push_str(&f(i));
+        }
+    };
+    each(&mut s, &|i| {
+        format!("  x{i} : int[0..63];\n  m{i} : Mode;\n")
+    });
+    s.push_str("!input\n");
+    each(&mut s, &|i| format!("  t{i} : bool;\n  d{i} : bool;\n"));
+    s.push_str("!controllable\n");
+    each(&mut s, &|i| format!("  f{i} : bool = false;\n"));
+    s.push_str("!transition\n");
+    each(&mut s, &|i| {
+        format!(
+            "  m{i} := if f{i} then (if m{i} = up then down else up) else m{i};\n  x{i} := if not t{i} then x{i} else if m{i} = up then min(x{i} + (if d{i} then 2 else 1), 63) else max(x{i} - 1, 0);\n"
+        )
+    });
+    s.push_str("!initial\n");
+    each(&mut s, &|i| format!("  x{i} = 0;\n  m{i} = up;\n"));
+    s.push_str("!assertion\n");
+    each(&mut s, &|i| format!("  d{i} -> x{i} < 40;\n"));
+    s.push_str("!invariant\n");
+    each(&mut s, &|i| format!("  x{i} <= 60;\n"));
+    let _ = writeln!(s);
+    s
+}
