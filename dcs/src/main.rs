@@ -320,17 +320,6 @@ fn watchdog(limits: &Limits, memory: bool) {
     }
 }
 
-fn sim_exit(result: Result<u8, sim::SimError>) -> ExitCode {
-    match result {
-        Ok(code) => ExitCode::from(code),
-        Err(err) => {
-            let code = err.exit_code() as u8;
-            eprintln!("{:?}", miette::Report::new(err));
-            ExitCode::from(code)
-        }
-    }
-}
-
 fn cosim_exit(result: Result<u8, cosim::CosimError>) -> ExitCode {
     match result {
         Ok(code) => ExitCode::from(code),
@@ -424,7 +413,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Model { file, output, axis } => {
-            return sim_exit(sim_cmd::model(&file, output.as_deref(), axis))
+            return cosim_exit(sim_cmd::model(&file, output.as_deref(), axis).map_err(Into::into))
         }
     };
     match result {
