@@ -33,7 +33,9 @@ fn native_controllers_need_the_cosim_build() {
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(1), "{args:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
+        // miette wraps long messages (with a `│` gutter): compare the words only.
+        let err = String::from_utf8_lossy(&out.stderr).replace('│', " ");
+        let err = err.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(err.contains("built without"), "{err}");
         assert!(err.contains("make verilate"), "{err}");
     }
