@@ -8,6 +8,8 @@ command -v python3 >/dev/null || need+=(python3)
 command -v cc >/dev/null || need+=(gcc)
 command -v gcc >/dev/null || need+=(gcc)
 command -v verilator >/dev/null || need+=(verilator)
+# g++ compiles the Verilated C++ of the cosimulation harness (testbenches/cosim).
+command -v g++ >/dev/null || need+=(g++)
 command -v ghdl >/dev/null || need+=(ghdl)
 command -v iverilog >/dev/null || need+=(iverilog)
 command -v yosys >/dev/null || need+=(yosys)
