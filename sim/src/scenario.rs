@@ -226,7 +226,8 @@ fn span<T>(s: &Spanned<T>) -> Span {
 /// The geometric checks that make the safety argument of docs/sim.md apply: every
 /// location keeps the settled band from the arena's edges, every layer keeps it from the
 /// ground and the ceiling, layers are `2 band + separation` apart (so there must be enough
-/// of them for the UAVs), and pads are at least `separation` apart.
+/// of them for the UAVs), and pads are at least `separation + 2 band` apart (while the UAVs
+/// climb, each one holds its pad within the band horizontally).
 fn check_geometry(src: &Source, raw: &Raw, size: [f64; 2], ceiling: f64) -> Result<(), Error> {
     let c = &raw.control;
     let band = c.band_m();
@@ -324,15 +325,22 @@ fn check_geometry(src: &Source, raw: &Raw, size: [f64; 2], ceiling: f64) -> Resu
             }
             let (a, b) = (*r.start.get_ref(), *o.get_ref().start.get_ref());
             let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-            if d < sep {
-                return Err(src.error(
-                    span(&r.start),
-                    format!(
-                        "UAV {j}'s pad is {d:.2} m from UAV {i}'s; pads must be at least the \
-                         separation ({sep} m) apart"
-                    ),
-                    "pad too close",
-                ));
+            let pads = sep + 2.0 * band;
+            if d < pads {
+                return Err(src
+                    .error(
+                        span(&r.start),
+                        format!(
+                            "UAV {j}'s pad is {d:.2} m from UAV {i}'s; pads must be at least the \
+                             separation {sep} m + 2 x band {band:.2} m = {pads:.2} m apart"
+                        ),
+                        "pad too close",
+                    )
+                    .with_help(
+                        "while the UAVs climb to their layers, each holds its pad only within \
+                         the band, so neighbouring pads need the band twice on top of the \
+                         separation",
+                    ));
             }
         }
     }
