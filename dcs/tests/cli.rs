@@ -2,30 +2,13 @@
 //! statuses, JSON report, controller file round trip, errors with `file:line:col`.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn dcs(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dcs"))
-        .args(args)
-        .output()
-        .expect("run dcs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{run as dcs, stderr, stdout};
 
 /// A scratch file with the given name and contents.
 fn scratch(name: &str, contents: &[u8]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dcs-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let p = dir.join(name);
-    std::fs::write(&p, contents).expect("write scratch");
-    p
+    common::scratch("cli", name, contents)
 }
 
 /// `x' = controllable_c AND u`, error = x: the controller keeps x low.
@@ -208,7 +191,7 @@ fn stats_trace_and_early_stop() {
 fn closed_stdout_is_not_a_crash() {
     // `dcs synth x | head -0`: the reader is gone before dcs writes anything.
     let good = scratch("good7.aag", GOOD_AAG.as_bytes());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dcs"))
+    let mut child = common::dcs()
         .args(["synth", good.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -222,7 +205,7 @@ fn closed_stdout_is_not_a_crash() {
 
 #[test]
 fn both_engines_agree_and_exchange_controllers() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = common::root();
     let models = [
         root.join("models/counter.ctrln"),
         root.join("models/uav_mutex.ctrln"),

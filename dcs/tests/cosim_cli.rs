@@ -1,21 +1,14 @@
 //! `dcs sim --controller c|verilator`, `--lockstep` and `--vcd` from the command line.
 
+#[cfg(feature = "cosim")]
 use std::path::PathBuf;
-use std::process::Command;
 
-fn dcs() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dcs"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+use common::{dcs, root};
 
 #[cfg(feature = "cosim")]
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcs-cosim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    common::tmp("cosim-cli", name)
 }
 
 #[cfg(not(feature = "cosim"))]

@@ -14,9 +14,11 @@
 //!
 //! A missing tool fails the test when `DCS_REQUIRE_TOOLS=1` (set by `make test`).
 
+mod common;
 #[path = "../../synth/tests/gen/mod.rs"]
 mod gen;
 
+use common::{have, root};
 use hdl_gen::{generate, pick_reset, Design, Style, Target};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -26,39 +28,16 @@ use std::process::Command;
 use std::time::Instant;
 use synth::{encode, synthesize, triangulate, Biodivine, BitRole, Budget, SynthOptions, Var};
 
+fn tmp(name: &str) -> PathBuf {
+    common::fresh_dir("equiv-all", name)
+}
+
 /// Random models (realizable ones) in every run.
 const RANDOM_MODELS: usize = 200;
 /// Largest exhaustive stimulus, in bits.
 const EXHAUSTIVE_BITS: usize = 20;
 /// Random vectors for larger stimuli.
 const RANDOM_VECTORS: usize = 1_000_000;
-
-fn have(tool: &str) -> bool {
-    let ok = Command::new("sh")
-        .arg("-c")
-        .arg(format!("command -v {tool}"))
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
-            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
-        );
-        eprintln!("note: {tool} not found, skipping");
-    }
-    ok
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcs-equiv-all-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("tmp dir");
-    d
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// The shipped models, the reserved-word model, then random realizable models.
 fn designs() -> Vec<Design> {

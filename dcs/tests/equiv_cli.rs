@@ -6,38 +6,17 @@
 //! (set by `make test`), and skips it otherwise.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn have(tool: &str) -> bool {
-    let ok = Command::new("sh")
-        .arg("-c")
-        .arg(format!("command -v {tool}"))
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
-            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
-        );
-        eprintln!("note: {tool} not found, skipping");
-    }
-    ok
-}
+mod common;
+use common::{have, root};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcs-equiv-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("tmp dir");
-    d
+    common::fresh_dir("equiv-cli", name)
 }
 
 /// Run `dcs equiv` and return (exit status, stdout).
 fn equiv(model: &Path, rtl: &Path, extra: &[&str], path_env: Option<&str>) -> (i32, String) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_dcs"));
+    let mut c = common::dcs();
     c.arg("equiv").arg(model).arg(rtl).args(extra);
     if let Some(p) = path_env {
         c.env("PATH", p);

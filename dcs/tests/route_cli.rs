@@ -1,27 +1,23 @@
 //! `dcs route` from the command line: the first line, the JSON report, reproducible
 //! seeds, the fleet flag, bad files (`file:line:col`, exit 1) and the dcs error path.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::root;
 
 fn dcs(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dcs"))
+    common::dcs()
         .arg("route")
         .args(args)
         .output()
-        .unwrap()
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+        .expect("run dcs")
 }
 
 fn tmp(name: &str, text: &str) -> String {
-    let d = std::env::temp_dir().join(format!("dcs-route-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    let p = d.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    common::scratch("route-cli", name, text.as_bytes())
+        .display()
+        .to_string()
 }
 
 const SMALL: &str = "NAME : s-k2\nTYPE : CVRP\nDIMENSION : 5\nEDGE_WEIGHT_TYPE : EUC_2D\nCAPACITY : 10\nNODE_COORD_SECTION\n1 0 0\n2 3 4\n3 6 8\n4 0 5\n5 -3 -4\nDEMAND_SECTION\n1 0\n2 6\n3 3\n4 3\n5 4\nDEPOT_SECTION\n1\n-1\nEOF\n";

@@ -1,20 +1,12 @@
 //! `dcs sim` and `dcs model` from the command line.
 
 use std::path::PathBuf;
-use std::process::Command;
 
-fn dcs() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dcs"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+use common::{dcs, root};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcs-sim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    common::tmp("sim-cli", name)
 }
 
 #[test]
