@@ -34,11 +34,14 @@ test: deps fmt-check clippy unit cosim rtl-check testbenches
 fmt-check:
 	$(CARGO) fmt --all -- --check
 
+## clippy, unit, cosim and route-check build in the release profile (overflow checks on), so CI
+## compiles the dependencies once for the tools, the tests and the benchmarks. Clippy lints the
+## native cosimulation code too (feature dcs/cosim).
 clippy:
-	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets --features dcs/cosim -- -D warnings
 
 unit:
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test --workspace
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release --workspace
 
 ## verilate: Verilate every rtl/ design and every scenario's controllers (comb and seq), compile
 ## them and their C with the cc crate, and build dcs with them in (`dcs sim --controller
@@ -46,11 +49,11 @@ unit:
 verilate: deps
 	$(CARGO) build --release -p dcs --features cosim
 
-## cosim: clippy with the native harness on, its lockstep and mutation tests, the CLI tests.
+## cosim: the native harness's lockstep and mutation tests, and the CLI tests with it built in
+## (`make clippy` lints it).
 cosim: deps
-	$(CARGO) clippy -p dcs-cosim -p dcs --all-targets --features dcs/cosim -- -D warnings
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs-cosim --features native --test lockstep
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test -p dcs --features cosim --test cosim_cli
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs-cosim --features native --test lockstep
+	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs --features cosim --test cosim_cli
 
 ## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
 bench-cosim: deps
@@ -59,7 +62,7 @@ bench-cosim: deps
 
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
 snapshots:
-	UPDATE_SNAPSHOTS=1 $(CARGO) test --workspace snapshot
+	UPDATE_SNAPSHOTS=1 $(CARGO) test --release --workspace snapshot
 
 ## bench: criterion benchmarks (timings live here and in the README, never in tests).
 bench: bench-cosim
@@ -103,5 +106,5 @@ tables: build
 ## route-check: exact optima of the symbolic routing method on the shared gr17 and E-n13-k4
 ## (about 15 s of CPU each; burma14 runs in `make test`, skipped without ../shared).
 route-check:
-	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::gr17_optimum route::dcs::tests::e_n13_k4_optimum
+	$(CARGO) test --release -p dcs-sim --lib -- --ignored route::dcs::tests::gr17_optimum route::dcs::tests::e_n13_k4_optimum
 
