@@ -69,8 +69,12 @@ bench: bench-cosim
 	$(CARGO) bench --workspace --exclude dcs-cosim
 
 ## bench-syntcomp: every shared SYNTCOMP game, verdict checked against INDEX.tsv.
+## SYNTCOMP_TIMEOUT: seconds per game and engine (the README table uses 20; CI uses 10 and
+## --no-ands, since abc-check counts the AND gates).
+SYNTCOMP_TIMEOUT ?= 20
+SYNTCOMP_ARGS ?=
 bench-syntcomp: build
-	python3 scripts/bench_syntcomp.py --dir $(SHARED)/syntcomp --jobs $(JOBS) --out out/bench-syntcomp.md
+	python3 scripts/bench_syntcomp.py --dir $(SHARED)/syntcomp --jobs $(JOBS) --timeout $(SYNTCOMP_TIMEOUT) $(SYNTCOMP_ARGS) --out out/bench-syntcomp.md
 
 ## rtl: regenerate rtl/ and testbenches/ (Verilog, VHDL, C; comb and seq) for every model.
 HDLGEN := target/release/hdlgen
