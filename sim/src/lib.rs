@@ -40,7 +40,9 @@ pub use plant::{
     Dynamics, Params, State, Trig,
 };
 pub use plot::plot;
-pub use route::dcs::{routing_model, solve_dcs, DcsRoute, RouteError, RouteProblem};
+pub use route::dcs::{
+    routing_model, solve_dcs, solve_dcs_with, DcsRoute, Pruning, RouteError, RouteProblem,
+};
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };

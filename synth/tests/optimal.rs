@@ -10,8 +10,8 @@ mod oracle;
 use oracle::optimal::OHorizon;
 use oracle::{Layout, Oracle};
 use synth::{
-    encode, optimize, synthesize, triangulate, verify, Biodivine, Budget, CostValue, Engine, Game,
-    Horizon, Model, OptimalOptions, Representation, SynthOptions,
+    encode, optimize, synthesize, triangulate, verify, Biodivine, Bound, BoundUse, Budget,
+    CostValue, Engine, Game, Horizon, Model, OptimalOptions, Representation, SynthOptions,
 };
 
 #[derive(Default, Debug)]
@@ -24,6 +24,7 @@ struct Tally {
     until_target: usize,
     levels_checked: usize,
     closed_loops: usize,
+    bounds_checked: usize,
 }
 
 fn to_oracle(v: CostValue) -> Option<i64> {
@@ -145,6 +146,57 @@ fn compare(m: &Model, t: &mut Tally) -> Result<(), String> {
     if worst.is_some() && !inits.is_empty() {
         t.finite_initial += 1;
     }
+    // Bound pruning (docs/optimal.md): with the bound at the optimum and `L = 0`, every state
+    // whose value is within the bound keeps its exact value and every other state gets ∞; a
+    // bound one below the optimum is detected and the unpruned values come back.
+    if let (OHorizon::UntilTarget, Some(w)) = (oh, worst.filter(|_| !inits.is_empty())) {
+        for (upper, use_want) in [(w, BoundUse::Used), (w - 1, BoundUse::Rejected)] {
+            let b = optimize(
+                m,
+                &game,
+                &sol,
+                &OptimalOptions {
+                    bound: Some(Bound {
+                        upper,
+                        reach_lower: vec![],
+                    }),
+                    ..OptimalOptions::default()
+                },
+            )
+            .map_err(|e| format!("optimize (bound {upper}): {e}"))?
+            .ok_or("no !minimize")?;
+            if b.stats.bound != use_want {
+                errs.push(format!(
+                    "bound {upper}: {:?}, want {use_want:?}",
+                    b.stats.bound
+                ));
+            }
+            if b.initial_worst != opt.initial_worst || b.initial_best != opt.initial_best {
+                errs.push(format!("bound {upper}: other initial values"));
+            }
+            if !e
+                .implies(&b.permissive, &sol.permissive)
+                .map_err(|e| e.to_string())?
+            {
+                errs.push(format!("bound {upper}: K_opt is not inside K"));
+            }
+            for s in 0..o.ns() {
+                let a = lay.assignment(&game, &o, s, None, None);
+                let got = to_oracle(b.value.eval(&a));
+                let want_v = match use_want {
+                    BoundUse::Used => want.value[s].filter(|v| *v <= upper),
+                    _ => want.value[s],
+                };
+                if got != want_v && errs.len() < 8 {
+                    errs.push(format!(
+                        "bound {upper}: V({}) = {got:?}, want {want_v:?}",
+                        o.show_state(s)
+                    ));
+                }
+            }
+        }
+        t.bounds_checked += 1;
+    }
     // The other representation on bounded horizons.
     if let OHorizon::Ticks(n) = oh {
         let lv = optimize(
@@ -237,4 +289,5 @@ fn optimal_values_and_controllers_match_the_oracle_on_600_models() {
         "{t:?}"
     );
     assert!(t.realizable > 100 && t.finite_initial > 100, "{t:?}");
+    assert!(t.bounds_checked > 20, "{t:?}");
 }

@@ -12,8 +12,8 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 use synth::{
-    encode, optimize, parse_model, synthesize, triangulate, Biodivine, BitRole, CostValue, Engine,
-    Horizon, OptimalOptions, SynthOptions,
+    encode, optimize, parse_model, synthesize, triangulate, Biodivine, BitRole, Bound, BoundUse,
+    CostValue, Engine, Horizon, OptimalOptions, SynthOptions,
 };
 
 /// A routing instance: a full distance matrix, the depot, demands and the fleet.
@@ -48,6 +48,22 @@ pub struct DcsRoute {
     pub peak_bytes: Option<u64>,
     /// The optimal value the synthesis computed from the initial state (equals `length`).
     pub optimum: i64,
+    /// The upper bound the value iteration was pruned with, when one was used.
+    pub upper_bound: Option<i64>,
+    /// What became of the bound (a rejected bound means the value iteration ran twice).
+    pub bound: BoundUse,
+}
+
+/// How [`solve_dcs_with`] prunes the value iteration (docs/optimal.md, "Bound pruning").
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum Pruning {
+    /// The upper bound is the length of a heuristic solution (local search); the default.
+    #[default]
+    Heuristic,
+    /// No pruning (the plain value iteration).
+    Off,
+    /// This upper bound (for tests: a bound below the optimum must be detected).
+    Upper(i64),
 }
 
 /// Why routing failed.
@@ -213,10 +229,119 @@ fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Synthesize the cost-optimal routing controller and return the routes it drives.
+/// Steps of the quantized lower bound: weights are rounded down to multiples of
+/// `Σ |weights| / LOWER_STEPS`, so the lower-bound diagram has few distinct values.
+const LOWER_STEPS: i64 = 1024;
+
+/// The admissible lower bound on the cost from the initial state to a state of the routing
+/// model (docs/optimal.md, "Bound pruning"), as tables over `v[i]` and `pos`. The run so far
+/// is a walk from the depot; with node penalties `π ≥ 0` (`π` of the depot 0) and reduced
+/// costs `d'(i,j) = d(i,j) + π_i + π_j` (`d` symmetrized by the minimum of both directions),
+/// its length is `Σ_edges d' − Σ_nodes degree·π`. Every served customer other than `pos` has
+/// two edge ends (at least the two cheapest `d'` at it, or twice its depot edge), `pos` one;
+/// the depot's ends are `≥ 0` and dropped. So
+/// `L = Σ_{i served} (m2'(i)/2 − 2π_i) + [pos ≠ depot] (m1'(pos)/2 − m2'(pos)/2 + π_pos)`,
+/// each term rounded down; `π` maximizes the whole-tour form of the bound by a few hundred
+/// projected subgradient steps (any `π ≥ 0` is admissible; it only changes how tight `L` is).
+fn reach_lower(p: &RouteProblem) -> Vec<(String, Vec<i64>)> {
+    let order = model_order(p);
+    let n = order.len();
+    let d = |i: usize, j: usize| p.dist[order[i]][order[j]].min(p.dist[order[j]][order[i]]);
+    // Two edge ends at i under penalties pi (in doubled units to stay integral): the
+    // cheapest and the sum of the two cheapest (distinct neighbours, or the depot twice),
+    // and the nodes they use.
+    let ends = |i: usize, pi: &[i64]| {
+        let mut c: Vec<(i64, usize)> = (0..n)
+            .filter(|j| *j != i)
+            .map(|j| (d(i, j) + pi[i] + pi[j], j))
+            .collect();
+        c.sort_unstable();
+        let m1 = c.first().map_or(0, |x| x.0);
+        let two = c.get(1).map_or(2 * m1, |x| m1 + x.0);
+        let depot_twice = if i != 0 { 2 * (d(i, 0) + pi[i]) } else { two };
+        let used: Vec<usize> = if depot_twice < two {
+            vec![0, 0]
+        } else {
+            c.iter().take(2).map(|x| x.1).collect()
+        };
+        (m1, two.min(depot_twice), used)
+    };
+    let mut pi = vec![0i64; n];
+    let mut best: (i64, Vec<i64>) = (i64::MIN, pi.clone());
+    let scale = p.dist.iter().flatten().copied().max().unwrap_or(1).max(1);
+    for it in 0..300i64 {
+        let mut bound = 0i64;
+        let mut picked = vec![0i64; n];
+        for i in 1..n {
+            let (_, two, used) = ends(i, &pi);
+            bound += two / 2 - 2 * pi[i];
+            for j in used {
+                picked[j] += 1;
+            }
+        }
+        if bound > best.0 {
+            best = (bound, pi.clone());
+        }
+        // Subgradient: a node picked by fewer than two neighbours gets cheaper (π down), one
+        // picked by more gets dearer; the step shrinks geometrically.
+        let step = (scale / 8).max(1) >> (it / 40).min(20);
+        let mut moved = false;
+        for i in 1..n {
+            let g = picked[i] - 2;
+            if g != 0 {
+                pi[i] = (pi[i] + step * g).max(0);
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    let pi = best.1;
+    let mut served: Vec<(String, Vec<i64>)> = Vec::new();
+    let mut at = vec![0i64; n];
+    for i in 1..n {
+        let (m1, two, _) = ends(i, &pi);
+        served.push((format!("v[{i}]"), vec![0, two.div_euclid(2) - 2 * pi[i]]));
+        if let Some(slot) = at.get_mut(i) {
+            *slot = m1.div_euclid(2) - two.div_euclid(2) - 1 + pi[i];
+        }
+    }
+    let total: i64 =
+        served.iter().map(|x| x.1[1].abs()).sum::<i64>() + at.iter().map(|x| x.abs()).sum::<i64>();
+    let q = (total / LOWER_STEPS).max(1);
+    for x in &mut served {
+        x.1[1] = x.1[1].div_euclid(q) * q;
+    }
+    for x in &mut at {
+        *x = x.div_euclid(q) * q;
+    }
+    served.retain(|x| x.1[1] != 0);
+    served.push(("pos".to_string(), at));
+    served
+}
+
+/// Synthesize the cost-optimal routing controller and return the routes it drives (with
+/// [`Pruning::Heuristic`]).
 pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, RouteError> {
+    solve_dcs_with(p, budget, Pruning::Heuristic)
+}
+
+/// [`solve_dcs`] with a choice of bound pruning. The result is the same optimum whatever the
+/// choice (an upper bound below the optimum is detected and the value iteration repeated
+/// without it: [`DcsRoute::bound`] is then [`BoundUse::Rejected`]).
+pub fn solve_dcs_with(
+    p: &RouteProblem,
+    budget: synth::Budget,
+    pruning: Pruning,
+) -> Result<DcsRoute, RouteError> {
     let started = Instant::now();
     let text = routing_model(p)?;
+    let upper = match pruning {
+        Pruning::Off => None,
+        Pruning::Upper(u) => Some(u),
+        Pruning::Heuristic => super::heur::good_solution(p).map(|r| r.1),
+    };
     let model = parse_model("route.ctrln", &text)?;
     let game = encode::<Biodivine>(&model, budget)?;
     let sol = synthesize(&game, &SynthOptions::default()).map_err(synth::Error::from)?;
@@ -226,6 +351,10 @@ pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, Ro
     let opts = OptimalOptions {
         horizon: Horizon::UntilTarget,
         reachable_only: true,
+        bound: upper.map(|upper| Bound {
+            upper,
+            reach_lower: reach_lower(p),
+        }),
         ..OptimalOptions::default()
     };
     let opt = optimize(&model, &game, &sol, &opts)?
@@ -309,6 +438,8 @@ pub fn solve_dcs(p: &RouteProblem, budget: synth::Budget) -> Result<DcsRoute, Ro
         bdd_nodes,
         peak_bytes: peak_rss(),
         optimum,
+        upper_bound: upper,
+        bound: opt.stats.bound,
     })
 }
 
@@ -421,6 +552,109 @@ mod tests {
             }
         }
         assert!(solved >= 6);
+    }
+
+    /// Bound pruning changes nothing but the work: the pruned and unpruned solvers find the
+    /// same optimum (the explicit one) on seeded random TSP and CVRP instances, with the
+    /// heuristic bound and with the bound exactly at the optimum.
+    #[test]
+    fn pruned_and_unpruned_solvers_agree() {
+        let mut used = 0;
+        for seed in 200..216 {
+            let n = 4 + (seed as usize % 5);
+            let p = random_problem(seed, n, seed % 2 == 1);
+            let want = explicit_optimum(&p);
+            let off = solve_dcs_with(&p, synth::Budget::unlimited(), Pruning::Off);
+            for pruning in [Pruning::Heuristic, Pruning::Upper(want)] {
+                let on = solve_dcs_with(&p, synth::Budget::unlimited(), pruning);
+                match (&off, on) {
+                    (Ok(a), Ok(b)) => {
+                        valid(&p, &b);
+                        assert_eq!((a.length, b.length), (want, want), "seed {seed}");
+                        assert_eq!(a.bound, BoundUse::None);
+                        assert_eq!(b.bound, BoundUse::Used, "seed {seed} {pruning:?}");
+                        used += 1;
+                    }
+                    (Err(RouteError::Infeasible), Err(RouteError::Infeasible)) => {
+                        assert!(want >= i64::MAX / 4)
+                    }
+                    (a, b) => panic!("seed {seed}: {a:?} / {b:?}"),
+                }
+            }
+        }
+        assert!(used >= 16, "{used}");
+    }
+
+    /// Mutation: an upper bound below the optimum prunes every route. The solver must notice
+    /// (no value within the bound), say so, and still return the optimum.
+    #[test]
+    fn an_upper_bound_below_the_optimum_is_detected() {
+        let mut checked = 0;
+        for seed in 300..308 {
+            let p = random_problem(seed, 5 + seed as usize % 3, seed % 2 == 0);
+            let want = explicit_optimum(&p);
+            if want >= i64::MAX / 4 || want == 0 {
+                continue;
+            }
+            for under in [want - 1, want / 2, 0] {
+                let r = solve_dcs_with(&p, synth::Budget::unlimited(), Pruning::Upper(under))
+                    .expect("solves");
+                valid(&p, &r);
+                assert_eq!(r.length, want, "seed {seed}, bound {under}");
+                assert_eq!(r.bound, BoundUse::Rejected, "seed {seed}, bound {under}");
+            }
+            checked += 1;
+        }
+        assert!(checked >= 5);
+    }
+
+    /// The lower bound is admissible: never above the length of any partial route (checked
+    /// exhaustively on small instances against every prefix of every order).
+    #[test]
+    fn the_reach_lower_bound_is_admissible() {
+        for seed in 400..410 {
+            let p = random_problem(seed, 6, false);
+            let order = model_order(&p);
+            let w: std::collections::HashMap<String, Vec<i64>> =
+                reach_lower(&p).into_iter().collect();
+            let term = |name: String, value: usize| {
+                w.get(&name)
+                    .and_then(|t| t.get(value))
+                    .copied()
+                    .unwrap_or(0)
+            };
+            let mut perm: Vec<usize> = (1..order.len()).collect();
+            // Every permutation prefix (Heap's algorithm over 5 customers).
+            let mut c = vec![0usize; perm.len()];
+            let check = |perm: &[usize]| {
+                let mut at = 0usize;
+                let (mut cost, mut lb) = (0i64, 0i64);
+                for m in perm {
+                    cost += p.dist[order[at]][order[*m]];
+                    lb += term(format!("v[{m}]"), 1);
+                    let here = lb + term("pos".to_string(), *m);
+                    assert!(here <= cost, "seed {seed}: {perm:?}: {here} > {cost}");
+                    at = *m;
+                }
+            };
+            check(&perm);
+            let mut i = 0;
+            while i < perm.len() {
+                if c[i] < i {
+                    if i % 2 == 0 {
+                        perm.swap(0, i);
+                    } else {
+                        perm.swap(c[i], i);
+                    }
+                    check(&perm);
+                    c[i] += 1;
+                    i = 0;
+                } else {
+                    c[i] = 0;
+                    i += 1;
+                }
+            }
+        }
     }
 
     // ----- Shared instances (read from ../shared at run time; skipped when absent) -----------

@@ -424,6 +424,83 @@ pub(super) fn ant_colony(s: &Split<'_>, meta: Meta) -> Vec<usize> {
     best.0
 }
 
+/// Improve a giant tour by local search under the optimal split: 2-opt (reverse a segment)
+/// and or-opt (move a segment of one to three customers), first improvement, until no move
+/// improves the fitness (or a round limit).
+fn local_search(s: &Split<'_>, mut t: Vec<usize>) -> (Vec<usize>, i64) {
+    let m = t.len();
+    let mut best = s.fitness(&t).0;
+    for _ in 0..200 {
+        let mut improved = false;
+        for i in 0..m {
+            for j in i + 1..m {
+                t[i..=j].reverse();
+                let f = s.fitness(&t).0;
+                if f < best {
+                    best = f;
+                    improved = true;
+                } else {
+                    t[i..=j].reverse();
+                }
+            }
+        }
+        for len in 1..=3usize.min(m) {
+            for i in 0..=m - len {
+                for at in 0..=m - len {
+                    if at == i {
+                        continue;
+                    }
+                    let mut c = t.clone();
+                    let seg: Vec<usize> = c.drain(i..i + len).collect();
+                    for (k, x) in seg.into_iter().enumerate() {
+                        c.insert(at + k, x);
+                    }
+                    let f = s.fitness(&c).0;
+                    if f < best {
+                        best = f;
+                        t = c;
+                        improved = true;
+                    }
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    (t, best)
+}
+
+/// The giant tour of nearest neighbours from the depot.
+fn nearest_neighbour(s: &Split<'_>) -> Vec<usize> {
+    let p = s.p;
+    let mut left = s.customers.clone();
+    let mut at = p.depot;
+    let mut t = Vec::with_capacity(left.len());
+    while !left.is_empty() {
+        let k = (0..left.len())
+            .min_by_key(|&k| (d(p, at, left[k]), left[k]))
+            .unwrap_or(0);
+        at = left.swap_remove(k);
+        t.push(at);
+    }
+    t
+}
+
+/// A good feasible solution: local search from the nearest-neighbour tour and from a few
+/// seeded random tours; the best feasible routes and their length, `None` when no start
+/// fits the fleet. Used as the upper bound of the symbolic method's bound pruning.
+pub(crate) fn good_solution(p: &RouteProblem) -> Option<(Vec<Vec<usize>>, i64)> {
+    let s = Split::new(p);
+    let mut starts = vec![nearest_neighbour(&s)];
+    starts.extend((0..4).map(|seed| random_tour(&s, 0x5eed + seed)));
+    starts
+        .into_iter()
+        .map(|t| local_search(&s, t).0)
+        .filter_map(|t| s.routes(&t))
+        .min_by_key(|r| r.1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

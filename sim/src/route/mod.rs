@@ -17,7 +17,7 @@ mod tsplib;
 
 pub use check::{check_routes, RouteViolation};
 pub use cvrplib::{fleet_from_name, parse_sol, CvrpSolution};
-pub use dcs::{solve_dcs, DcsRoute, RouteError, RouteProblem};
+pub use dcs::{solve_dcs, solve_dcs_with, DcsRoute, Pruning, RouteError, RouteProblem};
 pub use exact::{solve_exact, EXACT_MAX_CUSTOMERS};
 pub use fly::{fly_routes, FlyError};
 pub use heur::Meta;

@@ -14,8 +14,8 @@ mod types;
 mod verify;
 
 pub use optimal::{
-    optimize, resolve_horizon, CostValue, Horizon, Optimal, OptimalOptions, OptimalStats,
-    Representation, ValueFunction,
+    optimize, resolve_horizon, Bound, BoundUse, CostValue, Horizon, Optimal, OptimalOptions,
+    OptimalStats, Representation, ValueFunction,
 };
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{

@@ -51,8 +51,39 @@ pub enum Representation {
     Levels,
 }
 
+/// Bound pruning of the until-target fixpoint (docs/optimal.md, "Bound pruning"): a value
+/// `V(s)` with `V(s) + L(s) > upper` is replaced by `∞`. Exact from the initial states as long
+/// as `upper` is at least the optimal value from every initial state and `L` is admissible;
+/// when the pruned fixpoint finds no value `≤ upper` from some initial state, [`optimize`]
+/// runs again without the bound and reports [`BoundUse::Rejected`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Bound {
+    /// An upper bound on the optimal value from every initial state (e.g. the cost of a
+    /// heuristic solution).
+    pub upper: i64,
+    /// The admissible lower bound `L(s) = Σ table[value(name) − lowest value of name]` over
+    /// these state variables (a Boolean's table is `[if false, if true]`; values past the
+    /// end of a table count 0): `L(s)` must not exceed the cost of any run from an initial
+    /// state to `s` (empty: `L = 0`).
+    pub reach_lower: Vec<(String, Vec<i64>)>,
+}
+
+/// What became of a [`Bound`].
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum BoundUse {
+    /// No bound was given.
+    #[default]
+    None,
+    /// The values come from the pruned fixpoint.
+    Used,
+    /// The pruned fixpoint found no value `≤ upper` from some initial state (the bound was
+    /// below the optimum, or the problem has no solution): the values come from a second,
+    /// unpruned run.
+    Rejected,
+}
+
 /// Options of [`optimize`].
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct OptimalOptions {
     /// The horizon.
     pub horizon: Horizon,
@@ -63,6 +94,8 @@ pub struct OptimalOptions {
     /// initial states, and much smaller diagrams when most of the winning region is
     /// unreachable (routing models).
     pub reachable_only: bool,
+    /// Bound pruning ([`Horizon::UntilTarget`] with the ADD representation only).
+    pub bound: Option<Bound>,
 }
 
 /// A cost: a finite integer (raw units of the `!minimize` expression) or infinite.
@@ -110,6 +143,8 @@ pub struct OptimalStats {
     pub controller_nodes: usize,
     /// Number of distinct finite values of the final value function.
     pub levels: usize,
+    /// Whether a bound pruned the fixpoint.
+    pub bound: BoundUse,
 }
 
 /// The value function `V(X)` over current-state variables.
@@ -215,6 +250,13 @@ pub fn optimize<E: Engine>(
         AddError::Exhausted(x) => Error::Exhausted(x),
         AddError::Overflow => overflow(),
     };
+    if opts.representation == Representation::Levels && opts.bound.is_some() {
+        return Err(src(model).error(
+            cost.span,
+            "bound pruning needs the ADD representation",
+            "this cost",
+        ));
+    }
     if opts.representation == Representation::Levels {
         let Horizon::Ticks(n) = (match horizon {
             Horizon::Greedy => Horizon::Ticks(1),
@@ -237,6 +279,7 @@ pub fn optimize<E: Engine>(
             peak_nodes: r.peak_nodes,
             controller_nodes: game.engine.node_count(&r.permissive),
             levels: r.levels,
+            bound: BoundUse::None,
         };
         return Ok(Some(Optimal {
             permissive: r.permissive,
@@ -247,6 +290,13 @@ pub fn optimize<E: Engine>(
             stats,
         }));
     }
+    if opts.bound.is_some() && horizon != Horizon::UntilTarget {
+        return Err(src(model).error(
+            cost.span,
+            "bound pruning applies to the cost until the target only",
+            "this cost",
+        ));
+    }
     let bits = crate::encode::encode_int_expr(model, game, cost.expr)?;
     let domain = if opts.reachable_only {
         reachable(game, sol)?
@@ -254,6 +304,40 @@ pub fn optimize<E: Engine>(
         sol.winning.clone()
     };
     let mut run = AddRun::new(game, sol, &bits, &domain).map_err(lift)?;
+    if let Some(b) = &opts.bound {
+        let mut l = run.adds.term(0);
+        for (name, table) in &b.reach_lower {
+            let Some(sig) = game
+                .signals
+                .iter()
+                .find(|s| s.name == *name && s.role == crate::game::BitRole::State)
+            else {
+                return Err(src(model).error(
+                    cost.span,
+                    format!("the lower bound names `{name}`, which is not a state variable"),
+                    "this cost",
+                ));
+            };
+            let e = &game.engine;
+            for (code, w) in table.iter().enumerate() {
+                if *w == 0 {
+                    continue;
+                }
+                // The BDD of `bits = code`.
+                let mut is = e.constant(true);
+                for (i, bit) in sig.bits.iter().enumerate() {
+                    let one = (code >> i.min(63)) & 1 == 1 && i < 64;
+                    is = e.and(&is, &e.literal(*bit, one))?;
+                }
+                if code >> sig.bits.len().min(63) != 0 {
+                    is = e.constant(false);
+                }
+                let x = run.adds.of_bdd(e, &is, *w, 0).map_err(lift)?;
+                l = run.adds.apply(Bin::Plus, l, x).map_err(lift)?;
+            }
+        }
+        run.bound = Some((l, b.upper));
+    }
     let (k_opt, iterations) =
         match horizon {
             Horizon::Greedy => run.bounded(1),
@@ -281,6 +365,24 @@ pub fn optimize<E: Engine>(
         })?;
     let e = &game.engine;
     let (worst, best) = run.initial_values().map_err(lift)?;
+    let bound_use = match &opts.bound {
+        None => BoundUse::None,
+        Some(b) if matches!(worst, CostValue::Finite(w) if w <= b.upper) => BoundUse::Used,
+        Some(_) => {
+            // No value within the bound from some initial state: the bound was wrong (or
+            // there is no solution). Never return the pruned values; solve again unpruned.
+            drop(run);
+            let again = OptimalOptions {
+                bound: None,
+                ..opts.clone()
+            };
+            return Ok(optimize(model, game, sol, &again)?.map(|mut o| {
+                o.stats.bound = BoundUse::Rejected;
+                o.stats.seconds = started.elapsed().as_secs_f64();
+                o
+            }));
+        }
+    };
     let levels = run.levels();
     let value_nodes = run.adds.size(&[run.v]);
     let mut adds = run.adds;
@@ -294,6 +396,7 @@ pub fn optimize<E: Engine>(
         peak_nodes: peak,
         controller_nodes: e.node_count(&k_opt),
         levels,
+        bound: bound_use,
     };
     Ok(Some(Optimal {
         permissive: k_opt,
@@ -381,6 +484,8 @@ struct AddRun<'a, E: Engine> {
     to_next: Option<Vec<Option<u32>>>,
     /// The current value function.
     v: AddId,
+    /// Bound pruning: the lower bound `L` and the upper bound.
+    bound: Option<(AddId, i64)>,
     live_after_gc: usize,
 }
 
@@ -448,6 +553,7 @@ impl<'a, E: Engine> AddRun<'a, E> {
             next_mask,
             to_next,
             v,
+            bound: None,
             live_after_gc: 0,
         })
     }
@@ -519,6 +625,8 @@ impl<'a, E: Engine> AddRun<'a, E> {
             return Ok(());
         }
         let mut roots: Vec<AddId> = vec![self.kc, self.assume, self.win, self.v];
+        roots.extend(self.bound.map(|b| b.0));
+        let base = roots.len();
         let subst_at: Vec<usize> = (0..self.subst.len())
             .filter(|i| self.subst[*i].is_some())
             .collect();
@@ -530,8 +638,11 @@ impl<'a, E: Engine> AddRun<'a, E> {
         self.assume = roots[1];
         self.win = roots[2];
         self.v = roots[3];
+        if let Some(b) = self.bound.as_mut() {
+            b.0 = roots[4];
+        }
         for (j, i) in subst_at.iter().enumerate() {
-            self.subst[*i] = Some(roots[4 + j]);
+            self.subst[*i] = Some(roots[base + j]);
         }
         extra.copy_from_slice(&roots[fixed..]);
         self.live_after_gc = self.adds.arena_nodes();
@@ -595,8 +706,18 @@ impl<'a, E: Engine> AddRun<'a, E> {
         let mut from_cur = from_next.clone();
         from_next.extend(g.next_vars());
         from_cur.extend(g.state_vars());
-        let outside = e.apply(crate::bdd::Op::AndNot, domain, target)?;
+        let mut outside = e.apply(crate::bdd::Op::AndNot, domain, target)?;
         let mut changed = e.and(target, domain)?;
+        if let Some((l, ub)) = self.bound {
+            // States whose lower bound alone exceeds the upper bound are pruned whatever
+            // their value: never candidates, and pruned targets are not a frontier.
+            let above = self.adds.term(ub.saturating_add(1));
+            let fits = self.adds.apply(Bin::Lt, l, above)?;
+            let fits = self.adds.bdd_of(e, fits, |x| x != 0)?;
+            outside = e.and(&outside, &fits)?;
+            changed = e.and(&changed, &fits)?;
+            self.v = self.adds.prune(self.v, l, ub)?;
+        }
         // The choices that attain η of the iteration at which V(s) last improved (all of K
         // where V(s) never improves): `K ∧ (Q = Min_C Q)` of docs/optimal.md, kept as a BDD
         // and updated on each iteration's improved states.
@@ -638,6 +759,10 @@ impl<'a, E: Engine> AddRun<'a, E> {
                 }
             };
             its += 1;
+            let nv = match self.bound {
+                Some((l, ub)) => self.adds.prune(nv, l, ub)?,
+                None => nv,
+            };
             let nv = self.adds.ite(cand_a, nv, self.v)?;
             let ch = self.adds.apply(Bin::Lt, nv, self.v)?;
             if self.adds.value(ch) == Some(0) {

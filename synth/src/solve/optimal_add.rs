@@ -144,6 +144,7 @@ const TAG_ITE: u32 = 16;
 const TAG_EQ_PLUS: u32 = 17;
 /// `min_plus` over the variable set of index `i` has tag `TAG_MIN_PLUS | i << 8`.
 const TAG_MIN_PLUS: u32 = 18;
+const TAG_PRUNE: u32 = 19;
 
 fn tag_of(op: Bin) -> u32 {
     match op {
@@ -593,6 +594,38 @@ impl Adds {
         Ok(r)
     }
 
+    /// Bound pruning: `a` where `a + l ≤ ub`, `∞` elsewhere (`l` finite; a sum that
+    /// overflows counts as above `ub`).
+    pub(crate) fn prune(&mut self, a: AddId, l: AddId, ub: i64) -> R<AddId> {
+        let u = self.term(ub);
+        self.prune_rec(a, l, u, ub)
+    }
+
+    fn prune_rec(&mut self, a: AddId, l: AddId, u: AddId, ub: i64) -> R<AddId> {
+        match (self.value(a), self.value(l)) {
+            (Some(INF), _) => return Ok(a),
+            (Some(x), Some(y)) => {
+                return Ok(if x.checked_add(y).is_some_and(|s| s <= ub) {
+                    a
+                } else {
+                    self.term(INF)
+                });
+            }
+            _ => {}
+        }
+        if let Some(r) = self.cached(TAG_PRUNE, a, l, u) {
+            return Ok(r);
+        }
+        let v = self.level(a).min(self.level(l));
+        let (a0, a1) = self.cof(a, v);
+        let (l0, l1) = self.cof(l, v);
+        let lo = self.prune_rec(a0, l0, u, ub)?;
+        let hi = self.prune_rec(a1, l1, u, ub)?;
+        let r = self.mk(v, lo, hi)?;
+        self.remember(TAG_PRUNE, a, l, u, r);
+        Ok(r)
+    }
+
     /// The 0/1 diagram of `a + b = m` without building `a + b` (the argmin of a step).
     pub(crate) fn eq_plus(&mut self, a: AddId, b: AddId, m: AddId) -> R<AddId> {
         self.eq_plus_rec(a, b, m)
@@ -868,6 +901,15 @@ mod tests {
             let eq = m.eq_plus(a, b, want).unwrap();
             let want_eq = m.apply(Bin::Eq, sum, want).unwrap();
             assert_eq!(eq, want_eq);
+            // Bound pruning against its pointwise definition (`l` finite: `b` with ∞ as 0).
+            let l = m.map(b, |x| if x == INF { 0 } else { x }).unwrap();
+            let ub = r.gen_range(-2..10);
+            let pr = m.prune(a, l, ub).unwrap();
+            for asg in all(n) {
+                let (x, y) = (m.eval(a, &asg), m.eval(l, &asg));
+                let want = if x != INF && x + y <= ub { x } else { INF };
+                assert_eq!(m.eval(pr, &asg), want);
+            }
             // Rename every variable one level down where the next level is free.
             let top = vec![Some(1), None, None, None, None];
             let only0 = m.of_bdd(&e, &e.var(Var(0)), 3, 5).unwrap();
