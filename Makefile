@@ -101,7 +101,8 @@ tables: build
 	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout $(TABLES_DCS_TIMEOUT)
 
 ## route-check: exact optima of the symbolic routing method on the shared gr17 and E-n13-k4
-## (about 15 s of CPU each; burma14 runs in `make test`, skipped without ../shared).
+## (about 5 and 9 s of CPU with bound pruning; burma14 runs in `make test`, skipped without
+## ../shared; P-n16-k8, about 35 s, only by hand).
 route-check:
 	$(CARGO) test -p dcs-sim --lib -- --ignored route::dcs::tests::gr17_optimum route::dcs::tests::e_n13_k4_optimum
 

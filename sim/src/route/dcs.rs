@@ -243,7 +243,7 @@ const LOWER_STEPS: i64 = 1024;
 /// `L = Σ_{i served} (m2'(i)/2 − 2π_i) + [pos ≠ depot] (m1'(pos)/2 − m2'(pos)/2 + π_pos)`,
 /// each term rounded down; `π` maximizes the whole-tour form of the bound by a few hundred
 /// projected subgradient steps (any `π ≥ 0` is admissible; it only changes how tight `L` is).
-fn reach_lower(p: &RouteProblem) -> Vec<(String, Vec<i64>)> {
+fn reach_lower(p: &RouteProblem, upper: i64) -> Vec<(String, Vec<i64>)> {
     let order = model_order(p);
     let n = order.len();
     let d = |i: usize, j: usize| p.dist[order[i]][order[j]].min(p.dist[order[j]][order[i]]);
@@ -268,8 +268,9 @@ fn reach_lower(p: &RouteProblem) -> Vec<(String, Vec<i64>)> {
     };
     let mut pi = vec![0i64; n];
     let mut best: (i64, Vec<i64>) = (i64::MIN, pi.clone());
-    let scale = p.dist.iter().flatten().copied().max().unwrap_or(1).max(1);
-    for it in 0..300i64 {
+    let mut lambda = 2.0f64;
+    let mut stale = 0;
+    for _ in 0..1000 {
         let mut bound = 0i64;
         let mut picked = vec![0i64; n];
         for i in 1..n {
@@ -281,42 +282,63 @@ fn reach_lower(p: &RouteProblem) -> Vec<(String, Vec<i64>)> {
         }
         if bound > best.0 {
             best = (bound, pi.clone());
-        }
-        // Subgradient: a node picked by fewer than two neighbours gets cheaper (π down), one
-        // picked by more gets dearer; the step shrinks geometrically.
-        let step = (scale / 8).max(1) >> (it / 40).min(20);
-        let mut moved = false;
-        for i in 1..n {
-            let g = picked[i] - 2;
-            if g != 0 {
-                pi[i] = (pi[i] + step * g).max(0);
-                moved = true;
+            stale = 0;
+        } else {
+            stale += 1;
+            if stale >= 20 {
+                lambda /= 2.0;
+                stale = 0;
             }
         }
-        if !moved {
+        // Subgradient (Polyak step towards the upper bound): a node picked by more than two
+        // neighbours gets dearer, one picked by fewer cheaper; `π_j ≥ −d(depot, j)` keeps the
+        // dropped depot edge ends non-negative.
+        let norm: i64 = (1..n).map(|i| (picked[i] - 2).pow(2)).sum();
+        if norm == 0 || lambda < 1e-3 {
             break;
+        }
+        let step = lambda * (upper.saturating_sub(bound).max(1)) as f64 / norm as f64;
+        for i in 1..n {
+            let g = (picked[i] - 2) as f64;
+            pi[i] = ((pi[i] as f64 + step * g).round() as i64).max(-d(0, i));
         }
     }
     let pi = best.1;
     let mut served: Vec<(String, Vec<i64>)> = Vec::new();
     let mut at = vec![0i64; n];
+    // The depot's cheapest edge end (`≥ 0` since `π_j ≥ −d(depot, j)`): one end on the
+    // current route, two on every completed one (counted by `k` when the fleet is fixed).
+    let (depot_end, _, _) = ends(0, &pi);
+    let depot_end = depot_end.max(0);
     for i in 1..n {
         let (m1, two, _) = ends(i, &pi);
         served.push((format!("v[{i}]"), vec![0, two.div_euclid(2) - 2 * pi[i]]));
         if let Some(slot) = at.get_mut(i) {
-            *slot = m1.div_euclid(2) - two.div_euclid(2) - 1 + pi[i];
+            *slot = m1.div_euclid(2) - two.div_euclid(2) - 1 + pi[i] + depot_end / 2;
         }
     }
-    let total: i64 =
-        served.iter().map(|x| x.1[1].abs()).sum::<i64>() + at.iter().map(|x| x.abs()).sum::<i64>();
+    if let Some(k) = p.vehicles {
+        served.push((
+            "k".to_string(),
+            (0..=k as i64).map(|r| r * depot_end).collect(),
+        ));
+    }
+    let total: i64 = served
+        .iter()
+        .flat_map(|x| x.1.iter())
+        .map(|x| x.abs())
+        .sum::<i64>()
+        + at.iter().map(|x| x.abs()).sum::<i64>();
     let q = (total / LOWER_STEPS).max(1);
     for x in &mut served {
-        x.1[1] = x.1[1].div_euclid(q) * q;
+        for w in &mut x.1 {
+            *w = w.div_euclid(q) * q;
+        }
     }
     for x in &mut at {
         *x = x.div_euclid(q) * q;
     }
-    served.retain(|x| x.1[1] != 0);
+    served.retain(|x| x.1.iter().any(|w| *w != 0));
     served.push(("pos".to_string(), at));
     served
 }
@@ -353,7 +375,7 @@ pub fn solve_dcs_with(
         reachable_only: true,
         bound: upper.map(|upper| Bound {
             upper,
-            reach_lower: reach_lower(p),
+            reach_lower: reach_lower(p, upper),
         }),
         ..OptimalOptions::default()
     };
@@ -616,7 +638,7 @@ mod tests {
             let p = random_problem(seed, 6, false);
             let order = model_order(&p);
             let w: std::collections::HashMap<String, Vec<i64>> =
-                reach_lower(&p).into_iter().collect();
+                reach_lower(&p, explicit_optimum(&p)).into_iter().collect();
             let term = |name: String, value: usize| {
                 w.get(&name)
                     .and_then(|t| t.get(value))
@@ -793,24 +815,25 @@ mod tests {
         shared_case("tsplib/burma14.tsp", None, 3323);
     }
 
-    // 15-20 s of CPU (docs/optimal.md): too slow for `make test`; `make route-check` (run by
-    // .ci/run when ../shared exists) runs it.
+    // About 5 s of CPU with bound pruning (docs/optimal.md): too slow for `make test`;
+    // `make route-check` (run by .ci/run when ../shared exists) runs it.
     #[test]
     #[ignore = "slow: make route-check"]
     fn gr17_optimum() {
         shared_case("tsplib/gr17.tsp", None, 2085);
     }
 
-    // About 14 s of CPU: `make route-check`.
+    // About 9 s of CPU: `make route-check`.
     #[test]
     #[ignore = "slow: make route-check"]
     fn e_n13_k4_optimum() {
         shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
     }
 
-    // Minutes of CPU with the symbolic method (docs/optimal.md): `make route-check-all`.
+    // About 35 s of CPU with bound pruning (docs/optimal.md): over the 30 s budget of `make
+    // route-check`; by hand: `cargo test --release -p dcs-sim --lib -- --ignored p_n16_k8`.
     #[test]
-    #[ignore = "minutes: make route-check-all"]
+    #[ignore = "35 s of CPU: run by hand"]
     fn p_n16_k8_optimum() {
         shared_case("cvrp/P-n16-k8.vrp", Some(8), 450);
     }
