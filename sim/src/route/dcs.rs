@@ -830,10 +830,9 @@ mod tests {
         shared_case("cvrp/E-n13-k4.vrp", Some(4), 247);
     }
 
-    // About 35 s of CPU with bound pruning (docs/optimal.md): over the 30 s budget of `make
-    // route-check`; by hand: `cargo test --release -p dcs-sim --lib -- --ignored p_n16_k8`.
+    // About 35 s of CPU with bound pruning (docs/optimal.md): `make route-check`.
     #[test]
-    #[ignore = "35 s of CPU: run by hand"]
+    #[ignore = "slow: make route-check"]
     fn p_n16_k8_optimum() {
         shared_case("cvrp/P-n16-k8.vrp", Some(8), 450);
     }
