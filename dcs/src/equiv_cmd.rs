@@ -15,6 +15,7 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
             // The former fixed default: designs are checked, not games solved.
             max_nodes: limits.max_nodes.unwrap_or(20_000_000),
             timeout: limits.timeout,
+            decompose: !limits.no_decompose,
         },
     )?;
     let t_model = t.elapsed().as_secs_f64();

@@ -131,6 +131,7 @@ impl Limits {
                 PreimageChoice::Partitioned => synth::Preimage::Partitioned,
                 PreimageChoice::Substituted => synth::Preimage::Substituted,
             },
+            decompose: !self.no_decompose,
             ..synth::SynthOptions::default()
         }
     }
@@ -163,6 +164,10 @@ pub struct Limits {
     /// Pre-image computation (both are exact; they differ in speed).
     #[arg(long, value_enum, default_value = "partitioned")]
     pub preimage: PreimageChoice,
+    /// Solve the game as one even when it splits into independent sub-games (by default
+    /// each is solved and triangulated on its own; docs/semantics.md, "Decomposition").
+    #[arg(long)]
+    pub no_decompose: bool,
 }
 
 #[derive(Subcommand, Debug)]

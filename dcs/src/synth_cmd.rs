@@ -87,6 +87,35 @@ fn count(loaded_game: &synth::Game<impl Engine>, role: BitRole) -> usize {
     loaded_game.bits.iter().filter(|b| b.role == role).count()
 }
 
+/// `--stats`: the independent sub-games, when the game was decomposed.
+fn print_components(components: &[synth::Component]) {
+    for (i, c) in components.iter().enumerate() {
+        eprintln!(
+            "stats: component {} of {}: {}; {} state, {} uncontrollable, {} controllable bits; \
+             {}, {} winning states, permissive controller {} nodes, {:.3} s{}",
+            i + 1,
+            components.len(),
+            c.signals.join(" "),
+            c.state_bits,
+            c.input_bits,
+            c.control_bits,
+            if c.realizable {
+                "realizable"
+            } else {
+                "unrealizable"
+            },
+            c.winning_states,
+            c.permissive_nodes,
+            c.seconds,
+            if c.split.is_empty() {
+                String::new()
+            } else {
+                format!("; split target: {}", c.split.join(", "))
+            }
+        );
+    }
+}
+
 /// Print a counter-strategy trace for people.
 pub fn print_trace(t: &CounterTrace) {
     let fmt = |vals: &[(String, String)]| {
@@ -135,12 +164,16 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
     if args.stats {
         print_game_stats(&game, total.elapsed().as_secs_f64());
     }
+    // `!minimize` restricts K further: solve such models as one game.
+    let minimize = minimize_model(file)?;
+    let base = limits.synth_options();
     let (cb, bar) = progress();
     let opts = SynthOptions {
         progress: cb,
         trace: args.stats.then(|| stats_trace(total)),
         early_stop: !args.full_fixpoint,
-        ..limits.synth_options()
+        decompose: base.decompose && minimize.is_none(),
+        ..base
     };
     let t = Instant::now();
     let sol = synthesize(&game, &opts);
@@ -150,7 +183,10 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
     let sol = sol?;
     let synth_s = t.elapsed().as_secs_f64();
     // `!minimize`: restrict K to its cost-optimal choices before triangulating.
-    let optimal = match (sol.realizable, minimize_model(file)?) {
+    if args.stats {
+        print_components(&sol.stats.components);
+    }
+    let optimal = match (sol.realizable, minimize) {
         (true, Some(model)) => optimize(&model, &game, &sol, &OptimalOptions::default())?,
         _ => None,
     };
@@ -216,6 +252,7 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
             "iterations": st.iterations,
             "phase_seconds": st.seconds,
             "counter_trace": sol.counter,
+            "components": st.components,
             "optimal": optimal.as_ref().map(|o| json!({
                 "initial_worst": o.initial_worst,
                 "initial_best": o.initial_best,

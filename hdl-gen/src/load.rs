@@ -16,6 +16,8 @@ pub struct Limits {
     pub max_nodes: usize,
     /// Time budget in seconds.
     pub timeout: Option<f64>,
+    /// Solve independent sub-games separately ([`SynthOptions::decompose`], on by default).
+    pub decompose: bool,
 }
 
 impl Default for Limits {
@@ -23,6 +25,7 @@ impl Default for Limits {
         Limits {
             max_nodes: 20_000_000,
             timeout: None,
+            decompose: true,
         }
     }
 }
@@ -64,7 +67,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
             path: name,
         });
     }
-    let sol = synthesize(&game, &SynthOptions::default())?;
+    let opts = SynthOptions {
+        decompose: limits.decompose,
+        ..SynthOptions::default()
+    };
+    let sol = synthesize(&game, &opts)?;
     if !sol.realizable {
         return Err(GenError::Unrealizable(name));
     }

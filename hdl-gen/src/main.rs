@@ -63,6 +63,11 @@ struct Cli {
     /// Time budget for synthesis in seconds.
     #[arg(long, value_name = "SECONDS")]
     timeout: Option<f64>,
+    /// Solve the model as one game even when it splits into independent sub-games (by
+    /// default each is solved and triangulated on its own, so every controller bit reads
+    /// only its own sub-game's bits).
+    #[arg(long)]
+    no_decompose: bool,
 }
 
 fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
@@ -83,6 +88,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
     let limits = Limits {
         max_nodes: cli.max_nodes,
         timeout: cli.timeout,
+        decompose: !cli.no_decompose,
     };
     let design = load(&cli.model, &limits)?;
     let lowering = if cli.flatten {

@@ -69,8 +69,8 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    optimize, resolve_horizon, synthesize, triangulate, triangulate_with, verify, Check,
-    Controller, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
+    components, optimize, resolve_horizon, synthesize, triangulate, triangulate_with, verify,
+    Check, Component, Controller, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
     OptimalOptions, OptimalStats, Preimage, Progress, Representation, Solution, Stats,
     SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport,
 };

@@ -118,8 +118,13 @@ fn check_model<E: Engine>(
 ) -> Result<(), String> {
     let game: Game<E> =
         encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
-    let sol = synthesize(&game, &SynthOptions::default())
-        .map_err(|e| format!("synthesize failed: {e}"))?;
+    // The monolithic rule (preferred values outside the whole game's winning region); a
+    // decomposed controller follows it per component (tests/decompose.rs).
+    let opts = SynthOptions {
+        decompose: false,
+        ..SynthOptions::default()
+    };
+    let sol = synthesize(&game, &opts).map_err(|e| format!("synthesize failed: {e}"))?;
     if !sol.realizable {
         return Err("synthesis says unrealizable, the oracle says realizable".into());
     }

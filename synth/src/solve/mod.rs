@@ -4,6 +4,7 @@
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
 mod care;
+mod decompose;
 mod explain;
 mod optimal;
 mod optimal_add;
@@ -17,9 +18,10 @@ pub use optimal::{
     optimize, resolve_horizon, CostValue, Horizon, Optimal, OptimalOptions, OptimalStats,
     Representation, ValueFunction,
 };
+pub use decompose::components;
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
-    Check, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution, Stats,
+    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution, Stats,
     SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 pub use verify::verify;
@@ -291,11 +293,18 @@ fn unsigned_le<E: Engine>(e: &E, bits: &[Var], k: u64) -> Result<E::Bdd, Exhaust
     Ok(le)
 }
 
-/// Compute the maximally permissive controller of a game (docs/semantics.md).
+/// Compute the maximally permissive controller of a game (docs/semantics.md). With
+/// [`SynthOptions::decompose`] (the default), independent sub-games are solved separately
+/// and conjoined (docs/semantics.md, "Decomposition").
 pub fn synthesize<E: Engine>(
     game: &Game<E>,
     opts: &SynthOptions,
 ) -> Result<Solution<E>, Exhausted> {
+    if opts.decompose {
+        if let Some(plan) = decompose::plan(game)? {
+            return decompose::solve(game, plan, opts);
+        }
+    }
     let mut cx = Ctx::new(game, opts)?;
     let e = &game.engine;
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
@@ -322,6 +331,7 @@ pub fn synthesize<E: Engine>(
             permissive,
             stats,
             counter: Some(counter),
+            parts: None,
         });
     }
     let mut w = w_s.clone();
@@ -445,6 +455,7 @@ pub fn synthesize<E: Engine>(
         permissive: k,
         stats,
         counter,
+        parts: None,
     })
 }
 

@@ -5,8 +5,8 @@
 
 use super::care::restrict_care;
 use super::{Controller, Solution};
-use crate::bdd::{Engine, Exhausted, Op};
-use crate::game::Game;
+use crate::bdd::{Engine, Exhausted, Op, Var};
+use crate::game::{Control, Game};
 
 /// How [`triangulate_with`] picks each controllable bit where the permissive controller
 /// leaves a choice.
@@ -41,10 +41,33 @@ pub fn triangulate_with<E: Engine>(
     how: Extraction,
 ) -> Result<Controller<E>, Exhausted> {
     let e = &game.engine;
-    let cs = &game.controls;
+    // A decomposed solution: each component's bits from its own permissive controller, so
+    // every function reads only its component's bits (unless K was restricted since).
+    if let Some(p) = sol.parts.as_ref().filter(|p| p.permissive == sol.permissive) {
+        let mut funcs = Vec::with_capacity(game.controls.len());
+        for (cs, k) in &p.parts {
+            funcs.extend(extract(e, cs, k, how)?);
+        }
+        // Back into the game's triangulation order.
+        let pos = |v: Var| game.controls.iter().position(|c| c.var == v);
+        funcs.sort_by_key(|(v, _)| pos(*v));
+        return Ok(Controller { funcs });
+    }
+    Ok(Controller {
+        funcs: extract(e, &game.controls, &sol.permissive, how)?,
+    })
+}
+
+/// One function per bit of `cs` (in order) from the permissive relation `k`.
+fn extract<E: Engine>(
+    e: &E,
+    cs: &[Control],
+    k: &E::Bdd,
+    how: Extraction,
+) -> Result<Vec<(Var, E::Bdd)>, Exhausted> {
     // proj[i] = ∃c_{>i}. K, for i = n-1 down to 0.
     let mut proj: Vec<E::Bdd> = vec![e.ff(); cs.len()];
-    let mut acc = sol.permissive.clone();
+    let mut acc = k.clone();
     for i in (0..cs.len()).rev() {
         proj[i] = acc.clone();
         acc = e.exists(&acc, &[cs[i].var])?;
@@ -65,7 +88,7 @@ pub fn triangulate_with<E: Engine>(
         e.budget().check_time()?;
         funcs.push((c.var, f));
     }
-    Ok(Controller { funcs })
+    Ok(funcs)
 }
 
 impl<E: Engine> Controller<E> {

@@ -52,6 +52,10 @@ pub struct SynthOptions {
     /// but `winning` is the last iterate (a superset of the winning region) and `permissive`
     /// is not confined to it. Off by default (exact regions); `dcs synth` turns it on.
     pub early_stop: bool,
+    /// Solve independent sub-games separately when the game decomposes exactly
+    /// (docs/semantics.md, "Decomposition"); on by default. Turn it off when the permissive
+    /// controller is restricted further by a cost (`!minimize`, [`crate::optimize`]).
+    pub decompose: bool,
 }
 
 impl Default for SynthOptions {
@@ -62,6 +66,7 @@ impl Default for SynthOptions {
             progress: None,
             trace: None,
             early_stop: false,
+            decompose: true,
         }
     }
 }
@@ -74,6 +79,7 @@ impl std::fmt::Debug for SynthOptions {
             .field("progress", &self.progress.is_some())
             .field("trace", &self.trace.is_some())
             .field("early_stop", &self.early_stop)
+            .field("decompose", &self.decompose)
             .finish()
     }
 }
@@ -105,6 +111,33 @@ pub struct Stats {
     /// The safety fixpoint stopped early: an initial state left the iterate
     /// ([`SynthOptions::early_stop`]).
     pub stopped_early: bool,
+    /// The independent sub-games solved separately ([`SynthOptions::decompose`]); empty when
+    /// the game was solved as one.
+    pub components: Vec<Component>,
+}
+
+/// One independent sub-game of a decomposed game (docs/semantics.md, "Decomposition").
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Component {
+    /// Its model-level variables (state, input and controllable), in game order.
+    pub signals: Vec<String>,
+    /// Number of current-state bits.
+    pub state_bits: usize,
+    /// Number of uncontrollable input bits.
+    pub input_bits: usize,
+    /// Number of controllable bits.
+    pub control_bits: usize,
+    /// Labels of the objectives whose target was split over the components (attractive
+    /// targets that are conjunctions of per-component traps); this component solves its part.
+    pub split: Vec<String>,
+    /// After solving: whether the component alone is realizable.
+    pub realizable: bool,
+    /// After solving: its winning states (over its own state bits).
+    pub winning_states: f64,
+    /// After solving: nodes of its permissive controller.
+    pub permissive_nodes: usize,
+    /// After solving: seconds spent on it.
+    pub seconds: f64,
 }
 
 /// One tick of a counter-strategy trace (values as the model writes them).
@@ -142,6 +175,8 @@ pub struct Solution<E: Engine> {
     pub stats: Stats,
     /// Why not, when unrealizable.
     pub counter: Option<CounterTrace>,
+    /// The per-component controllers when the game was decomposed (for triangulation).
+    pub(crate) parts: Option<super::decompose::Parts<E>>,
 }
 
 impl<E: Engine> Clone for Solution<E> {
@@ -153,6 +188,7 @@ impl<E: Engine> Clone for Solution<E> {
             permissive: self.permissive.clone(),
             stats: self.stats.clone(),
             counter: self.counter.clone(),
+            parts: self.parts.clone(),
         }
     }
 }
