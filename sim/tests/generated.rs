@@ -2,9 +2,9 @@
 //! (`sim/generated/uav_altitude.ctrln`, `sim/generated/uav_attitude.ctrln`, from
 //! delivery5's parameters): they match the generator (golden files; `UPDATE_SNAPSHOTS=1`
 //! rewrites them), they are realizable, and the altitude model's controller is the
-//! in-the-loop axis controller (same command on seeded random states). The reference model
-//! `models/uav_altitude.ctrln` is a header comment followed by the generated text, checked
-//! (and rewritten under `UPDATE_SNAPSHOTS=1`) the same way.
+//! in-the-loop axis controller (same command on seeded random states). The reference models
+//! `models/uav_altitude.ctrln` and `models/uav_attitude.ctrln` are a header comment followed
+//! by the generated text, checked (and rewritten under `UPDATE_SNAPSHOTS=1`) the same way.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -75,6 +75,7 @@ fn generated_flight_models_are_current_and_realizable() {
     golden("uav_altitude", &alt);
     golden("uav_attitude", &att);
     reference_model("uav_altitude", &alt);
+    reference_model("uav_attitude", &att);
     let alt_syn = Synthesized::build("altitude", &alt).expect("altitude realizable");
     Synthesized::build("attitude", &att).expect("attitude realizable");
     // The altitude controller is the axis controller of the loop.
