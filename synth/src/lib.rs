@@ -8,7 +8,9 @@
 //!    [`aiger_game`]).
 //! 3. [`synthesize`] computes the maximally permissive controller for safety under the
 //!    environment assumptions, then reachability, attractivity and recurrence objectives,
-//!    with deadlock-freedom.
+//!    with deadlock-freedom. A game made of independent sub-games is solved one sub-game at
+//!    a time and the results conjoined, exactly ([`components`], docs/semantics.md,
+//!    "Decomposition").
 //! 4. [`triangulate`] turns it into deterministic functions, one per controllable bit: the
 //!    [`Controller`] IR that code generators lower.
 //!    With a `!minimize` cost, [`optimize`] first restricts the permissive controller to its
@@ -70,7 +72,7 @@ pub use model::{
 };
 pub use solve::{
     components, optimize, resolve_horizon, synthesize, triangulate, triangulate_with, verify,
-    Check, Component, Controller, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
-    OptimalOptions, OptimalStats, Preimage, Progress, Representation, Solution, Stats,
+    Check, Component, Controller, CostValue, CounterTrace, Extraction, Horizon, IterationReport,
+    Optimal, OptimalOptions, OptimalStats, Preimage, Progress, Representation, Solution, Stats,
     SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport,
 };

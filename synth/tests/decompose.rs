@@ -140,7 +140,7 @@ fn differential<E: Engine>(m: &Model) -> Result<Seen, String> {
         realizable: mono.realizable,
     };
     // Realizable games are solved per component; unrealizable ones are re-solved as one.
-    if !comps.is_empty() != (seen.decomposed && dec.realizable) {
+    if comps.is_empty() == (seen.decomposed && dec.realizable) {
         return Err(format!(
             "{} components solved, components() finds {}",
             comps.len(),
@@ -157,7 +157,10 @@ fn differential<E: Engine>(m: &Model) -> Result<Seen, String> {
         return Err("winning regions differ".into());
     }
     if seen.split {
-        if !e.implies(&dec.permissive, &mono.permissive).map_err(|x| x.to_string())? {
+        if !e
+            .implies(&dec.permissive, &mono.permissive)
+            .map_err(|x| x.to_string())?
+        {
             return Err("split: decomposed K is not a sub-relation of the monolithic K".into());
         }
     } else if dec.permissive != mono.permissive {
@@ -202,7 +205,11 @@ fn run_differential<E: Engine>(seeds: std::ops::Range<u64>) {
     let (mut decomposed, mut split, mut real, mut n) = (0, 0, 0, 0);
     let mut failures = vec![];
     for seed in seeds {
-        let live = if seed % 3 == 0 { Live::Both } else { Live::Local };
+        let live = if seed % 3 == 0 {
+            Live::Both
+        } else {
+            Live::Local
+        };
         let m = union(&gen::model(2 * seed), &gen::model(2 * seed + 1), live);
         match differential::<E>(&m) {
             Ok(s) => {
@@ -223,7 +230,9 @@ fn run_differential<E: Engine>(seeds: std::ops::Range<u64>) {
     // The unions really exercise the decomposed path, with both verdicts.
     assert!(decomposed * 2 >= n, "only {decomposed} of {n} decomposed");
     assert!(real >= 1 && real < n, "{real} of {n} realizable");
-    eprintln!("{n} unions: {decomposed} decomposed, {split} with a split target, {real} realizable");
+    eprintln!(
+        "{n} unions: {decomposed} decomposed, {split} with a split target, {real} realizable"
+    );
 }
 
 #[test]
@@ -242,7 +251,11 @@ fn decomposed_solve_matches_the_monolithic_one_on_random_unions_oxidd() {
 fn oracle_accepts_the_decomposed_controllers_of_small_unions() {
     let (mut checked, mut decomposed) = (0, 0);
     for seed in 0..400u64 {
-        let live = if seed % 3 == 0 { Live::Both } else { Live::Local };
+        let live = if seed % 3 == 0 {
+            Live::Both
+        } else {
+            Live::Local
+        };
         let m = union(&gen::model(2 * seed), &gen::model(2 * seed + 1), live);
         let size = |r: Role| -> usize {
             m.vars
@@ -251,8 +264,15 @@ fn oracle_accepts_the_decomposed_controllers_of_small_unions() {
                 .map(|v| oracle::values(v.domain).len())
                 .product()
         };
-        let (ns, nu, nc) = (size(Role::State), size(Role::Input), size(Role::Controllable));
-        if ns > 1000 || nu > oracle::MAX_INPUTS || nc > oracle::MAX_CONTROLS || ns * nu * nc > 40_000
+        let (ns, nu, nc) = (
+            size(Role::State),
+            size(Role::Input),
+            size(Role::Controllable),
+        );
+        if ns > 1000
+            || nu > oracle::MAX_INPUTS
+            || nc > oracle::MAX_CONTROLS
+            || ns * nu * nc > 40_000
         {
             continue;
         }
@@ -293,7 +313,10 @@ fn oracle_accepts_the_decomposed_controllers_of_small_unions() {
         decomposed += usize::from(!sol.stats.components.is_empty());
     }
     assert!(checked >= 25, "only {checked} realizable small unions");
-    assert!(decomposed * 2 >= checked, "only {decomposed} of {checked} decomposed");
+    assert!(
+        decomposed * 2 >= checked,
+        "only {decomposed} of {checked} decomposed"
+    );
 }
 
 /// Two independent axes, each a counter `x` that a control moves, with an absorbing flag.
@@ -360,7 +383,10 @@ fn cross_component_constraints_are_not_decomposed() {
         // counts up): not split
         base.replace("!attractive dx; dy;", "!attractive x = 1; y = 1;"),
         // a joint target with a reachable objective present
-        base.replace("!attractive dx; dy;", "!attractive dx; dy;\n!reachable x = 3;"),
+        base.replace(
+            "!attractive dx; dy;",
+            "!attractive dx; dy;\n!reachable x = 3;",
+        ),
         // a joint recurrent target
         base.replace("!attractive dx; dy;", "!recurrent dx; dy;"),
     ];

@@ -446,7 +446,11 @@ pub(crate) fn solve<E: Engine>(
             };
             return super::synthesize(game, &whole);
         }
-        let back = transfer(&sub.engine, e, &[sol.winning.clone(), sol.permissive.clone()])?;
+        let back = transfer(
+            &sub.engine,
+            e,
+            &[sol.winning.clone(), sol.permissive.clone()],
+        )?;
         let (w, k) = match back.as_slice() {
             [w, k] => (w.clone(), k.clone()),
             _ => (e.ff(), e.ff()),

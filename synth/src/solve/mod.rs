@@ -14,15 +14,15 @@ mod triangulate;
 mod types;
 mod verify;
 
+pub use decompose::components;
 pub use optimal::{
     optimize, resolve_horizon, CostValue, Horizon, Optimal, OptimalOptions, OptimalStats,
     Representation, ValueFunction,
 };
-pub use decompose::components;
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
-    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution, Stats,
-    SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
+    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution,
+    Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 pub use verify::verify;
 
@@ -300,7 +300,8 @@ pub fn synthesize<E: Engine>(
     game: &Game<E>,
     opts: &SynthOptions,
 ) -> Result<Solution<E>, Exhausted> {
-    if opts.decompose {
+    // The product rule needs deadlock-freedom (docs/semantics.md, "Decomposition").
+    if opts.decompose && opts.deadlock_free {
         if let Some(plan) = decompose::plan(game)? {
             return decompose::solve(game, plan, opts);
         }

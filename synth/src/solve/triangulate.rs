@@ -43,7 +43,11 @@ pub fn triangulate_with<E: Engine>(
     let e = &game.engine;
     // A decomposed solution: each component's bits from its own permissive controller, so
     // every function reads only its component's bits (unless K was restricted since).
-    if let Some(p) = sol.parts.as_ref().filter(|p| p.permissive == sol.permissive) {
+    if let Some(p) = sol
+        .parts
+        .as_ref()
+        .filter(|p| p.permissive == sol.permissive)
+    {
         let mut funcs = Vec::with_capacity(game.controls.len());
         for (cs, k) in &p.parts {
             funcs.extend(extract(e, cs, k, how)?);
