@@ -4,6 +4,7 @@
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
 mod care;
+mod decompose;
 mod explain;
 mod optimal;
 mod optimal_add;
@@ -13,14 +14,15 @@ mod triangulate;
 mod types;
 mod verify;
 
+pub use decompose::components;
 pub use optimal::{
     optimize, resolve_horizon, Bound, BoundUse, CostValue, Horizon, Optimal, OptimalOptions,
     OptimalStats, Representation, ValueFunction,
 };
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
-    Check, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution, Stats,
-    SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
+    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution,
+    Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 pub use verify::verify;
 
@@ -291,11 +293,19 @@ fn unsigned_le<E: Engine>(e: &E, bits: &[Var], k: u64) -> Result<E::Bdd, Exhaust
     Ok(le)
 }
 
-/// Compute the maximally permissive controller of a game (docs/semantics.md).
+/// Compute the maximally permissive controller of a game (docs/semantics.md). With
+/// [`SynthOptions::decompose`] (the default), independent sub-games are solved separately
+/// and conjoined (docs/semantics.md, "Decomposition").
 pub fn synthesize<E: Engine>(
     game: &Game<E>,
     opts: &SynthOptions,
 ) -> Result<Solution<E>, Exhausted> {
+    // The product rule needs deadlock-freedom (docs/semantics.md, "Decomposition").
+    if opts.decompose && opts.deadlock_free {
+        if let Some(plan) = decompose::plan(game)? {
+            return decompose::solve(game, plan, opts);
+        }
+    }
     let mut cx = Ctx::new(game, opts)?;
     let e = &game.engine;
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
@@ -322,6 +332,7 @@ pub fn synthesize<E: Engine>(
             permissive,
             stats,
             counter: Some(counter),
+            parts: None,
         });
     }
     let mut w = w_s.clone();
@@ -445,6 +456,7 @@ pub fn synthesize<E: Engine>(
         permissive: k,
         stats,
         counter,
+        parts: None,
     })
 }
 
