@@ -81,11 +81,13 @@ pub fn design_name(model: &str, style: Style) -> String {
     )
 }
 
-fn backend(target: Target) -> Option<Box<dyn Backend>> {
+fn backend(target: Target, opts: &GenOptions) -> Option<Box<dyn Backend>> {
     match target {
         Target::Verilog => Some(Box::new(crate::verilog::Verilog)),
         Target::Vhdl => Some(Box::new(crate::vhdl::Vhdl)),
-        Target::C => Some(Box::new(crate::c::C)),
+        Target::C => Some(Box::new(crate::c::C {
+            lowering: opts.c_lowering,
+        })),
         Target::Rust => Some(Box::new(crate::rust::Rust)),
         Target::Aiger => None,
     }
@@ -109,11 +111,36 @@ pub fn generate(
     generate_with(design, target, style, testbench, Lowering::default())
 }
 
+/// How the C target evaluates the lowered netlist (`hdlgen --c-lowering`). Both keep the
+/// same header, types and step/reset functions; only the `.c` body differs.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum CLowering {
+    /// Straight-line code, one statement per mux: every mux of the netlist is evaluated on
+    /// every tick (O(muxes) per tick; the default, what rtl/ holds).
+    #[default]
+    Muxes,
+    /// Each output's BDD as a `static const` node table walked from its root: O(BDD depth)
+    /// per controller (and, for `seq`, next-state) bit per tick, independent of the mux count.
+    Walk,
+}
+
+impl CLowering {
+    /// `muxes` or `walk`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CLowering::Muxes => "muxes",
+            CLowering::Walk => "walk",
+        }
+    }
+}
+
 /// Generation options beyond target and style.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct GenOptions {
     /// How the controller is lowered.
     pub lowering: Lowering,
+    /// How the C target evaluates it (ignored by the other targets).
+    pub c_lowering: CLowering,
     /// `comb` only: register the controllable outputs (`hdlgen --register-outputs`, see
     /// [`Netlist::registered`]).
     pub register_outputs: bool,
@@ -179,7 +206,7 @@ pub fn generate_opts(
     }
     let name = design_name(&nl.model, style);
     let ports = port_names(&nl, target);
-    let be = backend(target).ok_or(GenError::Layout("no backend".into()))?;
+    let be = backend(target, opts).ok_or(GenError::Layout("no backend".into()))?;
     let mut out = Output {
         files: be.design(&nl, &name, &ports)?,
         ..Output::default()

@@ -1,14 +1,17 @@
 //! C99: a header and a source with a step function (no malloc, no recursion;
 //! `gcc -std=c99 -Wall -Wextra -Werror -pedantic` clean).
 
-use crate::backend::{Backend, OutFile, Target};
+use crate::backend::{Backend, CLowering, OutFile, Target};
 use crate::netlist::{BitRef, Net, Netlist, PortRole, Step, Style};
 use crate::vectors::Vectors;
 use crate::GenError;
 use askama::Template;
 
 /// The C backend.
-pub struct C;
+pub struct C {
+    /// Straight-line muxes or node-table walks.
+    pub(crate) lowering: CLowering,
+}
 
 struct Struct {
     doc: String,
@@ -34,6 +37,7 @@ struct Func {
 #[template(path = "c/design.c", escape = "none")]
 struct SourceView {
     name: String,
+    prelude: Vec<String>,
     funcs: Vec<Func>,
 }
 
@@ -86,7 +90,7 @@ fn net(nl: &Netlist, ports: &[String], n: Net) -> String {
 }
 
 /// `(T)(((T)w0 << 0) | ((T)w1 << 1) ...)` from one-bit wire names.
-fn pack(width: usize, wire: impl Fn(usize) -> String) -> String {
+pub(crate) fn pack(width: usize, wire: impl Fn(usize) -> String) -> String {
     let t = uint(width);
     let terms: Vec<String> = (0..width)
         .map(|b| format!("(({t}){} << {b})", wire(b)))
@@ -258,8 +262,21 @@ impl Backend for C {
             structs,
             protos,
         };
+        let prelude = match self.lowering {
+            CLowering::Muxes => Vec::new(),
+            CLowering::Walk => {
+                let w = crate::c_walk::Walk::new(nl, name, ports);
+                for f in &mut funcs {
+                    if f.sig.contains("_step(") {
+                        f.body = w.body();
+                    }
+                }
+                w.prelude()
+            }
+        };
         let s = SourceView {
             name: name.to_string(),
+            prelude,
             funcs,
         };
         Ok(vec![

@@ -28,6 +28,7 @@
 mod aiger_out;
 mod backend;
 mod c;
+mod c_walk;
 mod load;
 mod minimize;
 mod names;
@@ -39,8 +40,8 @@ mod verilog;
 mod vhdl;
 
 pub use backend::{
-    design_name, generate, generate_opts, generate_with, Backend, GenOptions, OutFile, Output,
-    Target,
+    design_name, generate, generate_opts, generate_with, Backend, CLowering, GenOptions, OutFile,
+    Output, Target,
 };
 pub use load::{load, Design, Limits};
 pub use minimize::{minimize, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};

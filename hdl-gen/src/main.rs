@@ -7,8 +7,8 @@
 
 use clap::Parser;
 use hdl_gen::{
-    generate_opts, load, minimize, GenError, GenOptions, Limits, Lowering, OutFile, Style, Target,
-    ABC_SCRIPT,
+    generate_opts, load, minimize, CLowering, GenError, GenOptions, Limits, Lowering, OutFile,
+    Style, Target, ABC_SCRIPT,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -46,6 +46,11 @@ struct Cli {
     /// Ignored by `aiger`.
     #[arg(long, value_enum, default_value = "direct")]
     lowering: Lowering,
+    /// `c` only: muxes (default): straight-line code evaluating every mux of the netlist on
+    /// every tick; walk: each output's BDD as a `static const` node table walked from its
+    /// root (O(BDD depth) per output bit instead of O(muxes); same header and functions).
+    #[arg(long, value_enum, default_value = "muxes")]
+    c_lowering: CLowering,
     /// Shorthand for `--lowering flat`.
     #[arg(long, conflicts_with = "lowering")]
     flatten: bool,
@@ -93,6 +98,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
     let opts = GenOptions {
         lowering,
         register_outputs: cli.register_outputs,
+        c_lowering: cli.c_lowering,
     };
     let mut out = generate_opts(&design, cli.target, cli.style, cli.testbench, &opts)?;
     if cli.minimize && cli.target == Target::Aiger {

@@ -444,3 +444,107 @@ fn aiger_controlled_system_checks_every_initial_state() {
         "abc found no counterexample: {log}"
     );
 }
+
+/// The generated C with `--c-lowering walk` for every lowering and style.
+fn walk_c(d: &hdl_gen::Design, style: Style, lowering: hdl_gen::Lowering) -> hdl_gen::Output {
+    let opts = hdl_gen::GenOptions {
+        lowering,
+        c_lowering: hdl_gen::CLowering::Walk,
+        ..hdl_gen::GenOptions::default()
+    };
+    hdl_gen::generate_opts(d, Target::C, style, true, &opts).expect("gen")
+}
+
+/// Corrupt the node table of a walk design: swap the children of node `k` (a mux), or
+/// shorten every walk by one step. `None` when there is no such node.
+fn corrupt_table(text: &str, k: usize) -> Option<String> {
+    let start = text.find("_nodes[")?;
+    let open = start + text[start..].find("= {")? + 3;
+    let end = open + text[open..].find("};")?;
+    let mut table = String::new();
+    let mut found = false;
+    for (i, part) in text[open..end].split('{').enumerate() {
+        if i > 0 {
+            table.push('{');
+        }
+        // Part i > 0 is node i - 1; mux k is node k + 2.
+        if i != k + 3 {
+            table.push_str(part);
+            continue;
+        }
+        let (inner, rest) = part.split_once('}')?;
+        let f: Vec<&str> = inner.split(", ").collect();
+        if f.len() != 3 {
+            return None;
+        }
+        table.push_str(&format!("{}, {}, {}}}{rest}", f[1], f[0], f[2]));
+        found = true;
+    }
+    found.then(|| format!("{}{table}{}", &text[..open], &text[end..]))
+}
+
+#[test]
+fn c_walk_compiles_pedantic_testbench_passes_and_corrupted_tables_fail() {
+    if !have("gcc") {
+        return;
+    }
+    let mut mutants = 0;
+    for (rel, stem) in [(RESERVED, "reserved"), (COUNTER, "counter")] {
+        let d = model(rel);
+        for style in [Style::Comb, Style::Seq] {
+            for lowering in [
+                hdl_gen::Lowering::Chained,
+                hdl_gen::Lowering::Flat,
+                hdl_gen::Lowering::Direct,
+            ] {
+                let dir = tmp(&format!("walk-{stem}-{}-{lowering:?}", style.as_str()));
+                let out = walk_c(&d, style, lowering);
+                write(&dir, &out.files);
+                write(&dir, &out.testbench);
+                let n = format!("dcs_{stem}_{}", style.as_str());
+                let cmd = format!(
+                    "gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"
+                );
+                let (ok, log) = run(&dir, &cmd);
+                assert!(ok && log.contains("PASS"), "{n} walk {lowering:?}: {log}");
+                let file = dir.join(format!("{n}.c"));
+                let text = std::fs::read_to_string(&file).expect("read");
+                assert!(text.contains("_walk("), "not a walk design");
+                if stem != "counter" {
+                    continue;
+                }
+                // Comb (exhaustive vectors): every mux node swapped in turn must fail the
+                // testbench; seq (walks from reset): the first and the last mux.
+                let muxes: usize = out.report[0]
+                    .split(": ")
+                    .nth(1)
+                    .and_then(|r| r.split(' ').next())
+                    .and_then(|m| m.parse().ok())
+                    .expect("mux count in the report");
+                assert!(muxes > 0, "no node to corrupt");
+                let picks: Vec<usize> = match style {
+                    Style::Comb => (0..muxes).collect(),
+                    Style::Seq => vec![0, muxes - 1],
+                };
+                for k in picks {
+                    let m = corrupt_table(&text, k).expect("mux node");
+                    std::fs::write(&file, &m).expect("write");
+                    let (ok, log) = run(&dir, &cmd);
+                    assert!(
+                        !ok,
+                        "{n} walk {lowering:?}: node {k} swapped passed:\n{log}"
+                    );
+                    mutants += 1;
+                }
+                // Walks one step too short.
+                let m = text.replacen("k < depth", "k + 1 < depth", 1);
+                assert_ne!(m, text);
+                std::fs::write(&file, &m).expect("write");
+                let (ok, _) = run(&dir, &cmd);
+                assert!(!ok, "{n} walk {lowering:?}: short walks passed");
+                mutants += 1;
+            }
+        }
+    }
+    eprintln!("{mutants} corrupted walk tables rejected");
+}

@@ -1,0 +1,277 @@
+//! `hdlgen --target c --c-lowering walk`: the netlist's shared BDD as one `static const`
+//! node table, each controller (and, for `seq`, next-state) bit a walk from its root.
+//!
+//! Node 0 is false and node 1 is true, both looping to themselves; node `k + 2` is mux `k`
+//! of the netlist (same order, so children come first); a port bit read directly (a control
+//! equal to an input bit, say) gets a node of its own after the muxes. The state, input and
+//! controller bits of a tick are packed into `uint64_t` words (ports in netlist order, LSB
+//! first); a walk takes exactly as many steps as its root's depth, each step a branch-free
+//! select between the node's children, so the loop has no data-dependent branch and a
+//! tick costs O(BDD depth) per output bit instead of O(muxes). Controller bits are packed
+//! back as they are computed, since later functions may read them (`--lowering chained`).
+
+use crate::netlist::{BitRef, Net, Netlist, PortRole, Style};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+/// The node table and the walk of every output bit of one design.
+pub(crate) struct Walk<'a> {
+    nl: &'a Netlist,
+    name: String,
+    ports: &'a [String],
+    /// First packed bit of each port.
+    offsets: Vec<usize>,
+    /// Packed words.
+    words: usize,
+    /// (lo, hi, packed bit) per node, terminals first.
+    nodes: Vec<(usize, usize, usize)>,
+    /// Longest path (in nodes) from each node to a terminal.
+    depth: Vec<usize>,
+    /// Nodes of port bits read directly.
+    bit_nodes: HashMap<BitRef, usize>,
+}
+
+impl<'a> Walk<'a> {
+    pub(crate) fn new(nl: &'a Netlist, name: &str, ports: &'a [String]) -> Self {
+        let mut offsets = Vec::with_capacity(nl.ports.len());
+        let mut total = 0;
+        for p in &nl.ports {
+            offsets.push(total);
+            total += p.width;
+        }
+        let packed = |b: BitRef| offsets.get(b.port).copied().unwrap_or(0) + b.bit;
+        // Port bits used as nets get nodes of their own, after the muxes.
+        let mut bit_nodes: HashMap<BitRef, usize> = HashMap::new();
+        let mut direct: Vec<BitRef> = Vec::new();
+        let nets = nl
+            .muxes
+            .iter()
+            .flat_map(|m| [m.lo, m.hi])
+            .chain(nl.controls.iter().chain(&nl.next).map(|a| a.net));
+        for n in nets {
+            if let Net::Bit(b) = n {
+                if !bit_nodes.contains_key(&b) {
+                    bit_nodes.insert(b, nl.muxes.len() + 2 + direct.len());
+                    direct.push(b);
+                }
+            }
+        }
+        let link = |n: Net| match n {
+            Net::Const(false) => 0,
+            Net::Const(true) => 1,
+            Net::Mux(i) => i + 2,
+            Net::Bit(b) => bit_nodes.get(&b).copied().unwrap_or(0),
+        };
+        let mut nodes = vec![(0, 0, 0), (1, 1, 0)];
+        let mut depth = vec![0; 2 + nl.muxes.len() + direct.len()];
+        for (i, m) in nl.muxes.iter().enumerate() {
+            let (lo, hi) = (link(m.lo), link(m.hi));
+            nodes.push((lo, hi, packed(m.sel)));
+            let d = |k: usize| match depth.get(k) {
+                Some(&d) if k < i + 2 => d,
+                // A port bit's node.
+                _ if k >= nl.muxes.len() + 2 => 1,
+                _ => 0,
+            };
+            let here = 1 + d(lo).max(d(hi));
+            if let Some(slot) = depth.get_mut(i + 2) {
+                *slot = here;
+            }
+        }
+        for (k, b) in direct.iter().enumerate() {
+            nodes.push((0, 1, packed(*b)));
+            if let Some(slot) = depth.get_mut(nl.muxes.len() + 2 + k) {
+                *slot = 1;
+            }
+        }
+        Walk {
+            nl,
+            name: name.to_string(),
+            ports,
+            offsets,
+            words: total.div_ceil(64).max(1),
+            nodes,
+            depth,
+            bit_nodes,
+        }
+    }
+
+    fn link(&self, n: Net) -> usize {
+        match n {
+            Net::Const(false) => 0,
+            Net::Const(true) => 1,
+            Net::Mux(i) => i + 2,
+            Net::Bit(b) => self.bit_nodes.get(&b).copied().unwrap_or(0),
+        }
+    }
+
+    /// Is there anything to walk (else the table and the walk function are left out: C
+    /// warns about unused static functions and tables)?
+    fn walks(&self) -> bool {
+        !self.nl.controls.is_empty() || (self.nl.style == Style::Seq && !self.nl.next.is_empty())
+    }
+
+    /// The `w` argument of a walk: one word by value, or the array.
+    fn scalar(&self) -> bool {
+        self.words == 1
+    }
+
+    /// The node type, the table and the walk function (after the `#include`).
+    pub(crate) fn prelude(&self) -> Vec<String> {
+        if !self.walks() {
+            return Vec::new();
+        }
+        let n = &self.name;
+        let idx = if self.nodes.len() <= 1 << 16 {
+            "uint16_t"
+        } else {
+            "uint32_t"
+        };
+        let var = if self.words * 64 <= 1 << 16 {
+            "uint16_t"
+        } else {
+            "uint32_t"
+        };
+        let mut l = vec![
+            String::new(),
+            "/* hdlgen --c-lowering walk: the BDD as a node table. Node 0 is false, node 1 is"
+                .into(),
+            " * true (both loop to themselves), node k + 2 is mux k; lo/hi are the children for"
+                .into(),
+            " * packed bit v = 0/1. A walk takes exactly the depth of its root in steps. */".into(),
+            format!("typedef struct {n}_node {{ {idx} lo; {idx} hi; {var} v; }} {n}_node;"),
+            format!("static const {n}_node {n}_nodes[{}] = {{", self.nodes.len()),
+        ];
+        let mut line = String::from("   ");
+        for (lo, hi, v) in &self.nodes {
+            let _ = write!(line, " {{{lo}, {hi}, {v}}},");
+            if line.len() > 90 {
+                l.push(std::mem::take(&mut line));
+                line.push_str("   ");
+            }
+        }
+        if !line.trim().is_empty() {
+            l.push(line);
+        }
+        l.push("};".into());
+        let (arg, test) = if self.scalar() {
+            ("const uint64_t w", "(unsigned)(w >> e->v) & 1u")
+        } else {
+            (
+                "const uint64_t *w",
+                "(unsigned)(w[e->v >> 6] >> (e->v & 63u)) & 1u",
+            )
+        };
+        l.push(format!(
+            "static unsigned {n}_walk({arg}, unsigned at, unsigned depth)"
+        ));
+        l.push("{".into());
+        l.push("    unsigned k;".into());
+        l.push("    for (k = 0; k < depth; k++) {".into());
+        l.push(format!("        const {n}_node *e = &{n}_nodes[at];"));
+        l.push(format!("        const unsigned b = {test};"));
+        l.push("        at = e->lo ^ ((e->lo ^ e->hi) & (0u - b));".into());
+        l.push("    }".into());
+        l.push("    return at;".into());
+        l.push("}".into());
+        l
+    }
+
+    fn word(&self, bit: usize) -> String {
+        if self.scalar() {
+            "w".into()
+        } else {
+            format!("w[{}]", bit / 64)
+        }
+    }
+
+    /// `w |= value << bit` for a `width`-bit value (which may cross a word boundary).
+    fn pack(&self, lines: &mut Vec<String>, value: &str, bit: usize, width: usize) {
+        if width == 0 {
+            return;
+        }
+        let masked = if width >= 64 {
+            format!("(uint64_t){value}")
+        } else {
+            format!("((uint64_t){value} & 0x{:x}u)", (1u64 << width) - 1)
+        };
+        let sh = bit % 64;
+        lines.push(format!("{} |= {masked} << {sh};", self.word(bit)));
+        if sh + width > 64 {
+            lines.push(format!(
+                "{} |= {masked} >> {};",
+                self.word(bit + 64),
+                64 - sh
+            ));
+        }
+    }
+
+    fn walk(&self, net: Net) -> String {
+        let at = self.link(net);
+        let d = self.depth.get(at).copied().unwrap_or(0);
+        format!("{}_walk(w, {at}u, {d}u)", self.name)
+    }
+
+    /// The body of the step function.
+    pub(crate) fn body(&self) -> Vec<String> {
+        let nl = self.nl;
+        let seq = nl.style == Style::Seq;
+        let mut lines = vec!["(void)in;".to_string()];
+        if seq {
+            lines.push("(void)s;".into());
+        }
+        if !self.walks() {
+            return lines;
+        }
+        lines.push(if self.scalar() {
+            "uint64_t w = 0;".into()
+        } else {
+            format!("uint64_t w[{}] = {{0}};", self.words)
+        });
+        for (i, p) in nl.ports.iter().enumerate() {
+            let src = match (p.role, seq) {
+                (PortRole::Control, _) => continue,
+                (PortRole::State, true) => "s",
+                _ => "in",
+            };
+            let off = self.offsets.get(i).copied().unwrap_or(0);
+            let field = format!("{src}->{}", self.ports.get(i).map_or("", |s| s.as_str()));
+            self.pack(&mut lines, &field, off, p.width);
+        }
+        for a in &nl.controls {
+            let v = format!("dcs_c{}_{}", a.bit.port, a.bit.bit);
+            lines.push(format!("const unsigned {v} = {};", self.walk(a.net)));
+            let off = self.offsets.get(a.bit.port).copied().unwrap_or(0) + a.bit.bit;
+            self.pack(&mut lines, &v, off, 1);
+        }
+        for (i, p) in nl.ports.iter().enumerate() {
+            if p.role == PortRole::Control {
+                lines.push(format!(
+                    "out->{} = {};",
+                    self.ports.get(i).map_or("", |s| s.as_str()),
+                    crate::c::pack(p.width, |b| format!("dcs_c{i}_{b}"))
+                ));
+            }
+        }
+        if seq {
+            for a in &nl.next {
+                lines.push(format!(
+                    "const unsigned dcs_t{}_{} = {};",
+                    a.bit.port,
+                    a.bit.bit,
+                    self.walk(a.net)
+                ));
+            }
+            for (i, p) in nl.ports.iter().enumerate() {
+                if p.role == PortRole::State {
+                    lines.push(format!(
+                        "s->{} = {};",
+                        self.ports.get(i).map_or("", |s| s.as_str()),
+                        crate::c::pack(p.width, |b| format!("dcs_t{i}_{b}"))
+                    ));
+                }
+            }
+        }
+        lines
+    }
+}
