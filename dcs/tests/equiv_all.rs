@@ -9,7 +9,8 @@
 //! * By simulation over (state, input) vectors, exhaustive when they have at most 20 bits,
 //!   otherwise 10^6 seeded random vectors plus corner cases: the C (comb: controller
 //!   outputs; seq: controller outputs and next state, plus resets), all compiled with one gcc
-//!   call and one driver; the comb Verilog with one iverilog testbench for all designs, and
+//!   call and one driver, both lowerings (straight-line muxes and `--c-lowering walk` node
+//!   tables, the latter also with a swapped node, which must be caught); the comb Verilog with one iverilog testbench for all designs, and
 //!   the comb VHDL with one GHDL testbench for all designs (plus one run of their mutants).
 //!
 //! A missing tool fails the test when `DCS_REQUIRE_TOOLS=1` (set by `make test`).
@@ -562,21 +563,70 @@ fn c_driver(k: usize, stem: &str, ps: &[Port], style: Style) -> String {
     s
 }
 
-#[test]
-fn c_simulates_like_the_software_controller() {
-    if !have("gcc") {
-        return;
+/// Swap the children of the first mux node of a walk design's table (`{0, 0, 0}, {1, 1, 0},
+/// {lo, hi, v}`); `None` when the table has no mux node.
+fn swap_first_walk_node(text: &str) -> Option<String> {
+    let t = text.find("_nodes[")?;
+    let mut at = t;
+    // The first `{` opens the initializer.
+    for _ in 0..4 {
+        at += text[at..].find('{')? + 1;
     }
-    let t = Instant::now();
-    let ds = designs();
-    let dir = tmp("c");
+    let end = at + text[at..].find('}')?;
+    let f: Vec<&str> = text[at..end].split(", ").collect();
+    let [lo, hi, v, pad] = f.as_slice() else {
+        return None;
+    };
+    Some(format!(
+        "{}{hi}, {lo}, {v}, {pad}{}",
+        &text[..at],
+        &text[end..]
+    ))
+}
+
+/// One C build of every design: the straight-line muxes, the node-table walk, or the walk
+/// with its first mux node swapped (`mutant`; designs without a mux node are left out).
+/// Returns the driver and, per unit, its design index, style, main file, ports and driver
+/// number.
+#[allow(clippy::type_complexity)]
+fn c_build(
+    ds: &[Design],
+    dir: &Path,
+    lowering: hdl_gen::CLowering,
+    mutant: bool,
+) -> (PathBuf, Vec<(usize, Style, PathBuf, Vec<Port>)>) {
     let mut units = Vec::new();
     let mut driver = String::from("#include <stdio.h>\n#include <stdlib.h>\n");
     let mut table = Vec::new();
+    std::fs::create_dir_all(dir).expect("dir");
     for (k, d) in ds.iter().enumerate() {
         for style in styles(d) {
+            let opts = hdl_gen::GenOptions {
+                c_lowering: lowering,
+                ..hdl_gen::GenOptions::default()
+            };
+            let out = hdl_gen::generate_opts(d, Target::C, style, false, &opts).expect("generates");
+            let mut main = None;
+            let mut skip = false;
+            for f in &out.files {
+                let p = dir.join(&f.name);
+                let mut text = f.text.clone();
+                if f.name.ends_with(".c") {
+                    main = Some(p.clone());
+                    if mutant {
+                        match swap_first_walk_node(&text) {
+                            Some(m) => text = m,
+                            None => skip = true,
+                        }
+                    }
+                }
+                std::fs::write(&p, &text).expect("write");
+            }
+            let main = main.expect("a C file");
+            if skip {
+                continue;
+            }
             let n = units.len();
-            let main = write(d, Target::C, style, &dir);
             let (stem, ps) = ports(d, &main);
             driver.push_str(&c_driver(n, &stem, &ps, style));
             table.push(format!("run{n}"));
@@ -608,7 +658,7 @@ fn c_simulates_like_the_software_controller() {
             "-std=c99", "-O0", "-Wall", "-Werror", "-o", "driver", "driver.c",
         ])
         .args(&c_files)
-        .current_dir(&dir)
+        .current_dir(dir)
         .output()
         .expect("gcc");
     assert!(
@@ -616,10 +666,37 @@ fn c_simulates_like_the_software_controller() {
         "gcc: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+    (dir.join("driver"), units)
+}
+
+fn run_driver(driver: &Path, n: usize, inp: &Path) -> String {
+    let o = Command::new(driver)
+        .arg(n.to_string())
+        .stdin(std::fs::File::open(inp).expect("open"))
+        .output()
+        .expect("driver runs");
+    assert!(o.status.success(), "driver {n} failed");
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn c_simulates_like_the_software_controller() {
+    if !have("gcc") {
+        return;
+    }
+    use hdl_gen::CLowering;
+    let t = Instant::now();
+    let ds = designs();
+    let dir = tmp("c");
+    let (driver, units) = c_build(&ds, &dir.join("muxes"), CLowering::Muxes, false);
+    let (walk, walk_units) = c_build(&ds, &dir.join("walk"), CLowering::Walk, false);
+    let (mutant, mutant_units) = c_build(&ds, &dir.join("mutant"), CLowering::Walk, true);
+    assert_eq!(units.len(), walk_units.len());
     let t_build = t.elapsed().as_secs_f64();
     let mut total = 0usize;
     let mut exhaustive = 0usize;
     let mut failures = Vec::new();
+    let (mut caught, mut exhaustive_mutants) = (0usize, 0usize);
     for (n, (k, style, main, ps)) in units.iter().enumerate() {
         let d = &ds[*k];
         let (input, expect, count) = vectors(d, ps, *style, n as u64);
@@ -628,29 +705,48 @@ fn c_simulates_like_the_software_controller() {
             .filter(|p| p.role != BitRole::Control)
             .map(|p| p.vars.len())
             .sum();
-        if stim_bits <= EXHAUSTIVE_BITS {
+        let full = stim_bits <= EXHAUSTIVE_BITS;
+        if full {
             exhaustive += 1;
         }
         total += count;
         let inp = dir.join(format!("in{n}.txt"));
         std::fs::write(&inp, &input).expect("vectors");
-        let o = Command::new(dir.join("driver"))
-            .arg(n.to_string())
-            .stdin(std::fs::File::open(&inp).expect("open"))
-            .output()
-            .expect("driver runs");
-        assert!(o.status.success(), "driver {n} failed");
-        let got = String::from_utf8_lossy(&o.stdout);
+        let got = run_driver(&driver, n, &inp);
         if let Err(e) = compare(&main.display().to_string(), &got, &expect, &input) {
             failures.push(e);
         }
+        // The node-table walk of the same design, on the same vectors.
+        let got = run_driver(&walk, n, &inp);
+        let w = &walk_units[n].2;
+        if let Err(e) = compare(&w.display().to_string(), &got, &expect, &input) {
+            failures.push(e);
+        }
+        // Its corrupted table must differ somewhere (always, with exhaustive vectors).
+        if let Some(m) = mutant_units.iter().position(|u| u.0 == *k && u.1 == *style) {
+            let got = run_driver(&mutant, m, &inp);
+            let differs = compare("", &got, &expect, &input).is_err();
+            caught += usize::from(differs);
+            if full {
+                exhaustive_mutants += 1;
+                if !differs {
+                    failures.push(format!(
+                        "{}: the walk with a swapped node passed every vector",
+                        mutant_units[m].2.display()
+                    ));
+                }
+            }
+        }
     }
     eprintln!(
-        "C: {} designs ({exhaustive} exhaustive), {total} vectors; gcc {t_build:.1} s, total {:.1} s",
+        "C: {} designs ({exhaustive} exhaustive), {total} vectors, muxes and walk; {} walk mutants, \
+         {caught} caught ({exhaustive_mutants} exhaustive); gcc {t_build:.1} s, total {:.1} s",
         units.len(),
+        mutant_units.len(),
         t.elapsed().as_secs_f64()
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(exhaustive_mutants > 0 && caught >= exhaustive_mutants);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -474,10 +474,10 @@ fn corrupt_table(text: &str, k: usize) -> Option<String> {
         }
         let (inner, rest) = part.split_once('}')?;
         let f: Vec<&str> = inner.split(", ").collect();
-        if f.len() != 3 {
+        if f.len() != 4 {
             return None;
         }
-        table.push_str(&format!("{}, {}, {}}}{rest}", f[1], f[0], f[2]));
+        table.push_str(&format!("{}, {}, {}, {}}}{rest}", f[1], f[0], f[2], f[3]));
         found = true;
     }
     found.then(|| format!("{}{table}{}", &text[..open], &text[end..]))
@@ -536,12 +536,12 @@ fn c_walk_compiles_pedantic_testbench_passes_and_corrupted_tables_fail() {
                     );
                     mutants += 1;
                 }
-                // Walks one step too short.
-                let m = text.replacen("k < depth", "k + 1 < depth", 1);
+                // Walks that stop at node 2 as if it were a terminal.
+                let m = text.replacen("at >= 2u", "at > 2u", 1);
                 assert_ne!(m, text);
                 std::fs::write(&file, &m).expect("write");
                 let (ok, _) = run(&dir, &cmd);
-                assert!(!ok, "{n} walk {lowering:?}: short walks passed");
+                assert!(!ok, "{n} walk {lowering:?}: walks stopping early passed");
                 mutants += 1;
             }
         }

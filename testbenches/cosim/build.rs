@@ -36,8 +36,8 @@ fn main() {
 
 #[cfg(feature = "native")]
 mod native {
-    use super::rtl::{fingerprint, lower_all, Rtl};
-    use hdl_gen::{OutFile, Style, Target};
+    use super::rtl::{fingerprint, lower_all, lower_variants, Rtl, MUX_C, VARIANTS};
+    use hdl_gen::{CLowering, OutFile, Style, Target};
     use serde_json::Value;
     use std::collections::HashSet;
     use std::fmt::Write as _;
@@ -50,6 +50,7 @@ mod native {
     struct Item {
         origin: String,
         target: Target,
+        lowering: CLowering,
         files: Vec<OutFile>,
         fingerprint: u128,
     }
@@ -106,12 +107,14 @@ mod native {
                     let Rtl {
                         target,
                         style,
+                        lowering,
                         files,
                         fingerprint,
                     } = r;
                     items.push(Item {
                         origin: format!("{name} ({which} controller, {})", style.as_str()),
                         target,
+                        lowering,
                         files,
                         fingerprint,
                     });
@@ -132,11 +135,17 @@ mod native {
             let which = format!("sweep{k}");
             let syn = sim::Synthesized::build(&which, &super::rtl::sweep_model(k))
                 .map_err(|e| format!("{e:?}"))?;
-            let (_, rtls) = lower_all(&which, syn);
+            let variants: Vec<_> = VARIANTS.iter().chain(&MUX_C).copied().collect();
+            let (_, rtls) = lower_variants(&which, syn, &variants);
             for r in rtls.map_err(|e| format!("{which}: {e}"))? {
                 items.push(Item {
-                    origin: format!("size sweep: {k} counters ({})", r.style.as_str()),
+                    origin: format!(
+                        "size sweep: {k} counters ({}, {})",
+                        r.style.as_str(),
+                        r.lowering.as_str()
+                    ),
                     target: r.target,
+                    lowering: r.lowering,
                     files: r.files,
                     fingerprint: r.fingerprint,
                 });
@@ -174,6 +183,7 @@ mod native {
                     items.push(Item {
                         origin: rel,
                         target,
+                        lowering: CLowering::Muxes,
                         fingerprint: fingerprint(&files),
                         files,
                     });
@@ -236,10 +246,103 @@ mod native {
             items.push(Item {
                 origin: format!("mutant ({what}) of {rel}"),
                 target,
+                lowering: CLowering::Muxes,
                 fingerprint: fingerprint(&files),
                 files,
             });
         }
+    }
+
+    /// The node-table C (`--c-lowering walk`) of `models/counter.ctrln`, comb and seq, and
+    /// two corrupted builds of it for the lockstep mutation tests: the children of the first
+    /// mux node swapped (comb), of the first controller bit's root node (seq).
+    fn walk_items(items: &mut Vec<Item>) -> Res<()> {
+        let p = root().join("models/counter.ctrln");
+        println!("cargo:rerun-if-changed={}", p.display());
+        let syn = sim::Synthesized::build("counter", &read(&p)?).map_err(|e| format!("{e:?}"))?;
+        let walk: Vec<_> = VARIANTS
+            .iter()
+            .filter(|v| v.0 == Target::C)
+            .copied()
+            .collect();
+        let (_, rtls) = lower_variants("counter", syn, &walk);
+        for r in rtls.map_err(|e| format!("models/counter.ctrln: {e}"))? {
+            let origin = format!("models/counter.ctrln ({}, walk)", r.style.as_str());
+            let corrupt = |text: &str| -> Option<String> {
+                match r.style {
+                    Style::Comb => {
+                        // `{0, 0, 0, 0}, {1, 1, 0, 0}, {lo, hi, v, 0}`: swap lo and hi of node 2.
+                        // The first `{` opens the initializer.
+                        let t = text.find("_nodes[")?;
+                        let mut at = t;
+                        for _ in 0..4 {
+                            at += text[at..].find('{')? + 1;
+                        }
+                        let end = at + text[at..].find('}')?;
+                        let f: Vec<&str> = text[at..end].split(", ").collect();
+                        let [lo, hi, v, pad] = f.as_slice() else {
+                            return None;
+                        };
+                        Some(format!(
+                            "{}{hi}, {lo}, {v}, {pad}{}",
+                            &text[..at],
+                            &text[end..]
+                        ))
+                    }
+                    // The root of the first controller bit's walk.
+                    Style::Seq => {
+                        let call = text.find("_walk(w, ")? + "_walk(w, ".len();
+                        let root: usize = text[call..].split('u').next()?.parse().ok()?;
+                        let t = text.find("_nodes[")?;
+                        let mut at = t;
+                        for _ in 0..root + 2 {
+                            at += text[at..].find('{')? + 1;
+                        }
+                        let end = at + text[at..].find('}')?;
+                        let f: Vec<&str> = text[at..end].split(", ").collect();
+                        let [lo, hi, v, pad] = f.as_slice() else {
+                            return None;
+                        };
+                        Some(format!(
+                            "{}{hi}, {lo}, {v}, {pad}{}",
+                            &text[..at],
+                            &text[end..]
+                        ))
+                    }
+                }
+            };
+            let what = match r.style {
+                Style::Comb => "swapped walk node",
+                Style::Seq => "swapped root node",
+            };
+            let mut files = r.files.clone();
+            let mut changed = false;
+            for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
+                if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
+                    f.text = t;
+                    changed = true;
+                }
+            }
+            if changed {
+                items.push(Item {
+                    origin: format!("mutant ({what}) of {origin}"),
+                    target: Target::C,
+                    lowering: CLowering::Walk,
+                    fingerprint: fingerprint(&files),
+                    files,
+                });
+            } else {
+                println!("cargo:warning=mutant `{what}` of {origin}: pattern not found, not built");
+            }
+            items.push(Item {
+                origin,
+                target: Target::C,
+                lowering: CLowering::Walk,
+                fingerprint: r.fingerprint,
+                files: r.files,
+            });
+        }
+        Ok(())
     }
 
     fn ports(map: &Value) -> Res<Vec<Port>> {
@@ -347,7 +450,8 @@ mod native {
     /// The version of the shims and of the compile flags below: bump it whenever
     /// `vl_shim`, `c_shim`, `verilate` or the `cc::Build` settings change, so the cache
     /// does not hand out objects built the old way.
-    const SHIM_VERSION: &str = "shim-2 O3/O1>2000/slow-O0/runtime-O2 c++17 c99";
+    const SHIM_VERSION: &str =
+        "shim-3 clk0-in-eval no-timing O3/O1>2000/slow-O0/runtime-O2 c++17 c99";
 
     /// Everything besides the design text that changes the objects: the shim version, the
     /// tools and the compiler settings.
@@ -398,6 +502,7 @@ mod native {
         scenario_items(&mut items)?;
         rtl_items(&mut items)?;
         sweep_items(&mut items)?;
+        walk_items(&mut items)?;
         let mut seen = HashSet::new();
         items.retain(|i| seen.insert((i.fingerprint, i.target)));
         let cache = cache_root(out);
@@ -628,6 +733,7 @@ mod native {
                 "fast",
                 "--x-initial",
                 "fast",
+                "--no-timing",
                 "-Wno-fatal",
             ])
             .args(["--prefix", &format!("Vcs{}", b.id)])
@@ -716,6 +822,11 @@ mod native {
             s,
             "  cosim_{n}_t* p = static_cast<cosim_{n}_t*>(v); (void)in; (void)out;"
         );
+        if seq {
+            // The falling edge of the previous cycle happens here, with the new inputs: one
+            // `eval` per half cycle, two per cycle.
+            let _ = writeln!(s, "  p->m.dcs_clk = 0;");
+        }
         for (k, port) in b.ports.iter().filter(|p| !p.out).enumerate() {
             let _ = writeln!(s, "  p->m.{} = in[{k}];", port.port);
         }
@@ -730,10 +841,7 @@ mod native {
             "  cosim_{n}_t* p = static_cast<cosim_{n}_t*>(v); (void)out;"
         );
         if seq {
-            let _ = writeln!(
-                s,
-                "  p->m.dcs_clk = 1; p->m.eval(); p->m.dcs_clk = 0; p->m.eval();"
-            );
+            let _ = writeln!(s, "  p->m.dcs_clk = 1; p->m.eval();");
             for (k, port) in b.ports.iter().filter(|p| p.out).enumerate() {
                 if port.role == "state" {
                     let _ = writeln!(s, "  out[{k}] = p->m.{};", port.port);
@@ -862,6 +970,11 @@ mod native {
             let _ = writeln!(s, "            origin: {:?},", b.item.origin);
             let _ = writeln!(s, "            backend: Native::{backend},");
             let _ = writeln!(s, "            style: Style::{style},");
+            let lowering = match b.item.lowering {
+                CLowering::Walk => "Walk",
+                CLowering::Muxes => "Muxes",
+            };
+            let _ = writeln!(s, "            lowering: CLowering::{lowering},");
             let _ = writeln!(s, "            muxes: {},", b.muxes);
             let _ = writeln!(s, "            ports: &[");
             for p in &b.ports {

@@ -6,7 +6,10 @@
 //!
 //! Without the `native` feature only the software rows run.
 
-use cosim::{by_design, lookup, lower_all, sweep_model, Choice, Entry, Native, Rtl, Setup, SWEEP};
+use cosim::{
+    entries, impl_name, lookup, lower_all, lower_variants, sweep_model, Choice, Entry, Native, Rtl,
+    Setup, MUX_C, SWEEP, VARIANTS,
+};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use hdl_gen::{Style, Target};
 use rand::{Rng, SeedableRng};
@@ -28,7 +31,8 @@ struct Subject {
     entries: Vec<(String, &'static Entry)>,
 }
 
-/// The built-in designs of a lowered controller, named `c-comb`, `verilator-seq`, ...
+/// The built-in designs of a lowered controller, named `c-comb` (node-table walk),
+/// `c-muxes-comb` (straight-line muxes), `verilator-seq`, ...
 fn native_entries(rtls: Vec<Rtl>) -> Vec<(String, &'static Entry)> {
     let mut entries = Vec::new();
     for r in rtls {
@@ -38,7 +42,7 @@ fn native_entries(rtls: Vec<Rtl>) -> Vec<(String, &'static Entry)> {
             Native::Verilator
         };
         if let Some(e) = lookup(r.fingerprint, b) {
-            entries.push((format!("{}-{}", b.as_str(), r.style.as_str()), e));
+            entries.push((impl_name(e), e));
         }
     }
     entries
@@ -49,14 +53,14 @@ fn subjects() -> Vec<Subject> {
     for m in ["counter", "uav_altitude", "uav_mutex", "uav_attitude"] {
         let text = std::fs::read_to_string(root().join(format!("models/{m}.ctrln"))).unwrap();
         let syn = Synthesized::build(m, &text).unwrap();
-        let mut entries = Vec::new();
-        for b in [Native::C, Native::Verilator] {
-            for s in ["comb", "seq"] {
-                if let Some(e) = by_design(&format!("dcs_{m}_{s}"), b) {
-                    entries.push((format!("{}-{s}", b.as_str()), e));
-                }
-            }
-        }
+        // rtl/ (straight-line C) and, for the counter, its node-table C.
+        let entries: Vec<(String, &'static Entry)> = entries()
+            .filter(|e| !e.is_mutant())
+            .filter(|e| {
+                [format!("dcs_{m}_comb"), format!("dcs_{m}_seq")].contains(&e.design.to_string())
+            })
+            .map(|e| (impl_name(e), e))
+            .collect();
         out.push(Subject {
             label: m.to_string(),
             syn,
@@ -67,7 +71,8 @@ fn subjects() -> Vec<Subject> {
     for k in SWEEP {
         let which = format!("sweep{k}");
         let syn = Synthesized::build(&which, &sweep_model(k)).unwrap();
-        let (syn, rtls) = lower_all(&which, syn);
+        let variants: Vec<_> = VARIANTS.iter().chain(&MUX_C).copied().collect();
+        let (syn, rtls) = lower_variants(&which, syn, &variants);
         let entries = native_entries(rtls.unwrap());
         out.push(Subject {
             label: format!("counters{k}"),
@@ -106,18 +111,28 @@ fn subjects() -> Vec<Subject> {
 
 fn per_tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("tick");
+    let ms = std::env::var("DCS_BENCH_MS")
+        .ok()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(1000u64);
     g.sample_size(20)
-        .warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(1));
+        .warm_up_time(Duration::from_millis(ms.min(300)))
+        .measurement_time(Duration::from_millis(ms));
     for s in subjects() {
-        // Named by the comb design's mux count (= shared BDD nodes of the controller).
+        // Named by the comb design's mux count (= shared BDD nodes of the controller) and the
+        // walk steps of a tick (sum of the controllable bits' BDD depths).
         let muxes = s
             .entries
             .iter()
             .find(|(_, e)| e.style == Style::Comb)
             .map(|(_, e)| e.muxes)
             .unwrap_or(s.syn.compiled.node_count() as u64);
-        let id = format!("{}_{}mux", s.label, muxes);
+        let id = format!(
+            "{}_{}mux_{}steps",
+            s.label,
+            muxes,
+            s.syn.compiled.walk_steps()
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let assigns: Vec<Packed> = (0..VECTORS)
             .map(|_| {

@@ -7,7 +7,7 @@
 #![allow(dead_code)]
 
 use crate::registry::{Entry, Native, PortInfo};
-use hdl_gen::{PortRole, Style};
+use hdl_gen::{CLowering, PortRole, Style};
 use std::ffi::c_void;
 use std::ptr::NonNull;
 
@@ -118,4 +118,4 @@ impl Drop for Instance {
 }
 
 // Keep the imports used by the generated table referenced in every configuration.
-const _: Option<(Native, Style, PortRole, &PortInfo)> = None;
+const _: Option<(Native, Style, PortRole, &PortInfo, CLowering)> = None;

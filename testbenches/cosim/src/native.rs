@@ -80,9 +80,14 @@ impl NativeImpl {
     }
 }
 
-/// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports.
+/// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports (the
+/// straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`).
 pub fn impl_name(entry: &Entry) -> String {
-    format!("{}-{}", entry.backend.as_str(), entry.style.as_str())
+    if entry.backend == crate::Native::C && entry.lowering == hdl_gen::CLowering::Muxes {
+        format!("c-muxes-{}", entry.style.as_str())
+    } else {
+        format!("{}-{}", entry.backend.as_str(), entry.style.as_str())
+    }
 }
 
 impl Evaluator for NativeImpl {

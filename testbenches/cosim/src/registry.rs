@@ -2,7 +2,7 @@
 //! keyed by the fingerprint of the generated files ([`crate::fingerprint`]).
 
 use crate::ffi::{self, Instance};
-use hdl_gen::{PortRole, Style};
+use hdl_gen::{CLowering, PortRole, Style};
 
 /// How a built-in design runs.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -57,6 +57,9 @@ pub struct Entry {
     pub backend: Native,
     /// Comb or seq.
     pub style: Style,
+    /// C: straight-line muxes (rtl/) or node-table walks (scenario controllers); `Muxes`
+    /// for Verilator.
+    pub lowering: CLowering,
     /// 2:1 muxes (BDD nodes) of the design.
     pub muxes: u64,
     /// Its ports.

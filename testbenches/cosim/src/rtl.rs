@@ -2,15 +2,23 @@
 //! file is compiled twice: into the library (run time) and into `build.rs` (build time), so
 //! both sides produce the texts with the same code.
 
-use hdl_gen::{generate, Design, GenError, OutFile, Style, Target};
+use hdl_gen::{generate_opts, CLowering, Design, GenError, GenOptions, OutFile, Style, Target};
 use sim::Synthesized;
 
-/// Every (target, style) pair a controller is built for.
-pub const VARIANTS: [(Target, Style); 4] = [
-    (Target::Verilog, Style::Comb),
-    (Target::Verilog, Style::Seq),
-    (Target::C, Style::Comb),
-    (Target::C, Style::Seq),
+/// Every (target, style, C lowering) a controller is built for: the C is the node-table
+/// walk (`hdlgen --c-lowering walk`), the fastest in software.
+pub const VARIANTS: [(Target, Style, CLowering); 4] = [
+    (Target::Verilog, Style::Comb, CLowering::Muxes),
+    (Target::Verilog, Style::Seq, CLowering::Muxes),
+    (Target::C, Style::Comb, CLowering::Walk),
+    (Target::C, Style::Seq, CLowering::Walk),
+];
+
+/// The straight-line C (`hdlgen --c-lowering muxes`, what rtl/ holds), for the latency
+/// size sweep's before/after comparison.
+pub const MUX_C: [(Target, Style, CLowering); 2] = [
+    (Target::C, Style::Comb, CLowering::Muxes),
+    (Target::C, Style::Seq, CLowering::Muxes),
 ];
 
 /// One generated design: its files (sources and port map) and their fingerprint.
@@ -20,6 +28,8 @@ pub struct Rtl {
     pub target: Target,
     /// Comb or seq.
     pub style: Style,
+    /// How the C evaluates (`Muxes` for the HDL targets).
+    pub lowering: CLowering,
     /// The generated files, sorted by name.
     pub files: Vec<OutFile>,
     /// [`fingerprint`] of `files`.
@@ -49,9 +59,18 @@ pub fn fingerprint(files: &[OutFile]) -> u128 {
     h
 }
 
-/// Lower `syn` to every [`VARIANTS`] pair in memory (the default lowering of
+/// Lower `syn` to every [`VARIANTS`] triple in memory (the default controller lowering of
 /// [`hdl_gen::generate`]). The synthesized controller is handed back unchanged.
 pub fn lower_all(path: &str, syn: Synthesized) -> (Synthesized, Result<Vec<Rtl>, GenError>) {
+    lower_variants(path, syn, &VARIANTS)
+}
+
+/// [`lower_all`] for a chosen list of (target, style, C lowering).
+pub fn lower_variants(
+    path: &str,
+    syn: Synthesized,
+    variants: &[(Target, Style, CLowering)],
+) -> (Synthesized, Result<Vec<Rtl>, GenError>) {
     let Synthesized {
         game,
         ctl,
@@ -67,15 +86,20 @@ pub fn lower_all(path: &str, syn: Synthesized) -> (Synthesized, Result<Vec<Rtl>,
         aig: None,
         path: path.to_string(),
     };
-    let out = VARIANTS
+    let out = variants
         .iter()
-        .map(|&(target, style)| {
-            let mut files = generate(&design, target, style, false)?.files;
+        .map(|&(target, style, lowering)| {
+            let opts = GenOptions {
+                c_lowering: lowering,
+                ..GenOptions::default()
+            };
+            let mut files = generate_opts(&design, target, style, false, &opts)?.files;
             files.sort_by(|a, b| a.name.cmp(&b.name));
             let fingerprint = fingerprint(&files);
             Ok(Rtl {
                 target,
                 style,
+                lowering,
                 files,
                 fingerprint,
             })
