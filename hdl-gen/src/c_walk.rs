@@ -56,8 +56,9 @@ impl<'a> Walk<'a> {
             .chain(nl.controls.iter().chain(&nl.next).map(|a| a.net));
         for n in nets {
             if let Net::Bit(b) = n {
-                if !bit_nodes.contains_key(&b) {
-                    bit_nodes.insert(b, nl.muxes.len() + 2 + direct.len());
+                let next = nl.muxes.len() + 2 + direct.len();
+                if let std::collections::hash_map::Entry::Vacant(e) = bit_nodes.entry(b) {
+                    e.insert(next);
                     direct.push(b);
                 }
             }
