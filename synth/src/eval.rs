@@ -212,141 +212,28 @@ impl CompiledBdd {
     }
 }
 
-/// A node of a [`Walk`] table: index = [`Link`] value, so 0 and 1 are the terminals.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Default)]
-struct WalkNode {
-    lo: u32,
-    hi: u32,
-    var: u32,
-}
-
-/// The walk form of a [`CompiledDag`] for assignments of at most 64 variables: the
-/// assignment is one `u64` held in a register, the terminals are table entries 0 and 1, and
-/// each step is a branch-free child select (only the loop exit branches). When no function
-/// reads a controllable bit the walks read the input word alone and do not wait for each
-/// other. (Measured: a fixed-length walk of exactly the root's depth, without the exit
-/// branch, was several times slower: the CPU runs ahead into the next walk on the predicted
-/// exit.)
-#[derive(Clone, Debug, PartialEq, Eq, Default)]
-struct Walk {
-    nodes: Vec<WalkNode>,
-    /// (root link, depth) per root.
-    roots: Vec<(u32, u32)>,
-    /// Every variable read or written is below 64 (else the walk is not used).
-    small: bool,
-    /// Some node tests a controllable bit (a triangulated function reads an earlier one).
-    reads_outputs: bool,
-}
-
-impl Walk {
-    fn new(dag: &CompiledDag, outputs: &[u32]) -> Self {
-        let mut nodes = vec![
-            WalkNode::default(),
-            WalkNode {
-                lo: 1,
-                hi: 1,
-                var: 0,
-            },
-        ];
-        let mut depth: Vec<u32> = vec![0, 0];
-        let mut small = outputs.iter().all(|v| *v < 64);
-        let reads_outputs = dag.nodes.iter().any(|n| outputs.contains(&n.var));
-        for n in &dag.nodes {
-            let d = |l: Link| depth.get(l.0 as usize).copied().unwrap_or(0);
-            let here = 1 + d(n.lo).max(d(n.hi));
-            small &= n.var < 64;
-            nodes.push(WalkNode {
-                lo: n.lo.0,
-                hi: n.hi.0,
-                var: n.var & 63,
-            });
-            depth.push(here);
-        }
-        let roots = dag
-            .roots
-            .iter()
-            .map(|r| (r.0, depth.get(r.0 as usize).copied().unwrap_or(0)))
-            .collect();
-        Walk {
-            nodes,
-            roots,
-            small,
-            reads_outputs,
-        }
-    }
-
-    /// One tick on a one-word assignment.
-    #[inline]
-    fn apply(&self, outputs: &[u32], w: &mut u64) {
-        let walk = |x: u64, mut at: u32| {
-            // Children come first, so every step goes down and this ends.
-            while at >= 2 {
-                let Some(n) = self.nodes.get(at as usize) else {
-                    return false;
-                };
-                let b = ((x >> n.var) & 1) as u32;
-                at = n.lo ^ ((n.lo ^ n.hi) & b.wrapping_neg());
-            }
-            at == 1
-        };
-        if self.reads_outputs {
-            let mut x = *w;
-            for (v, &(root, _)) in outputs.iter().zip(&self.roots) {
-                let m = 1u64 << (v & 63);
-                x = if walk(x, root) { x | m } else { x & !m };
-            }
-            *w = x;
-        } else {
-            let x = *w;
-            let (mut set, mut all) = (0u64, 0u64);
-            for (v, &(root, _)) in outputs.iter().zip(&self.roots) {
-                let m = 1u64 << (v & 63);
-                all |= m;
-                if walk(x, root) {
-                    set |= m;
-                }
-            }
-            *w = (x & !all) | set;
-        }
-    }
-}
-
 /// A triangulated [`Controller`] compiled for fast software evaluation: one shared node
-/// array, one root per controllable bit, evaluated in triangulation order. Up to 64
-/// variables a tick is a fixed-length branch-free walk per output over one `u64`.
+/// array, one root per controllable bit, evaluated in triangulation order.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct CompiledController {
     dag: CompiledDag,
     outputs: Vec<u32>,
-    walk: Walk,
 }
 
 impl CompiledController {
     /// Compile `ctl`, whose diagrams live in `engine`.
     pub fn new<E: Engine>(ctl: &Controller<E>, engine: &E) -> Self {
         let roots: Vec<E::Bdd> = ctl.funcs.iter().map(|(_, f)| f.clone()).collect();
-        let dag = CompiledDag::new(engine, &roots);
-        let outputs: Vec<u32> = ctl.funcs.iter().map(|(v, _)| v.0).collect();
-        let walk = Walk::new(&dag, &outputs);
-        CompiledController { dag, outputs, walk }
+        CompiledController {
+            dag: CompiledDag::new(engine, &roots),
+            outputs: ctl.funcs.iter().map(|(v, _)| v.0).collect(),
+        }
     }
 
     /// One tick: read state and input bits of `a`, write every controllable bit, in order
     /// (later bits may read earlier ones). Same contract as [`Controller::apply`].
     #[inline]
     pub fn apply(&self, a: &mut Packed) {
-        if self.walk.small {
-            if let [w] = a.words.as_mut_slice() {
-                self.walk.apply(&self.outputs, w);
-                return;
-            }
-        }
-        self.apply_general(a);
-    }
-
-    /// [`CompiledController::apply`] without the one-word walk (any number of variables;
-    /// the reference the walk is tested against).
-    pub fn apply_general(&self, a: &mut Packed) {
         for (v, r) in self.outputs.iter().zip(&self.dag.roots) {
             let b = self.dag.eval_link(*r, a);
             a.set(Var(*v), b);
@@ -377,6 +264,17 @@ impl CompiledController {
     /// Steps of one tick's walks: the sum over the controllable bits of the depth (longest
     /// path) of their BDDs.
     pub fn walk_steps(&self) -> usize {
-        self.walk.roots.iter().map(|r| r.1 as usize).sum()
+        let mut depth: Vec<usize> = Vec::with_capacity(self.dag.nodes.len());
+        let d = |l: Link, depth: &[usize]| {
+            l.0.checked_sub(2)
+                .and_then(|i| depth.get(i as usize))
+                .copied()
+                .unwrap_or(0)
+        };
+        for n in &self.dag.nodes {
+            let here = 1 + d(n.lo, &depth).max(d(n.hi, &depth));
+            depth.push(here);
+        }
+        self.dag.roots.iter().map(|r| d(*r, &depth)).sum()
     }
 }
