@@ -324,7 +324,8 @@ mod native {
                 .find(|e| {
                     !e.is_mutant()
                         && e.lowering == hdl_gen::CLowering::Walk
-                        && e.design == format!("dcs_counter_{}", style.as_str())
+                        && e.style == style
+                        && e.origin.starts_with("models/counter.ctrln")
                 })
                 .unwrap()
         };
