@@ -260,4 +260,21 @@ impl CompiledController {
     pub fn node_count(&self) -> usize {
         self.dag.len()
     }
+
+    /// Steps of one tick's walks: the sum over the controllable bits of the depth (longest
+    /// path) of their BDDs.
+    pub fn walk_steps(&self) -> usize {
+        let mut depth: Vec<usize> = Vec::with_capacity(self.dag.nodes.len());
+        let d = |l: Link, depth: &[usize]| {
+            l.0.checked_sub(2)
+                .and_then(|i| depth.get(i as usize))
+                .copied()
+                .unwrap_or(0)
+        };
+        for n in &self.dag.nodes {
+            let here = 1 + d(n.lo, &depth).max(d(n.hi, &depth));
+            depth.push(here);
+        }
+        self.dag.roots.iter().map(|r| d(*r, &depth)).sum()
+    }
 }
