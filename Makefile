@@ -29,7 +29,8 @@ demo: build
 	$(DCS) sim scenarios/collab3.toml --plot out/collab3.png
 
 ## test: formatting, lints and every test (what CI runs).
-test: deps fmt-check clippy unit cosim rtl-check testbenches
+test: deps fmt-check clippy unit cosim rtl-check
+	$(MAKE) testbenches TB_MAX_BYTES=1000000
 
 fmt-check:
 	$(CARGO) fmt --all -- --check
@@ -38,7 +39,7 @@ fmt-check:
 ## compiles the dependencies once for the tools, the tests and the benchmarks. Clippy lints the
 ## native cosimulation code too (feature dcs/cosim).
 clippy:
-	$(CARGO) clippy --release --workspace --all-targets --features dcs/cosim -- -D warnings
+	DCS_COSIM_QUICK=1 $(CARGO) clippy --release --workspace --all-targets --features dcs/cosim -- -D warnings
 
 unit:
 	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release --workspace
@@ -50,10 +51,11 @@ verilate: deps
 	$(CARGO) build --release -p dcs --features cosim
 
 ## cosim: the native harness's lockstep and mutation tests, and the CLI tests with it built in
-## (`make clippy` lints it).
+## (`make clippy` lints it). DCS_COSIM_QUICK=1: designs above 8,000 muxes compile at -O0 here
+## (correct, not fast; `make verilate` and `make bench-cosim` build them optimized).
 cosim: deps
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs-cosim --features native --test lockstep
-	DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs --features cosim --test cosim_cli
+	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs-cosim --features native --test lockstep
+	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs --features cosim --test cosim_cli
 
 ## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
 bench-cosim: deps
@@ -87,8 +89,13 @@ rtl-check: build
 	diff -r rtl out/rtl-check/rtl && diff -r -x cosim testbenches out/rtl-check/testbenches
 
 ## testbenches: run every testbench of rtl/ (iverilog, verilator, ghdl, gcc).
+## TB_MAX_BYTES: designs whose Verilog is larger are skipped (empty: no limit); `make test`
+## passes 1 MB: the two 16,000- and 32,000-mux flight controllers take a quarter of an hour
+## there, and are covered by equiv_all (formal equivalence of Verilog and VHDL, 10^6 C vectors,
+## 2,000-cycle iverilog and GHDL random walks) and by the cosim lockstep (Verilator).
+TB_MAX_BYTES ?=
 testbenches: build
-	scripts/run-testbenches.sh rtl testbenches
+	TB_MAX_BYTES=$(TB_MAX_BYTES) scripts/run-testbenches.sh rtl testbenches
 
 ## abc-check: model-check the AIGER output of every realizable shared SYNTCOMP game with ABC.
 abc-check: build

@@ -3,7 +3,8 @@
 # rtl/<model>/<target>/<design>.*. Verilog under iverilog -g2012 and verilator --binary, VHDL
 # under GHDL (--std=08, --assert-level=error), C under gcc -std=c99 -Wall -Wextra -Werror -pedantic,
 # Rust (when a rust/ folder exists; rtl/ has none) under rustc -D warnings (SIMS += rustc).
-# Usage: scripts/run-testbenches.sh [RTL_DIR [TB_DIR]]. Exits non-zero on the first failure.
+# Usage: [TB_MAX_BYTES=N] scripts/run-testbenches.sh [RTL_DIR [TB_DIR]]. Exits non-zero on the
+# first failure.
 set -euo pipefail
 RTL=$(realpath "${1:-rtl}")
 TB=$(realpath "${2:-testbenches}")
@@ -12,9 +13,20 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 has() { [[ " $SIMS " == *" $1 "* ]]; }
 need() { command -v "$1" >/dev/null || { echo "missing tool: $1 (run scripts/install-deps.sh)" >&2; exit 1; }; }
+MAX=${TB_MAX_BYTES:-}
 count=0
+skipped=0
 for dir in "$TB"/*/; do
   model=$(basename "$dir")
+  # TB_MAX_BYTES: skip a model whose largest Verilog design is bigger (`make test` sets 1 MB).
+  if [ -n "$MAX" ]; then
+    big=$(find "$RTL/$model" -name '*.v' -size +"${MAX}"c | head -n 1)
+    if [ -n "$big" ]; then
+      echo "skipped $model: $(basename "$big") is larger than TB_MAX_BYTES=$MAX (run: make testbenches)"
+      skipped=$((skipped + 1))
+      continue
+    fi
+  fi
   for tb in "$dir"verilog/*_tb.v; do
     [ -e "$tb" ] || continue
     name=$(basename "$tb" _tb.v)
@@ -69,4 +81,4 @@ for dir in "$TB"/*/; do
     count=$((count + 1))
   done
 done
-echo "all $count testbenches passed"
+echo "all $count testbenches passed ($skipped models skipped by TB_MAX_BYTES)"

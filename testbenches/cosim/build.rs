@@ -128,6 +128,7 @@ mod native {
     /// set (`make bench-cosim`): the tests do not need it.
     fn sweep_items(items: &mut Vec<Item>) -> Res<()> {
         println!("cargo:rerun-if-env-changed=DCS_COSIM_SWEEP");
+        println!("cargo:rerun-if-env-changed=DCS_COSIM_QUICK");
         if std::env::var_os("DCS_COSIM_SWEEP").is_none() {
             return Ok(());
         }
@@ -413,6 +414,15 @@ mod native {
     /// files at `-O0`): `-O3` on a 10,000-mux design takes minutes and gains little.
     const BIG: u64 = 2000;
 
+    /// With `DCS_COSIM_QUICK=1` (set by `make test`), designs above this many muxes are
+    /// compiled at `-O0`: the lockstep tests need them correct, not fast, and `-O1` on a
+    /// 30,000-mux design costs minutes of CI. `make bench-cosim` builds without it.
+    const HUGE: u64 = 8000;
+
+    fn quick() -> bool {
+        std::env::var_os("DCS_COSIM_QUICK").is_some_and(|v| v == "1")
+    }
+
     /// FNV-1a 64 over strings.
     fn hash64(parts: &[&str]) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -469,6 +479,7 @@ mod native {
                 &env("CFLAGS"),
                 &env("CXXFLAGS"),
                 &env("TARGET"),
+                &env("DCS_COSIM_QUICK"),
             ])
         )
     }
@@ -585,7 +596,13 @@ mod native {
                 continue;
             }
             let big = b.muxes > BIG;
-            let opt = if big { "1" } else { "3" };
+            let opt = if quick() && b.muxes > HUGE {
+                "0"
+            } else if big {
+                "1"
+            } else {
+                "3"
+            };
             match b.item.target {
                 Target::Verilog => {
                     let shim = b.dir.join("shim.cpp");
