@@ -18,6 +18,7 @@ count=0
 skipped=0
 for dir in "$TB"/*/; do
   model=$(basename "$dir")
+  [ -d "$RTL/$model" ] || continue   # testbenches/cosim is the harness crate, not a model
   # TB_MAX_BYTES: skip a model whose largest Verilog design is bigger (`make test` sets 1 MB).
   if [ -n "$MAX" ]; then
     big=$(find "$RTL/$model" -name '*.v' -size +"${MAX}"c | head -n 1)

@@ -623,20 +623,49 @@ fn c_build(
          return runs[k](stdin, stdout);\n}\n",
     );
     std::fs::write(dir.join("driver.c"), driver).expect("driver");
-    let c_files: Vec<String> = units
-        .iter()
-        .map(|u| {
-            u.2.file_name()
-                .expect("name")
-                .to_string_lossy()
-                .into_owned()
-        })
-        .collect();
+    // One object per file, two compilers at a time. The straight-line mux C of the big
+    // flight controllers (over 1 MB) is compiled at -O1: it takes ~5x longer to compile but
+    // runs its 10^6 vectors ~4x faster; everything else at -O0.
+    let mut files: Vec<PathBuf> = units.iter().map(|u| u.2.clone()).collect();
+    files.push(dir.join("driver.c"));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let errors = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|sc| {
+        for _ in 0..2 {
+            sc.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(f) = files.get(i) else { break };
+                let big = std::fs::metadata(f).is_ok_and(|m| m.len() > 1_000_000);
+                let o = Command::new("gcc")
+                    .args([
+                        "-std=c99",
+                        if big { "-O1" } else { "-O0" },
+                        "-Wall",
+                        "-Werror",
+                        "-c",
+                    ])
+                    .arg(f)
+                    .arg("-o")
+                    .arg(f.with_extension("o"))
+                    .current_dir(dir)
+                    .output()
+                    .expect("gcc");
+                if !o.status.success() {
+                    errors.lock().expect("lock").push(format!(
+                        "gcc {}: {}",
+                        f.display(),
+                        String::from_utf8_lossy(&o.stderr)
+                    ));
+                }
+            });
+        }
+    });
+    let errors = errors.into_inner().expect("lock");
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
     let o = Command::new("gcc")
-        .args([
-            "-std=c99", "-O0", "-Wall", "-Werror", "-o", "driver", "driver.c",
-        ])
-        .args(&c_files)
+        .arg("-o")
+        .arg("driver")
+        .args(files.iter().map(|f| f.with_extension("o")))
         .current_dir(dir)
         .output()
         .expect("gcc");
@@ -672,51 +701,115 @@ fn c_simulates_like_the_software_controller() {
     let (mutant, mutant_units) = c_build(&ds, &dir.join("mutant"), CLowering::Walk, true);
     assert_eq!(units.len(), walk_units.len());
     let t_build = t.elapsed().as_secs_f64();
-    let mut total = 0usize;
-    let mut exhaustive = 0usize;
-    let mut failures = Vec::new();
-    let (mut caught, mut exhaustive_mutants) = (0usize, 0usize);
-    for (n, (k, style, main, ps)) in units.iter().enumerate() {
-        let d = &ds[*k];
-        let (input, expect, count) = vectors(d, ps, *style, n as u64);
-        let stim_bits: usize = ps
-            .iter()
-            .filter(|p| p.role != BitRole::Control)
-            .map(|p| p.vars.len())
-            .sum();
-        let full = stim_bits <= EXHAUSTIVE_BITS;
-        if full {
-            exhaustive += 1;
+    // The vectors come from the software controller on this thread (a `Design` is not
+    // `Sync`); two workers run the drivers (single-threaded processes) and compare.
+    struct Job {
+        n: usize,
+        full: bool,
+        mutant: Option<usize>,
+        main: PathBuf,
+        input: String,
+        expect: Vec<String>,
+    }
+    let acc = std::sync::Mutex::new((0usize, Vec::new(), 0usize, 0usize));
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Job>(1);
+    let rx = std::sync::Mutex::new(rx);
+    let (mut total, mut exhaustive) = (0usize, 0usize);
+    // Workers still running: a worker that panics (a failed driver) must not leave this
+    // thread blocked on a full channel.
+    struct Alive<'a>(&'a std::sync::atomic::AtomicUsize);
+    impl Drop for Alive<'_> {
+        fn drop(&mut self) {
+            self.0.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
         }
-        total += count;
-        let inp = dir.join(format!("in{n}.txt"));
-        std::fs::write(&inp, &input).expect("vectors");
-        let got = run_driver(&driver, n, &inp);
-        if let Err(e) = compare(&main.display().to_string(), &got, &expect, &input) {
-            failures.push(e);
+    }
+    let alive = std::sync::atomic::AtomicUsize::new(2);
+    std::thread::scope(|sc| {
+        for _ in 0..2 {
+            sc.spawn(|| {
+                let _alive = Alive(&alive);
+                loop {
+                    let job = rx.lock().expect("lock").recv();
+                    let Ok(j) = job else { break };
+                    let inp = dir.join(format!("in{}.txt", j.n));
+                    std::fs::write(&inp, &j.input).expect("vectors");
+                    let mut failures = Vec::new();
+                    let got = run_driver(&driver, j.n, &inp);
+                    if let Err(e) =
+                        compare(&j.main.display().to_string(), &got, &j.expect, &j.input)
+                    {
+                        failures.push(e);
+                    }
+                    // The node-table walk of the same design, on the same vectors.
+                    let got = run_driver(&walk, j.n, &inp);
+                    let w = &walk_units[j.n].2;
+                    if let Err(e) = compare(&w.display().to_string(), &got, &j.expect, &j.input) {
+                        failures.push(e);
+                    }
+                    // Its corrupted table must differ somewhere (always, with exhaustive vectors).
+                    let (mut caught, mut full_mutant) = (0, 0);
+                    if let Some(m) = j.mutant {
+                        let got = run_driver(&mutant, m, &inp);
+                        let differs = compare("", &got, &j.expect, &j.input).is_err();
+                        caught = usize::from(differs);
+                        if j.full {
+                            full_mutant = 1;
+                            if !differs {
+                                failures.push(format!(
+                                    "{}: the walk with a swapped node passed every vector",
+                                    mutant_units[m].2.display()
+                                ));
+                            }
+                        }
+                    }
+                    let _ = std::fs::remove_file(&inp);
+                    let mut a = acc.lock().expect("lock");
+                    a.0 += 1;
+                    a.1.extend(failures);
+                    a.2 += caught;
+                    a.3 += full_mutant;
+                }
+            });
         }
-        // The node-table walk of the same design, on the same vectors.
-        let got = run_driver(&walk, n, &inp);
-        let w = &walk_units[n].2;
-        if let Err(e) = compare(&w.display().to_string(), &got, &expect, &input) {
-            failures.push(e);
-        }
-        // Its corrupted table must differ somewhere (always, with exhaustive vectors).
-        if let Some(m) = mutant_units.iter().position(|u| u.0 == *k && u.1 == *style) {
-            let got = run_driver(&mutant, m, &inp);
-            let differs = compare("", &got, &expect, &input).is_err();
-            caught += usize::from(differs);
-            if full {
-                exhaustive_mutants += 1;
-                if !differs {
-                    failures.push(format!(
-                        "{}: the walk with a swapped node passed every vector",
-                        mutant_units[m].2.display()
-                    ));
+        for (n, (k, style, main, ps)) in units.iter().enumerate() {
+            let d = &ds[*k];
+            let (input, expect, count) = vectors(d, ps, *style, n as u64);
+            let stim_bits: usize = ps
+                .iter()
+                .filter(|p| p.role != BitRole::Control)
+                .map(|p| p.vars.len())
+                .sum();
+            let full = stim_bits <= EXHAUSTIVE_BITS;
+            exhaustive += usize::from(full);
+            total += count;
+            let mutant = mutant_units.iter().position(|u| u.0 == *k && u.1 == *style);
+            let job = Job {
+                n,
+                full,
+                mutant,
+                main: main.clone(),
+                input,
+                expect,
+            };
+            let mut job = job;
+            loop {
+                match tx.try_send(job) {
+                    Ok(()) => break,
+                    Err(std::sync::mpsc::TrySendError::Full(j)) => {
+                        if alive.load(std::sync::atomic::Ordering::SeqCst) == 0 {
+                            break;
+                        }
+                        job = j;
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                    }
+                    Err(std::sync::mpsc::TrySendError::Disconnected(_)) => break,
                 }
             }
         }
-    }
+        drop(tx);
+    });
+    let (ran, failures, caught, exhaustive_mutants) = acc.into_inner().expect("lock");
+    assert_eq!(ran, units.len(), "a driver run failed");
     eprintln!(
         "C: {} designs ({exhaustive} exhaustive), {total} vectors, muxes and walk; {} walk mutants, \
          {caught} caught ({exhaustive_mutants} exhaustive); gcc {t_build:.1} s, total {:.1} s",
