@@ -53,9 +53,11 @@ verilate: deps
 ## cosim: the native harness's lockstep and mutation tests, and the CLI tests with it built in
 ## (`make clippy` lints it). DCS_COSIM_QUICK=1: designs above 8,000 muxes compile at -O0 here
 ## (correct, not fast; `make verilate` and `make bench-cosim` build them optimized).
+## `--workspace` keeps the dependencies' features those of `make unit`, so nothing recompiles
+## (with `-p dcs-cosim` cargo resolves features for that package alone and rebuilt them all).
 cosim: deps
-	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs-cosim --features native --test lockstep
-	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release -p dcs --features cosim --test cosim_cli
+	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release --workspace --features dcs/cosim \
+	  --test lockstep --test cosim_cli
 
 ## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
 bench-cosim: deps
