@@ -93,8 +93,9 @@ rtl-check: build
 ## testbenches: run every testbench of rtl/ (iverilog, verilator, ghdl, gcc).
 ## TB_MAX_BYTES: designs whose Verilog is larger are skipped (empty: no limit); `make test`
 ## passes 1 MB: the two 16,000- and 32,000-mux flight controllers take a quarter of an hour
-## there, and are covered by equiv_all (formal equivalence of Verilog and VHDL, 10^6 C vectors,
-## 2,000-cycle iverilog and GHDL random walks) and by the cosim lockstep (Verilator).
+## there; equiv_all still proves their Verilog and VHDL formally equal and replays 10^6 C
+## vectors, and the cosim lockstep runs their Verilated RTL (no iverilog/GHDL simulation of
+## them in `make test`).
 TB_MAX_BYTES ?=
 testbenches: build
 	TB_MAX_BYTES=$(TB_MAX_BYTES) scripts/run-testbenches.sh rtl testbenches
