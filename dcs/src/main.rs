@@ -57,6 +57,9 @@ pub enum EngineChoice {
     Biodivine,
     /// oxidd: complement-edge BDDs in one shared manager with an apply cache.
     Oxidd,
+    /// Our own BDD package: shared unique tables and computed table, dynamic variable
+    /// reordering by sifting.
+    Sifting,
 }
 
 /// Run `$go::<E>($args)` with the engine type `E` that `$choice` names: the one place a
@@ -67,6 +70,7 @@ macro_rules! with_engine {
         match $choice {
             $crate::EngineChoice::Biodivine => $go::<synth::Biodivine>($($arg),*),
             $crate::EngineChoice::Oxidd => $go::<synth::Oxidd>($($arg),*),
+            $crate::EngineChoice::Sifting => $go::<synth::Sifting>($($arg),*),
         }
     };
 }
@@ -114,6 +118,9 @@ pub const BIODIVINE_DEFAULT_NODES: usize = 3_000_000;
 /// Default node limit of oxidd: live nodes of the shared manager, measured at 37–78 bytes
 /// per live node above a 48 MB floor (docs/engines.md), so 5 M nodes stays near 450 MB.
 pub const OXIDD_DEFAULT_NODES: usize = 5_000_000;
+/// Default node limit of the sifting engine: live nodes of its store, 16 bytes each plus
+/// about 8 bytes of unique table and up to 80 MB of computed table (docs/engines.md).
+pub const SIFTING_DEFAULT_NODES: usize = 12_000_000;
 
 impl Limits {
     /// The node limit: `--max-nodes`, or the engine's memory-safe default.
@@ -121,6 +128,7 @@ impl Limits {
         self.max_nodes.unwrap_or(match self.engine {
             EngineChoice::Biodivine => BIODIVINE_DEFAULT_NODES,
             EngineChoice::Oxidd => OXIDD_DEFAULT_NODES,
+            EngineChoice::Sifting => SIFTING_DEFAULT_NODES,
         })
     }
 

@@ -55,7 +55,8 @@ pub use aiger::{
     AigLatch, AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
 pub use bdd::{
-    Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd, Var,
+    Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd, SiftStats,
+    Sifting, SiftingBdd, Var,
 };
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};

@@ -2,11 +2,13 @@
 //!
 //! Synthesis, verification and code generation never touch a BDD library directly: they are
 //! generic over [`Engine`]. Engines are interchangeable (in the spirit of the Python `dd`
-//! package): [`Biodivine`] on `biodivine-lib-bdd` and [`Oxidd`] on `oxidd` (complement-edge
-//! BDDs in one shared manager). Generic tests run on both.
+//! package): [`Biodivine`] on `biodivine-lib-bdd`, [`Oxidd`] on `oxidd` (complement-edge
+//! BDDs in one shared manager) and [`Sifting`], our own package with dynamic variable
+//! reordering. Generic tests run on all three.
 //!
 //! Variables are small index newtypes ([`Var`]); their index *is* their position in the static
-//! variable order (index 0 is the root-most level).
+//! variable order (index 0 is the root-most level), or, for [`Sifting`], in the initial order
+//! (it moves variables between levels while it works; a variable keeps its index).
 //!
 //! Every operation that can grow a diagram returns `Result<_, Exhausted>`: an engine carries a
 //! [`Budget`] (node limit and deadline), and an operation that would exceed it stops with a clear
@@ -15,12 +17,14 @@
 mod biodivine;
 mod dag;
 mod oxidd;
+mod sifting;
 #[cfg(test)]
 mod tests;
 
 pub use self::oxidd::{Oxidd, OxiddBdd};
 pub use biodivine::Biodivine;
 pub use dag::{Dag, DagNode, NodeRef};
+pub use sifting::{SiftStats, Sifting, SiftingBdd};
 
 use std::fmt;
 use std::time::{Duration, Instant};

@@ -2,7 +2,7 @@
 //! canonicity, quantification, substitution, DAG round trips and budgets. Each test is a
 //! generic function instantiated once per engine by [`engine_tests!`].
 
-use super::{Biodivine, Budget, Engine, Exhausted, Op, Oxidd, Var};
+use super::{Biodivine, Budget, Engine, Exhausted, Op, Oxidd, Sifting, Var};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
@@ -320,3 +320,6 @@ macro_rules! engine_tests {
 
 engine_tests!(biodivine, Biodivine);
 engine_tests!(oxidd, Oxidd);
+engine_tests!(sifting, Sifting);
+// The same suite with a reordering before almost every operation.
+engine_tests!(sifting_eager, Sifting<8>);
