@@ -178,6 +178,13 @@ struct Store {
     first_reorder: usize,
     peak: usize,
     stats: SiftStats,
+    /// Reused buffers of [`Store::swap`] and [`Store::dec`].
+    scratch: Vec<u32>,
+    scratch_moved: Vec<u32>,
+    scratch_dead: Vec<Id>,
+    /// When the store was made, and the time spent sifting since.
+    created: std::time::Instant,
+    sift_time: std::time::Duration,
 }
 
 impl Store {
@@ -219,6 +226,11 @@ impl Store {
             reorder: true,
             peak: 0,
             stats: SiftStats::default(),
+            scratch: Vec::new(),
+            scratch_moved: Vec::new(),
+            scratch_dead: Vec::new(),
+            created: std::time::Instant::now(),
+            sift_time: std::time::Duration::ZERO,
         }
     }
 
@@ -744,23 +756,33 @@ impl Store {
 
     /// Drop one reference; free nodes that lose their last one.
     fn dec(&mut self, id: Id) {
-        let mut stack = vec![id];
+        if Self::is_term(id) {
+            return;
+        }
+        let c = &mut self.rc[id.0 as usize];
+        *c -= 1;
+        if *c != 0 {
+            return;
+        }
+        let mut stack = std::mem::take(&mut self.scratch_dead);
+        stack.push(id);
         while let Some(id) = stack.pop() {
-            if Self::is_term(id) {
-                continue;
-            }
-            let c = &mut self.rc[id.0 as usize];
-            *c -= 1;
-            if *c == 0 {
-                let n = self.node(id);
-                self.unlink(id.0);
-                self.nodes[id.0 as usize].var = FREE;
-                self.free.push(id.0);
-                self.live -= 1;
-                stack.push(n.lo);
-                stack.push(n.hi);
+            let n = self.node(id);
+            self.unlink(id.0);
+            self.nodes[id.0 as usize].var = FREE;
+            self.free.push(id.0);
+            self.live -= 1;
+            for ch in [n.lo, n.hi] {
+                if !Self::is_term(ch) {
+                    let c = &mut self.rc[ch.0 as usize];
+                    *c -= 1;
+                    if *c == 0 {
+                        stack.push(ch);
+                    }
+                }
             }
         }
+        self.scratch_dead = stack;
     }
 
     /// `mk` during a swap: counts the new reference.
@@ -788,24 +810,25 @@ impl Store {
     fn swap(&mut self, i: usize) {
         let x = self.var_at[i];
         let y = self.var_at[i + 1];
-        let heads = std::mem::take(&mut self.tables[x as usize].heads);
-        let size = heads.len();
-        let mut xs = Vec::with_capacity(self.tables[x as usize].len);
-        for mut p in heads {
-            while p != NIL {
-                xs.push(p);
-                p = self.nodes[p as usize].next;
+        let mut xs = std::mem::take(&mut self.scratch);
+        let mut moved = std::mem::take(&mut self.scratch_moved);
+        xs.clear();
+        moved.clear();
+        {
+            let t = &mut self.tables[x as usize];
+            for h in t.heads.iter_mut() {
+                let mut p = *h;
+                while p != NIL {
+                    xs.push(p);
+                    p = self.nodes[p as usize].next;
+                }
+                *h = NIL;
             }
+            t.len = 0;
         }
-        self.tables[x as usize] = Table {
-            heads: vec![NIL; size],
-            len: 0,
-        };
-        let ylvl = (i + 1) as u32;
-        let mut moved = Vec::new();
         for &p in &xs {
             let n = self.nodes[p as usize];
-            if self.lvl(n.lo) == ylvl || self.lvl(n.hi) == ylvl {
+            if self.nodes[n.lo.0 as usize].var == y || self.nodes[n.hi.0 as usize].var == y {
                 moved.push(p);
             } else {
                 self.link(p);
@@ -813,9 +836,9 @@ impl Store {
         }
         // From here on x is below y.
         self.var_at.swap(i, i + 1);
-        self.level[x as usize] = ylvl;
+        self.level[x as usize] = (i + 1) as u32;
         self.level[y as usize] = i as u32;
-        for p in moved {
+        for &p in &moved {
             let n = self.nodes[p as usize];
             let (f0, f1) = (n.lo, n.hi);
             let (f00, f01) = self.ycof(f0, y);
@@ -830,6 +853,8 @@ impl Store {
             self.dec(f0);
             self.dec(f1);
         }
+        self.scratch = xs;
+        self.scratch_moved = moved;
         self.stats.swaps += 1;
     }
 
@@ -844,7 +869,9 @@ impl Store {
 
     /// Rudell's sifting over all variables with nodes, largest tables first.
     fn sift(&mut self) {
+        let began = std::time::Instant::now();
         let roots = self.collect();
+        let before = self.live;
         self.rc = vec![0; self.nodes.len()];
         for p in 2..self.nodes.len() {
             let n = self.nodes[p];
@@ -899,6 +926,17 @@ impl Store {
         self.rc = Vec::new();
         self.clear_cache();
         self.stats.reorders += 1;
+        self.sift_time += began.elapsed();
+        // The next reordering: when the store has doubled; later when this one gained
+        // little, or when sifting has taken more time than everything else.
+        let mut factor = 2;
+        if self.live * 10 > before * 9 {
+            factor *= 2;
+        }
+        if self.sift_time * 2 > self.created.elapsed() {
+            factor *= 2;
+        }
+        self.reorder_at = (factor * self.live).max(self.first_reorder);
     }
 }
 
@@ -966,7 +1004,6 @@ impl<const FIRST: usize> Sifting<FIRST> {
     pub fn reorder(&self) {
         let mut s = self.store.borrow_mut();
         s.sift();
-        s.reorder_at = (2 * s.live).max(s.first_reorder);
         s.set_gc_at();
     }
 
@@ -1009,7 +1046,6 @@ impl<const FIRST: usize> Sifting<FIRST> {
             s.collect();
             if s.reorder && s.live >= s.reorder_at {
                 s.sift();
-                s.reorder_at = (2 * s.live).max(s.first_reorder);
             }
             s.set_gc_at();
         }
@@ -1048,7 +1084,6 @@ impl<const FIRST: usize> Sifting<FIRST> {
                     if s.reorder && !sifted && !at_limit {
                         s.sift();
                         sifted = true;
-                        s.reorder_at = (2 * s.live).max(s.first_reorder);
                         s.set_gc_at();
                     } else if !collected {
                         // At the node limit: retry once without the garbage.
