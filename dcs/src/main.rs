@@ -132,10 +132,20 @@ impl Limits {
         })
     }
 
+    /// `--preimage`, or the engine's default: substituted for sifting (under a good dynamic
+    /// order the vector compose is faster than the partitioned relation: docs/engines.md),
+    /// partitioned for the static-order engines.
+    pub fn preimage_choice(&self) -> PreimageChoice {
+        self.preimage.unwrap_or(match self.engine {
+            EngineChoice::Sifting => PreimageChoice::Substituted,
+            EngineChoice::Biodivine | EngineChoice::Oxidd => PreimageChoice::Partitioned,
+        })
+    }
+
     /// Synthesis options for these command-line settings.
     pub fn synth_options(&self) -> synth::SynthOptions {
         synth::SynthOptions {
-            preimage: match self.preimage {
+            preimage: match self.preimage_choice() {
                 PreimageChoice::Partitioned => synth::Preimage::Partitioned,
                 PreimageChoice::Substituted => synth::Preimage::Substituted,
             },
@@ -152,7 +162,7 @@ pub struct Limits {
     #[arg(long, value_enum, default_value = "biodivine")]
     pub engine: EngineChoice,
     /// Largest BDD (in nodes) any single operation may build (biodivine), or live nodes in
-    /// the manager (oxidd); exceeding it exits with 3. The default depends on the engine and
+    /// the manager (oxidd, sifting); exceeding it exits with 3. The default depends on the engine and
     /// keeps a run under about 500 MB of memory (docs/engines.md).
     #[arg(long, value_name = "N")]
     pub max_nodes: Option<usize>,
@@ -169,9 +179,10 @@ pub struct Limits {
     /// Static variable order of AIGER games (current and next bits are always adjacent).
     #[arg(long, value_enum, default_value = "auto")]
     pub order: OrderChoice,
-    /// Pre-image computation (both are exact; they differ in speed).
-    #[arg(long, value_enum, default_value = "partitioned")]
-    pub preimage: PreimageChoice,
+    /// Pre-image computation (both are exact; they differ in speed). Default: substituted
+    /// for `--engine sifting`, partitioned for the others.
+    #[arg(long, value_enum)]
+    pub preimage: Option<PreimageChoice>,
     /// Solve the game as one even when it splits into independent sub-games (by default
     /// each is solved and triangulated on its own; docs/semantics.md, "Decomposition").
     #[arg(long)]

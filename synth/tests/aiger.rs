@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use synth::{
     aiger_game, aiger_game_with, parse_aiger, Aig, AigOrder, Biodivine, BitRole, Budget, Engine,
-    Error, Game, LatchReset, Oxidd,
+    Error, Game, LatchReset, Oxidd, Sifting,
 };
 
 fn data_dir() -> PathBuf {
@@ -336,6 +336,7 @@ fn games_match_simulation_on_hand_written_files() {
     }
     on::<Biodivine>();
     on::<Oxidd>();
+    on::<Sifting<16>>();
 }
 
 #[test]
@@ -551,6 +552,7 @@ fn budget_exhaustion_is_reported() {
     }
     on::<Biodivine>(&aig);
     on::<Oxidd>(&aig);
+    on::<Sifting>(&aig);
 }
 
 /// Each malformed file gives an error located at `name:line:col` with a telling message.

@@ -8,8 +8,8 @@ mod oracle;
 
 use oracle::{Layout, Oracle};
 use synth::{
-    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, SynthOptions,
-    Verdict,
+    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, Sifting,
+    SynthOptions, Verdict,
 };
 
 /// Compare one model; `Ok((realizable, counter-trace checked, stopped early))`, or `Err` with the first
@@ -240,6 +240,13 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models_biodivine() {
 #[test]
 fn synthesis_agrees_with_the_oracle_on_1000_random_models_oxidd() {
     run::<Oxidd>();
+}
+
+/// The sifting engine with a reordering as soon as its store holds 16 nodes, so that the
+/// variables move while every fixpoint runs.
+#[test]
+fn synthesis_agrees_with_the_oracle_on_1000_random_models_sifting() {
+    run::<Sifting<16>>();
 }
 
 fn run<E: Engine>() {

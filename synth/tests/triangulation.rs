@@ -16,7 +16,7 @@ mod oracle;
 use oracle::{Layout, Oracle, OracleSolution};
 use synth::{
     encode, synthesize, triangulate, triangulate_with, verify, Biodivine, BitRole, Budget,
-    Controller, Engine, Extraction, Game, Model, Oxidd, Role, SynthOptions, Var,
+    Controller, Engine, Extraction, Game, Model, Oxidd, Role, Sifting, SynthOptions, Var,
 };
 
 /// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
@@ -244,6 +244,12 @@ fn triangulated_controllers_follow_the_oracle_on_300_realizable_models_biodivine
 #[test]
 fn triangulated_controllers_follow_the_oracle_on_300_realizable_models_oxidd() {
     run::<Oxidd>();
+}
+
+/// Under constant reordering (a sift as soon as the store holds 16 nodes).
+#[test]
+fn triangulated_controllers_follow_the_oracle_on_300_realizable_models_sifting() {
+    run::<Sifting<16>>();
 }
 
 fn run<E: Engine>() {

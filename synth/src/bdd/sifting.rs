@@ -71,14 +71,26 @@ impl Table {
     }
 }
 
-fn hash2(a: u32, b: u32) -> u64 {
-    let h = ((u64::from(a) << 32) | u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    h ^ (h >> 29)
+/// A full 64-bit mix (the splitmix64 finalizer), so that the low bits used as the bucket
+/// index depend on every input bit.
+#[inline]
+fn mix(mut x: u64) -> u64 {
+    x ^= x >> 30;
+    x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x ^= x >> 27;
+    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
 }
 
+#[inline]
+fn hash2(a: u32, b: u32) -> u64 {
+    mix((u64::from(a) << 32) | u64::from(b))
+}
+
+#[inline]
 fn hash4(t: u32, a: u32, b: u32, c: u32) -> u64 {
-    let h = hash2(a, b) ^ ((u64::from(c) << 8) | u64::from(t)).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    h ^ (h >> 31)
+    mix(((u64::from(a) << 32) | u64::from(b))
+        ^ ((u64::from(c) << 8) | u64::from(t)).rotate_left(23))
 }
 
 /// Computed-table operation tags (0 marks an empty entry).
@@ -302,6 +314,29 @@ impl Store {
         }
     }
 
+    /// After a collection: drop the entries that name a freed node (`alive` by id), keep
+    /// the others (a node id keeps its function until it is freed).
+    fn sweep_cache(&mut self, alive: &[bool]) {
+        let want = (self.live / 2)
+            .next_power_of_two()
+            .clamp(CACHE_MIN, CACHE_MAX);
+        if want > self.cache.len() {
+            self.cache = vec![Entry::default(); want];
+            return;
+        }
+        let ok = |id: u32| alive.get(id as usize).copied().unwrap_or(false);
+        for e in self.cache.iter_mut() {
+            if e.tag == 0 {
+                continue;
+            }
+            // `c` is a node only for ITE; otherwise a cube id or 0.
+            let c_ok = e.tag != tag::ITE || ok(e.c);
+            if !(ok(e.a) && ok(e.b) && ok(e.r) && c_ok) {
+                *e = Entry::default();
+            }
+        }
+    }
+
     // ----- the unique tables --------------------------------------------------------------
 
     #[inline]
@@ -330,7 +365,7 @@ impl Store {
         self.nodes[id as usize].next = t.heads[b];
         t.heads[b] = id;
         t.len += 1;
-        if t.len > t.heads.len() * 2 {
+        if t.len > t.heads.len() {
             self.grow_table(n.var);
         }
     }
@@ -708,11 +743,18 @@ impl Store {
         }
         for v in 0..self.num_vars as usize {
             let heads = std::mem::take(&mut self.tables[v].heads);
+            let count = self.tables[v].len;
+            let fit = count.max(8).next_power_of_two();
+            let size = if heads.len() > 4 * fit {
+                fit
+            } else {
+                heads.len()
+            };
             let mut kept = Table {
-                heads: vec![NIL; heads.len()],
+                heads: vec![NIL; size],
                 len: 0,
             };
-            let mask = heads.len() - 1;
+            let mask = size - 1;
             for mut p in heads {
                 while p != NIL {
                     let n = self.nodes[p as usize];
@@ -731,7 +773,7 @@ impl Store {
             }
             self.tables[v] = kept;
         }
-        self.clear_cache();
+        self.sweep_cache(&mark);
         self.stats.collections += 1;
         roots
     }
@@ -825,6 +867,11 @@ impl Store {
                 *h = NIL;
             }
             t.len = 0;
+            // Keep the bucket array proportional to the nodes: a swap walks all of it.
+            let fit = xs.len().max(8).next_power_of_two();
+            if t.heads.len() > 4 * fit {
+                t.heads = vec![NIL; fit];
+            }
         }
         for &p in &xs {
             let n = self.nodes[p as usize];
