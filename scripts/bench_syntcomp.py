@@ -229,7 +229,7 @@ def main():
                     help="the hdlgen binary, for controller AND counts (skipped when missing)")
     ap.add_argument("--timeout", type=float, default=20.0, help="per-game timeout in seconds")
     ap.add_argument("--jobs", type=int, default=1, help="games run in parallel")
-    ap.add_argument("--engines", default="biodivine,oxidd",
+    ap.add_argument("--engines", default="biodivine,oxidd,sifting",
                     help="comma-separated engines, one column group each")
     ap.add_argument("--engine", default=None, help="one engine only (same as --engines NAME)")
     ap.add_argument("--extra", default="", help="more dcs synth arguments, space-separated")

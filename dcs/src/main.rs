@@ -51,9 +51,10 @@ struct Cli {
 }
 
 /// The BDD engine to build diagrams with.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, ValueEnum)]
 pub enum EngineChoice {
     /// biodivine-lib-bdd: array-based BDDs, one fresh node array per operation.
+    #[default]
     Biodivine,
     /// oxidd: complement-edge BDDs in one shared manager with an apply cache.
     Oxidd,
@@ -123,6 +124,20 @@ pub const OXIDD_DEFAULT_NODES: usize = 5_000_000;
 pub const SIFTING_DEFAULT_NODES: usize = 12_000_000;
 
 impl Limits {
+    /// Fix the engine for this input: `--engine`, else the default for its kind.
+    pub fn resolve(mut self, file: &std::path::Path) -> Self {
+        let aiger = matches!(
+            file.extension().and_then(|e| e.to_str()),
+            Some("aag" | "aig")
+        );
+        self.engine = self.engine_arg.unwrap_or(if aiger {
+            EngineChoice::Sifting
+        } else {
+            EngineChoice::Biodivine
+        });
+        self
+    }
+
     /// The node limit: `--max-nodes`, or the engine's memory-safe default.
     pub fn node_limit(&self) -> usize {
         self.max_nodes.unwrap_or(match self.engine {
@@ -158,8 +173,12 @@ impl Limits {
 /// Options shared by every command that builds BDDs.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Limits {
-    /// BDD engine.
-    #[arg(long, value_enum, default_value = "biodivine")]
+    /// BDD engine. Default: sifting for AIGER games (it solves the most SYNTCOMP games:
+    /// README), biodivine for `.ctrln` models (whose reference controllers in `rtl/` it made).
+    #[arg(long = "engine", value_enum)]
+    pub engine_arg: Option<EngineChoice>,
+    /// The engine in force, set by [`Limits::resolve`].
+    #[arg(skip)]
     pub engine: EngineChoice,
     /// Largest BDD (in nodes) any single operation may build (biodivine), or live nodes in
     /// the manager (oxidd, sifting); exceeding it exits with 3. The default depends on the engine and
@@ -381,19 +400,19 @@ fn main() -> ExitCode {
                 stats,
                 full_fixpoint,
             },
-            &limits,
+            &limits.resolve(&file),
         ),
         Command::Verify {
             file,
             controller,
             json,
             limits,
-        } => verify_cmd::run(&file, controller.as_deref(), json, &limits),
+        } => verify_cmd::run(&file, controller.as_deref(), json, &limits.resolve(&file)),
         Command::Run {
             file,
             inputs,
             limits,
-        } => run::run(&file, &inputs, &limits),
+        } => run::run(&file, &inputs, &limits.resolve(&file)),
         Command::Sim {
             file,
             controller,
