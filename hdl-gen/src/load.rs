@@ -5,8 +5,8 @@ use crate::GenError;
 use std::path::Path;
 use std::time::Duration;
 use synth::{
-    load_input, synthesize, triangulate_with, Aig, Biodivine, Budget, Controller, Engine, Game,
-    Origin, SynthOptions,
+    load_input, synthesize, transfer, triangulate_with, Aig, Biodivine, Budget, Controller, Engine,
+    Game, Origin, Preimage, Sifting, SynthOptions,
 };
 
 /// Resource limits for synthesis.
@@ -71,6 +71,31 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         decompose: limits.decompose,
         ..SynthOptions::default()
     };
+    if aig.is_some() {
+        // AIGER games: solve under the sifting engine's dynamic order (it solves far more
+        // SYNTCOMP games), then move the winning region and the permissive controller
+        // (unique functions, so exactly what biodivine would have computed) into the
+        // biodivine game, which triangulates and lowers as before.
+        let fast = load_input::<Sifting>(path, budget)?;
+        let fast_opts = SynthOptions {
+            preimage: Preimage::Substituted,
+            ..opts.clone()
+        };
+        let sol = synthesize(&fast.game, &fast_opts)?;
+        if !sol.realizable {
+            return Err(GenError::Unrealizable(name));
+        }
+        if let Some(sol) = transfer(&fast.game, &sol, &game)? {
+            let controller = triangulate_with(&game, &sol, extraction)?;
+            return Ok(Design {
+                winning: sol.winning.clone(),
+                game,
+                controller,
+                aig,
+                path: name,
+            });
+        }
+    }
     let sol = synthesize(&game, &opts)?;
     if !sol.realizable {
         return Err(GenError::Unrealizable(name));

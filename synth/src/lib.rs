@@ -72,8 +72,9 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    components, optimize, resolve_horizon, synthesize, triangulate, triangulate_with, verify,
-    Bound, BoundUse, Check, Component, Controller, CostValue, CounterTrace, Extraction, Horizon,
-    IterationReport, Optimal, OptimalOptions, OptimalStats, Preimage, Progress, Representation,
-    Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport,
+    components, optimize, resolve_horizon, synthesize, transfer, triangulate, triangulate_with,
+    verify, Bound, BoundUse, Check, Component, Controller, CostValue, CounterTrace, Extraction,
+    Horizon, IterationReport, Optimal, OptimalOptions, OptimalStats, Preimage, Progress,
+    Representation, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict,
+    VerifyReport,
 };

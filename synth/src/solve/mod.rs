@@ -10,6 +10,7 @@ mod optimal;
 mod optimal_add;
 mod optimal_levels;
 mod preimage;
+mod transfer;
 mod triangulate;
 mod types;
 mod verify;
@@ -19,6 +20,7 @@ pub use optimal::{
     optimize, resolve_horizon, Bound, BoundUse, CostValue, Horizon, Optimal, OptimalOptions,
     OptimalStats, Representation, ValueFunction,
 };
+pub use transfer::transfer;
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
     Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution,
