@@ -164,6 +164,10 @@ struct Raw {
     targets: Vec<Spanned<RawItem>>,
     #[serde(default)]
     waypoints: Vec<Spanned<[f64; 2]>>,
+    /// Read by `sim::route::parse_event_scenario` (contested landing circles); ignored here.
+    #[serde(default)]
+    #[allow(dead_code)]
+    contested: Option<toml::Value>,
 }
 
 #[derive(Deserialize)]

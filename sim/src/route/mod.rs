@@ -7,6 +7,7 @@
 mod check;
 mod cvrplib;
 pub mod dcs;
+mod events;
 mod exact;
 mod fly;
 mod heur;
@@ -18,6 +19,12 @@ mod tsplib;
 pub use check::{check_routes, RouteViolation};
 pub use cvrplib::{fleet_from_name, parse_sol, CvrpSolution};
 pub use dcs::{solve_dcs, solve_dcs_with, DcsRoute, Pruning, RouteError, RouteProblem};
+pub use events::{
+    check_claim, event_free_tour, event_model, explicit_minmax, parse_event_scenario,
+    random_schedule, run_schedule, worst_case, Contested, DcsEvents, EState, EventProblem,
+    EventRun, EventViolation, ExplicitMinMax, FixedTour, FixedTourWaiting, Policy, Replan,
+    EVENT_MAX_CONTESTED, EVENT_MAX_DENIALS, EVENT_MAX_NODES, EXPLICIT_MAX_STATES,
+};
 pub use exact::{solve_exact, EXACT_MAX_CUSTOMERS};
 pub use fly::{fly_routes, FlyError};
 pub use heur::Meta;
