@@ -1,7 +1,8 @@
 //! `make tables`: write the routing tables of the paper's Section 5 into the README.
 //!
 //! Usage: `route_tables [--readme README.md] [--shared ../shared/benchmarks] [--quick]
-//! [--dcs-timeout SECONDS]` (run from the repository root). `--quick` uses small settings and
+//! [--dcs-timeout SECONDS] [--only KEY,KEY]` (run from the repository root; `--only` writes
+//! just those tables, e.g. `--only contested,contested_scaling`). `--quick` uses small settings and
 //! does not fly; `--dcs-timeout` bounds each symbolic solve (default 120 s); `--root` is the
 //! repository root (default: the README's folder), for writing a copy of the README elsewhere.
 
@@ -16,6 +17,7 @@ fn main() -> ExitCode {
     let mut quick = false;
     let mut dcs_timeout: Option<u64> = None;
     let mut root_arg: Option<PathBuf> = None;
+    let mut only: Option<Vec<String>> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -24,6 +26,11 @@ fn main() -> ExitCode {
             "--quick" => quick = true,
             "--dcs-timeout" => dcs_timeout = args.next().and_then(|t| t.parse().ok()),
             "--root" => root_arg = args.next().map(PathBuf::from),
+            "--only" => {
+                only = args
+                    .next()
+                    .map(|k| k.split(',').map(String::from).collect())
+            }
             _ => {
                 eprintln!("usage: route_tables [--readme README.md] [--shared DIR] [--quick]");
                 return ExitCode::from(2);
@@ -36,6 +43,7 @@ fn main() -> ExitCode {
         eprintln!("note: shared benchmarks not found; the optimality report stays empty");
     }
     let mut cfg = TableConfig::full(&root, shared);
+    cfg.only = only;
     // A README copy outside the repository root (CI: out/) gets its plot beside it, so the
     // checked-in docs/img/ is only rewritten by a plain `make tables`.
     let beside = readme_root(&readme);

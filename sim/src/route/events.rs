@@ -104,7 +104,11 @@ impl EventProblem {
         EState {
             pos: 0,
             visited: 0,
-            left: self.contested.iter().map(|c| c.denials).collect(),
+            left: std::array::from_fn(|k| {
+                self.contested
+                    .get(k)
+                    .map_or(0, |c| u8::try_from(c.denials).unwrap_or(u8::MAX))
+            }),
         }
     }
 
@@ -161,18 +165,12 @@ impl EventProblem {
                 .copied()
                 .unwrap_or(0)
         };
-        let left = s
-            .left
-            .iter()
-            .enumerate()
-            .map(|(k, l)| {
-                if occ & 1 << k != 0 {
-                    l.saturating_sub(1)
-                } else {
-                    *l
-                }
-            })
-            .collect();
+        let mut left = s.left;
+        for (k, l) in left.iter_mut().enumerate() {
+            if occ & 1 << k != 0 {
+                *l = l.saturating_sub(1);
+            }
+        }
         let visited = if go == 0 {
             s.visited
         } else {
@@ -208,14 +206,15 @@ impl EventProblem {
 }
 
 /// A state of the contested routing game.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct EState {
     /// Current node.
     pub pos: usize,
     /// Served customers (bit `i` for node `i`).
     pub visited: u64,
-    /// Denials left, per contested customer (in [`EventProblem::contested`] order).
-    pub left: Vec<u32>,
+    /// Denials left, per contested customer (in [`EventProblem::contested`] order; the
+    /// entries past the contested customers are 0).
+    pub left: [u8; EVENT_MAX_CONTESTED],
 }
 
 /// An unsafe or non-terminating move of a policy.
@@ -775,6 +774,8 @@ pub struct DcsEvents {
     pub bdd_nodes: usize,
     /// Nodes of the final value function.
     pub value_nodes: usize,
+    /// Seconds of `synth::optimize` alone (the min-max value iteration).
+    pub optimize_seconds: f64,
 }
 
 impl DcsEvents {
@@ -827,6 +828,7 @@ impl DcsEvents {
         let bdd_nodes = game.engine.peak_nodes().max(opt.stats.peak_nodes);
         Ok(DcsEvents {
             value_nodes: opt.stats.value_nodes,
+            optimize_seconds: opt.stats.seconds,
             synth_seconds: started.elapsed().as_secs_f64(),
             bdd_nodes,
             value,

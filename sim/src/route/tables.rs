@@ -1,15 +1,19 @@
 //! The tables of the paper's Section 5, as Markdown for the README (`make tables`):
 //! Table 2 (delivery orders, planned and flown), Table 3 (GA and ACO on vrp10 against the
 //! optimum), Table 6 (rank-sum p-values of ACO against GA), Table 4 (synthesis time and
-//! memory against the number of waypoints, with a plot) and the optimality report on the
-//! shared TSPLIB/CVRPLIB instances.
+//! memory against the number of waypoints, with a plot), the optimality report on the
+//! shared TSPLIB/CVRPLIB instances, and the contested-circles comparison (uncontrollable
+//! events: the min-max controller against naive plans, and its scaling).
 //!
 //! Rows of the symbolic method come from [`solve_dcs`](super::solve_dcs); while it is
 //! unavailable their cells say so and every other row is still produced.
 
 use super::{
-    fly_routes, load_instance, parse_scenario_instance, parse_sol, parse_tour, solve, solve_exact,
-    Instance, Meta, Method, RouteProblem, Solved, Unit, EXACT_MAX_CUSTOMERS,
+    event_free_tour, explicit_minmax, fly_routes, load_instance, parse_event_scenario,
+    parse_scenario_instance, parse_sol, parse_tour, random_schedule, run_schedule, solve,
+    solve_exact, worst_case, Contested, DcsEvents, EventProblem, EventViolation, FixedTour,
+    FixedTourWaiting, Instance, Meta, Method, Policy, Replan, RouteProblem, Solved, Unit,
+    EXACT_MAX_CUSTOMERS,
 };
 use plotters::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -36,6 +40,8 @@ pub struct TableConfig {
     pub fly: bool,
     /// Where to draw the Table 4 plot (SVG), if anywhere.
     pub plot: Option<PathBuf>,
+    /// Only these tables (keys), when given.
+    pub only: Option<Vec<String>>,
 }
 
 impl TableConfig {
@@ -50,6 +56,7 @@ impl TableConfig {
             dcs_timeout: Duration::from_secs(120),
             fly: true,
             plot: Some(root.join("docs/img/route_scaling.svg")),
+            only: None,
         }
     }
 }
@@ -600,15 +607,232 @@ pub fn tour_length(p: &RouteProblem, tour: &[usize]) -> i64 {
     len
 }
 
-/// Generate every table.
+/// Seeded random schedules per policy in the contested table.
+const CONTESTED_RUNS: u64 = 100;
+/// Probability that a contested circle is held at a tick of a random schedule.
+const CONTESTED_Q: f64 = 0.3;
+
+fn metres(v: i64) -> String {
+    Unit::Millimetre.show(v)
+}
+
+/// The contested-circles scenario: the min-max controller against the naive plans, worst
+/// case (exact, against the adversary) and over seeded random schedules.
+fn contested(cfg: &TableConfig) -> Result<String, TableError> {
+    let path = cfg.root.join("scenarios/contested5.toml");
+    let (_, p) = parse_event_scenario(&path.display().to_string(), &read(&path)?)?;
+    let mut out = String::from(
+        "| controller | worst case (m) | random schedules: mean (m) | max (m) | mean hovers | unsafe runs |\n|---|---|---|---|---|---|\n",
+    );
+    let ex = explicit_minmax(&p);
+    let dcs = DcsEvents::synthesize(&p, budget(cfg));
+    let replan = Replan::new(&p);
+    let fixed = FixedTourWaiting::new(&p);
+    let blind = FixedTour::new(&p);
+    let mut rows: Vec<(&str, Option<&dyn Policy>)> = vec![];
+    rows.push(("DCS min-max", dcs.as_ref().ok().map(|d| d as &dyn Policy)));
+    rows.push((
+        "Event-free DP, re-planned when denied",
+        replan.as_ref().ok().map(|d| d as &dyn Policy),
+    ));
+    rows.push((
+        "Fixed DP tour, hover when denied",
+        fixed.as_ref().ok().map(|d| d as &dyn Policy),
+    ));
+    rows.push((
+        "Fixed DP tour, ignoring the events",
+        blind.as_ref().ok().map(|d| d as &dyn Policy),
+    ));
+    let schedules: Vec<Vec<u32>> = (1..=CONTESTED_RUNS)
+        .map(|seed| random_schedule(&p, seed, CONTESTED_Q))
+        .collect();
+    for (name, policy) in rows {
+        let Some(policy) = policy else {
+            let _ = writeln!(out, "| {name} | unavailable | - | - | - | - |");
+            continue;
+        };
+        let worst = match worst_case(&p, policy) {
+            Ok(w) => metres(w),
+            Err(EventViolation::Occupied(_)) => "unsafe (enters a held circle)".into(),
+            Err(e) => e.to_string(),
+        };
+        let (mut sum, mut max, mut hovers, mut unsafe_runs, mut ok) = (0i64, 0i64, 0usize, 0, 0);
+        for sched in &schedules {
+            match run_schedule(&p, policy, &|t| sched.get(t).copied().unwrap_or(0)) {
+                Ok(r) => {
+                    sum += r.cost;
+                    max = max.max(r.cost);
+                    hovers += r.hovers;
+                    ok += 1;
+                }
+                Err(_) => unsafe_runs += 1,
+            }
+        }
+        let mean = |x: f64| {
+            if ok == 0 {
+                "-".to_string()
+            } else {
+                format!("{:.3}", x / ok as f64)
+            }
+        };
+        let _ = writeln!(
+            out,
+            "| {name} | {worst} | {} | {} | {} | {unsafe_runs} of {} |",
+            mean(sum as f64 / 1000.0),
+            if ok == 0 { "-".into() } else { metres(max) },
+            if ok == 0 {
+                "-".into()
+            } else {
+                format!("{:.2}", hovers as f64 / ok as f64)
+            },
+            schedules.len()
+        );
+    }
+    let free = event_free_tour(&p)
+        .map(|t| metres(t.1))
+        .unwrap_or("-".into());
+    let _ = writeln!(
+        out,
+        "\nEvent-free optimum {free} m; hover {} m; {} random schedules (each contested circle \
+         held with probability {CONTESTED_Q} at each tick, as far as denials are left).",
+        metres(p.wait),
+        schedules.len()
+    );
+    match (&ex, &dcs) {
+        (Ok(ex), Ok(d)) => {
+            let _ = writeln!(
+                out,
+                "Explicit min-max DP: {} states in the product, {} reached, {} (state, event) \
+                 pairs, value {} m ({} m over every safe strategy), {:.4} s. DCS: value {} m, \
+                 synthesis {:.3} s, {} peak diagram nodes, {} value-function nodes.",
+                ex.states,
+                ex.evaluated,
+                ex.pairs,
+                metres(ex.value),
+                metres(ex.unrestricted),
+                ex.seconds,
+                metres(d.value),
+                d.synth_seconds,
+                d.bdd_nodes,
+                d.value_nodes
+            );
+        }
+        (a, b) => {
+            let _ = writeln!(
+                out,
+                "Unavailable: {}",
+                [
+                    a.as_ref().err().map(|e| e.to_string()),
+                    b.as_ref().err().map(|e| e.to_string())
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join("; ")
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// The contested scaling instance: Table 4's waypoints, the first `m` of them contested
+/// (one denial each), hover 5 m.
+pub fn contested_problem(n: usize, m: usize, seed: u64) -> EventProblem {
+    let base = waypoint_problem(n, seed);
+    EventProblem {
+        dist: base.dist,
+        contested: (1..=m.min(n))
+            .map(|node| Contested { node, denials: 1 })
+            .collect(),
+        wait: 5000,
+    }
+}
+
+/// Waypoints of the contested scaling table (`make tables`; the quick variant uses
+/// `max_waypoints`).
+const CONTESTED_SCALING_WAYPOINTS: usize = 9;
+
+/// Explicit against symbolic as the number of independent events grows.
+fn contested_scaling(cfg: &TableConfig) -> Result<String, TableError> {
+    let n = cfg.max_waypoints.min(CONTESTED_SCALING_WAYPOINTS);
+    let mut out = String::from(
+        "| contested circles | explicit states | reached | (state, event) pairs | explicit DP (s) | DCS total (s) | of which min-max (s) | DCS peak nodes | value-function nodes | min-max value (m) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in 0..=n {
+        let p = contested_problem(n, m, 4);
+        let ex = explicit_minmax(&p);
+        let t = Instant::now();
+        let dcs = DcsEvents::synthesize(&p, budget(cfg));
+        let secs = t.elapsed().as_secs_f64();
+        let (states, reached, pairs, ex_s, ex_v) = match &ex {
+            Ok(e) => (
+                e.states.to_string(),
+                e.evaluated.to_string(),
+                e.pairs.to_string(),
+                format!("{:.4}", e.seconds),
+                Some(e.value),
+            ),
+            Err(_) => (
+                p.state_count().to_string(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                None,
+            ),
+        };
+        let (ds, dn, vn, dv) = match &dcs {
+            Ok(d) => (
+                format!("{secs:.3} | {:.3}", d.optimize_seconds),
+                d.bdd_nodes.to_string(),
+                d.value_nodes.to_string(),
+                Some(d.value),
+            ),
+            Err(e) => (format!("{e} | -"), "-".into(), "-".into(), None),
+        };
+        let value = match (ex_v, dv) {
+            (Some(a), Some(b)) if a == b => metres(a),
+            (Some(a), Some(b)) => format!("explicit {} / DCS {} (MISMATCH)", metres(a), metres(b)),
+            (Some(a), None) | (None, Some(a)) => metres(a),
+            (None, None) => "-".into(),
+        };
+        let _ = writeln!(
+            out,
+            "| {m} | {states} | {reached} | {pairs} | {ex_s} | {ds} | {dn} | {vn} | {value} |"
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\n{n} waypoints of Table 4 (seed 4), the first m contested with one denial each, \
+         hover 5 m."
+    );
+    Ok(out)
+}
+
+/// Generate every table (or those of [`TableConfig::only`]).
 pub fn generate(cfg: &TableConfig) -> Result<Tables, TableError> {
     let mut t = Tables::default();
-    t.sections.push(("table2".into(), table2(cfg)?));
-    let (t3, t6) = table3_and_6(cfg)?;
-    t.sections.push(("table3".into(), t3));
-    t.sections.push(("table6".into(), t6));
-    t.sections.push(("table4".into(), table4(cfg)?));
-    t.sections.push(("optimality".into(), optimality(cfg)?));
+    let want = |k: &str| cfg.only.as_ref().is_none_or(|o| o.iter().any(|x| x == k));
+    if want("table2") {
+        t.sections.push(("table2".into(), table2(cfg)?));
+    }
+    if want("table3") || want("table6") {
+        let (t3, t6) = table3_and_6(cfg)?;
+        t.sections.push(("table3".into(), t3));
+        t.sections.push(("table6".into(), t6));
+    }
+    if want("table4") {
+        t.sections.push(("table4".into(), table4(cfg)?));
+    }
+    if want("optimality") {
+        t.sections.push(("optimality".into(), optimality(cfg)?));
+    }
+    if want("contested") {
+        t.sections.push(("contested".into(), contested(cfg)?));
+    }
+    if want("contested_scaling") {
+        t.sections
+            .push(("contested_scaling".into(), contested_scaling(cfg)?));
+    }
     Ok(t)
 }
 
@@ -647,10 +871,34 @@ mod tests {
             dcs_timeout: Duration::from_secs(5),
             fly: false,
             plot: None,
+            only: None,
         };
         let t = generate(&cfg).unwrap();
         let keys: Vec<&str> = t.sections.iter().map(|s| s.0.as_str()).collect();
-        assert_eq!(keys, ["table2", "table3", "table6", "table4", "optimality"]);
+        assert_eq!(
+            keys,
+            [
+                "table2",
+                "table3",
+                "table6",
+                "table4",
+                "optimality",
+                "contested",
+                "contested_scaling"
+            ]
+        );
+        let c = &t.sections[5].1;
+        assert!(c.contains("| DCS min-max | 81.337 |"), "{c}");
+        assert!(
+            c.contains("| Fixed DP tour, hover when denied | 91.443 |"),
+            "{c}"
+        );
+        let cs = &t.sections[6].1;
+        assert_eq!(
+            cs.lines().filter(|l| l.starts_with("| ")).count(),
+            1 + 5,
+            "{cs}"
+        );
         let t2 = &t.sections[0].1;
         assert!(
             t2.contains("| Left to right | red-blue-yellow-white-black |"),
