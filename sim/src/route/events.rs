@@ -422,7 +422,7 @@ pub fn worst_case(p: &EventProblem, policy: &dyn Policy) -> Result<i64, EventVio
                 Some(None) => return Err(EventViolation::Loop),
                 None => {}
             }
-            self.memo.insert(s.clone(), None);
+            self.memo.insert(*s, None);
             let mut worst = 0i64;
             for occ in submasks(self.p.allowed(s)) {
                 let go = self.policy.choose(s, occ);
@@ -430,7 +430,7 @@ pub fn worst_case(p: &EventProblem, policy: &dyn Policy) -> Result<i64, EventVio
                 let (c, t) = self.p.step(s, occ, go);
                 worst = worst.max(c.saturating_add(self.value(&t)?));
             }
-            self.memo.insert(s.clone(), Some(worst));
+            self.memo.insert(*s, Some(worst));
             Ok(worst)
         }
     }
@@ -1017,6 +1017,7 @@ mod tests {
             }
         }
         // The restriction to rank-lowering moves costs something on some instances.
+        eprintln!("{strict} of 40 instances: permissive value above the unrestricted one");
         assert!(strict > 0);
     }
 

@@ -622,33 +622,34 @@ fn contested(cfg: &TableConfig) -> Result<String, TableError> {
     let path = cfg.root.join("scenarios/contested5.toml");
     let (_, p) = parse_event_scenario(&path.display().to_string(), &read(&path)?)?;
     let mut out = String::from(
-        "| controller | worst case (m) | random schedules: mean (m) | max (m) | mean hovers | unsafe runs |\n|---|---|---|---|---|---|\n",
+        "| controller | worst case (m) | no denials (m) | random schedules: mean (m) | max (m) | mean hovers | unsafe runs |\n|---|---|---|---|---|---|---|\n",
     );
     let ex = explicit_minmax(&p);
     let dcs = DcsEvents::synthesize(&p, budget(cfg));
     let replan = Replan::new(&p);
     let fixed = FixedTourWaiting::new(&p);
     let blind = FixedTour::new(&p);
-    let mut rows: Vec<(&str, Option<&dyn Policy>)> = vec![];
-    rows.push(("DCS min-max", dcs.as_ref().ok().map(|d| d as &dyn Policy)));
-    rows.push((
-        "Event-free DP, re-planned when denied",
-        replan.as_ref().ok().map(|d| d as &dyn Policy),
-    ));
-    rows.push((
-        "Fixed DP tour, hover when denied",
-        fixed.as_ref().ok().map(|d| d as &dyn Policy),
-    ));
-    rows.push((
-        "Fixed DP tour, ignoring the events",
-        blind.as_ref().ok().map(|d| d as &dyn Policy),
-    ));
+    let rows: Vec<(&str, Option<&dyn Policy>)> = vec![
+        ("DCS min-max", dcs.as_ref().ok().map(|d| d as &dyn Policy)),
+        (
+            "Event-free DP, re-planned when denied",
+            replan.as_ref().ok().map(|d| d as &dyn Policy),
+        ),
+        (
+            "Fixed DP tour, hover when denied",
+            fixed.as_ref().ok().map(|d| d as &dyn Policy),
+        ),
+        (
+            "Fixed DP tour, ignoring the events",
+            blind.as_ref().ok().map(|d| d as &dyn Policy),
+        ),
+    ];
     let schedules: Vec<Vec<u32>> = (1..=CONTESTED_RUNS)
         .map(|seed| random_schedule(&p, seed, CONTESTED_Q))
         .collect();
     for (name, policy) in rows {
         let Some(policy) = policy else {
-            let _ = writeln!(out, "| {name} | unavailable | - | - | - | - |");
+            let _ = writeln!(out, "| {name} | unavailable | - | - | - | - | - |");
             continue;
         };
         let worst = match worst_case(&p, policy) {
@@ -656,6 +657,7 @@ fn contested(cfg: &TableConfig) -> Result<String, TableError> {
             Err(EventViolation::Occupied(_)) => "unsafe (enters a held circle)".into(),
             Err(e) => e.to_string(),
         };
+        let calm = run_schedule(&p, policy, &|_| 0).map_or("-".into(), |r| metres(r.cost));
         let (mut sum, mut max, mut hovers, mut unsafe_runs, mut ok) = (0i64, 0i64, 0usize, 0, 0);
         for sched in &schedules {
             match run_schedule(&p, policy, &|t| sched.get(t).copied().unwrap_or(0)) {
@@ -677,7 +679,7 @@ fn contested(cfg: &TableConfig) -> Result<String, TableError> {
         };
         let _ = writeln!(
             out,
-            "| {name} | {worst} | {} | {} | {} | {unsafe_runs} of {} |",
+            "| {name} | {worst} | {calm} | {} | {} | {} | {unsafe_runs} of {} |",
             mean(sum as f64 / 1000.0),
             if ok == 0 { "-".into() } else { metres(max) },
             if ok == 0 {
