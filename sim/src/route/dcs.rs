@@ -266,6 +266,17 @@ fn reach_lower(p: &RouteProblem, upper: i64) -> Vec<(String, Vec<i64>)> {
         };
         (m1, two.min(depot_twice), used)
     };
+    // The depot's edge ends on completed routes: every customer's reduced depot edge
+    // `d'(0, j) = d(0, j) + π_j` (`≥ 0`), available twice (a one-customer route uses both),
+    // cheapest first. `r` completed routes have `2r` depot ends, so at least the `2r`
+    // cheapest of these halves.
+    let depot_ends = |pi: &[i64]| {
+        let mut c: Vec<(i64, usize)> = (1..n)
+            .flat_map(|j| [(d(0, j) + pi[j], j), (d(0, j) + pi[j], j)])
+            .collect();
+        c.sort_unstable();
+        c
+    };
     let mut pi = vec![0i64; n];
     let mut best: (i64, Vec<i64>) = (i64::MIN, pi.clone());
     let mut lambda = 2.0f64;
@@ -279,6 +290,16 @@ fn reach_lower(p: &RouteProblem, upper: i64) -> Vec<(String, Vec<i64>)> {
             for j in used {
                 picked[j] += 1;
             }
+        }
+        // A fixed fleet: the whole tour has `2K` depot ends (in doubled units below).
+        if let Some(k) = p.vehicles {
+            let ends = depot_ends(&pi);
+            let mut sum = 0i64;
+            for (c, j) in ends.iter().take(2 * k) {
+                sum += *c;
+                picked[*j] += 1;
+            }
+            bound += sum.div_euclid(2);
         }
         if bound > best.0 {
             best = (bound, pi.clone());
@@ -306,8 +327,9 @@ fn reach_lower(p: &RouteProblem, upper: i64) -> Vec<(String, Vec<i64>)> {
     let pi = best.1;
     let mut served: Vec<(String, Vec<i64>)> = Vec::new();
     let mut at = vec![0i64; n];
-    // The depot's cheapest edge end (`≥ 0` since `π_j ≥ −d(depot, j)`): one end on the
-    // current route, two on every completed one (counted by `k` when the fleet is fixed).
+    // The depot's cheapest edge end (`≥ 0` since `π_j ≥ −d(depot, j)`) for the current
+    // route's one end; completed routes (counted by `k` when the fleet is fixed) get the
+    // `2r` cheapest depot ends, which with this one are at most the `2r + 1` cheapest.
     let (depot_end, _, _) = ends(0, &pi);
     let depot_end = depot_end.max(0);
     for i in 1..n {
@@ -318,9 +340,18 @@ fn reach_lower(p: &RouteProblem, upper: i64) -> Vec<(String, Vec<i64>)> {
         }
     }
     if let Some(k) = p.vehicles {
+        let ends = depot_ends(&pi);
         served.push((
             "k".to_string(),
-            (0..=k as i64).map(|r| r * depot_end).collect(),
+            (0..=k)
+                .map(|r| {
+                    ends.iter()
+                        .take(2 * r)
+                        .map(|x| x.0)
+                        .sum::<i64>()
+                        .div_euclid(2)
+                })
+                .collect(),
         ));
     }
     let total: i64 = served
@@ -677,6 +708,63 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The lower bound with a fixed fleet (the per-route depot term over `k`) is admissible
+    /// on every walk from the depot: every order of the customers with every choice of
+    /// returns to the depot in between (capacity ignored, so this covers more than the
+    /// reachable states), at every step.
+    #[test]
+    fn the_reach_lower_bound_is_admissible_with_routes() {
+        fn walk(
+            p: &RouteProblem,
+            order: &[usize],
+            term: &dyn Fn(&str, usize) -> i64,
+            at: usize,
+            visited: u32,
+            k: usize,
+            cost: i64,
+            checked: &mut usize,
+        ) {
+            let n = order.len();
+            for next in 0..n {
+                let home = next == 0;
+                if (home && at == 0) || (!home && visited & 1 << next != 0) {
+                    continue;
+                }
+                let k2 = k + usize::from(home);
+                if k2 > p.vehicles.unwrap_or(usize::MAX) {
+                    continue;
+                }
+                let v2 = if home { visited } else { visited | 1 << next };
+                let c2 = cost + p.dist[order[at]][order[next]];
+                let lb: i64 = (1..n)
+                    .filter(|i| v2 & 1 << i != 0)
+                    .map(|i| term(&format!("v[{i}]"), 1))
+                    .sum::<i64>()
+                    + term("pos", next)
+                    + term("k", k2);
+                assert!(lb <= c2, "walk to {next} (k {k2}): bound {lb} > cost {c2}");
+                *checked += 1;
+                walk(p, order, term, next, v2, k2, c2, checked);
+            }
+        }
+        let mut checked = 0;
+        for seed in 500..512 {
+            let mut p = random_problem(seed, 6, true);
+            p.vehicles = Some(1 + seed as usize % 4);
+            let order = model_order(&p);
+            let upper = crate::route::heur::good_solution(&p).map_or(1000, |r| r.1);
+            let w: std::collections::HashMap<String, Vec<i64>> =
+                reach_lower(&p, upper).into_iter().collect();
+            let term = |name: &str, value: usize| {
+                w.get(name).and_then(|t| t.get(value)).copied().unwrap_or(0)
+            };
+            // The per-route term is doing something.
+            assert!(term("k", 1) > 0 || p.vehicles == Some(1), "seed {seed}");
+            walk(&p, &order, &term, 0, 0, 0, 0, &mut checked);
+        }
+        assert!(checked > 10_000, "{checked}");
     }
 
     // ----- Shared instances (read from ../shared at run time; skipped when absent) -----------
