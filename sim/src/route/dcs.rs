@@ -716,14 +716,13 @@ mod tests {
     /// reachable states), at every step.
     #[test]
     fn the_reach_lower_bound_is_admissible_with_routes() {
+        /// (node, visited set, completed routes, cost so far)
+        type At = (usize, u32, usize, i64);
         fn walk(
             p: &RouteProblem,
             order: &[usize],
             term: &dyn Fn(&str, usize) -> i64,
-            at: usize,
-            visited: u32,
-            k: usize,
-            cost: i64,
+            (at, visited, k, cost): At,
             checked: &mut usize,
         ) {
             let n = order.len();
@@ -746,7 +745,7 @@ mod tests {
                     + term("k", k2);
                 assert!(lb <= c2, "walk to {next} (k {k2}): bound {lb} > cost {c2}");
                 *checked += 1;
-                walk(p, order, term, next, v2, k2, c2, checked);
+                walk(p, order, term, (next, v2, k2, c2), checked);
             }
         }
         let mut checked = 0;
@@ -762,7 +761,7 @@ mod tests {
             };
             // The per-route term is doing something.
             assert!(term("k", 1) > 0 || p.vehicles == Some(1), "seed {seed}");
-            walk(&p, &order, &term, 0, 0, 0, 0, &mut checked);
+            walk(&p, &order, &term, (0, 0, 0, 0), &mut checked);
         }
         assert!(checked > 10_000, "{checked}");
     }

@@ -754,13 +754,17 @@ pub fn contested_problem(n: usize, m: usize, seed: u64) -> EventProblem {
 /// `max_waypoints`).
 const CONTESTED_SCALING_WAYPOINTS: usize = 9;
 
+/// Most contested circles in the scaling table (at 8 the symbolic controller exceeds the
+/// 30 s budget of `make tables`, which CI runs; docs/route.md has the 8 and 9 rows).
+const CONTESTED_SCALING_MAX_EVENTS: usize = 7;
+
 /// Explicit against symbolic as the number of independent events grows.
 fn contested_scaling(cfg: &TableConfig) -> Result<String, TableError> {
     let n = cfg.max_waypoints.min(CONTESTED_SCALING_WAYPOINTS);
     let mut out = String::from(
         "| contested circles | explicit states | reached | (state, event) pairs | explicit DP (s) | DCS total (s) | of which min-max (s) | DCS peak nodes | value-function nodes | min-max value (m) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for m in 0..=n {
+    for m in 0..=n.min(CONTESTED_SCALING_MAX_EVENTS) {
         let p = contested_problem(n, m, 4);
         let ex = explicit_minmax(&p);
         let t = Instant::now();
