@@ -359,6 +359,13 @@ enum Kind {
         dst: Vec<Signal>,
         load: Vec<Signal>,
     },
+    Manager {
+        jobs: crate::gen::Jobs,
+        /// Per UAV: the bits of `job` and of `wh` (LSB first), and `mv`.
+        job: Vec<Vec<Signal>>,
+        wh: Vec<Vec<Signal>>,
+        mv: Vec<Signal>,
+    },
     Routes {
         routes: Vec<Vec<usize>>,
         /// Location index → box index, for boxes.
@@ -396,6 +403,23 @@ impl MissionController {
             load.push(syn.need(&format!("load[{i}]"))?);
         }
         Self::finish(syn, Kind::Free { pos, dst, load }, n)
+    }
+
+    /// The free multi-UAV manager of an already synthesized [`crate::manager_text`] for
+    /// `jobs` ([`crate::jobs`] of the same scenario) and `n` UAVs.
+    pub fn manager(syn: Synthesized, jobs: crate::gen::Jobs, n: usize) -> Result<Self, SimError> {
+        let bits = |name: &str, max: usize| -> Result<Vec<Signal>, SimError> {
+            let w = (usize::BITS - max.leading_zeros()) as usize;
+            (0..w).map(|k| syn.need(&format!("{name}[{k}]"))).collect()
+        };
+        let (mut job, mut wh, mut mv) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            job.push(bits(&format!("jb[{i}]"), jobs.fetch.len())?);
+            wh.push(bits(&format!("wb[{i}]"), jobs.places.len() + 1)?);
+            mv.push(syn.need(&format!("mv[{i}]"))?);
+        }
+        let kind = Kind::Manager { jobs, job, wh, mv };
+        Self::finish(syn, kind, n)
     }
 
     /// Synthesize the route mission model ([`crate::routes_text`]); `boxes[l]` is the box
@@ -520,6 +544,34 @@ impl MissionController {
                 view.pos.extend(pos.iter().map(d));
                 view.dst.extend(dst.iter().map(d));
                 view.load.extend(load.iter().map(d));
+            }
+            Kind::Manager { jobs, job, wh, mv } => {
+                let num = |bits: &[Signal]| {
+                    bits.iter()
+                        .enumerate()
+                        .map(|(k, b)| usize::from(self.assign.decode(b) != 0) << k)
+                        .sum::<usize>()
+                };
+                for (i, ((jb, wb), m)) in job.iter().zip(wh).zip(mv).enumerate() {
+                    let (j, w) = (num(jb), num(wb));
+                    let job_loc = |t: &[usize]| j.checked_sub(1).and_then(|x| t.get(x)).copied();
+                    let here = match w {
+                        0 => i,
+                        1 => job_loc(&jobs.fetch).unwrap_or(i),
+                        _ => jobs.places.get(w - 2).copied().unwrap_or(i),
+                    };
+                    let to = if j == 0 {
+                        i
+                    } else if w == 1 {
+                        job_loc(&jobs.end).unwrap_or(i)
+                    } else {
+                        job_loc(&jobs.fetch).unwrap_or(i)
+                    };
+                    view.pos.push(here);
+                    view.dst
+                        .push(if self.assign.decode(m) != 0 { to } else { here });
+                    view.load.push(if w == 1 { j } else { 0 });
+                }
             }
             Kind::Routes {
                 routes,

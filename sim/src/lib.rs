@@ -33,7 +33,10 @@ pub use control::{
     AxisController, AxisMode, AxisState, AxisStep, Evaluator, MissionController, MissionView,
     SimError, SoftwareEvaluator, Synthesized,
 };
-pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
+pub use gen::{
+    jobs, locations, manager_text, mission_text, plan_routes, routes_text, AxisSpec, Jobs,
+    Locations,
+};
 pub use lag::{lag_bound, LagBound};
 pub use plant::{
     derivative, derivative_nonlinear, derivative_small_angle, rk4, sin_cos, step_open, Actuation,
@@ -46,4 +49,4 @@ pub use route::dcs::{
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };
-pub use scenario::{parse_scenario, ControlParams, Item, Scenario, Uav, Wind};
+pub use scenario::{parse_scenario, ControlParams, Item, ManagerKind, Scenario, Uav, Wind};

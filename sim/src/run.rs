@@ -4,11 +4,13 @@
 use crate::control::{
     AxisController, AxisMode, AxisState, MissionController, SimError, Synthesized,
 };
-use crate::gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
+use crate::gen::{
+    jobs, locations, manager_text, mission_text, plan_routes, routes_text, AxisSpec, Locations,
+};
 use crate::plant::{
     derivative_nonlinear, derivative_small_angle, rk4, Actuation, Dynamics, Params, State, Trig,
 };
-use crate::scenario::Scenario;
+use crate::scenario::{ManagerKind, Scenario};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -178,13 +180,14 @@ pub fn axis_spec(sc: &Scenario) -> AxisSpec {
     .with_disturbance(sc.wind.bound / sc.plant.m + crate::lag::lag_bound(sc).accel + c.lag_margin)
 }
 
-/// The mission model text `dcs sim` synthesizes for a scenario: the free model for one
-/// UAV, the route model for several (the free multi-UAV model is too large, docs/sim.md).
+/// The mission model text `dcs sim` synthesizes for a scenario (`[manager] kind`): the
+/// free manager ([`mission_text`] for one UAV, [`manager_text`] for several) or the
+/// fixed-route scheduler ([`routes_text`] over [`plan_routes`]).
 pub fn mission_model(sc: &Scenario) -> String {
-    if sc.uavs.len() == 1 {
-        mission_text(sc)
-    } else {
-        routes_text(sc, &plan_routes(sc))
+    match (sc.manager, sc.uavs.len()) {
+        (ManagerKind::Free, 1) => mission_text(sc),
+        (ManagerKind::Free, _) => manager_text(sc),
+        (ManagerKind::Routes, _) => routes_text(sc, &plan_routes(sc)),
     }
 }
 
@@ -209,15 +212,17 @@ impl Controllers {
             "mission",
             Synthesized::build("mission", &mission_model(sc))?,
         )?;
-        let mission = if sc.uavs.len() == 1 {
-            MissionController::free(syn, 1)?
-        } else {
-            let routes = plan_routes(sc);
-            let loc = locations(sc);
-            let boxes = (0..loc.points.len())
-                .map(|l| (l >= loc.box0 && l < loc.target0).then(|| l - loc.box0))
-                .collect();
-            MissionController::routes(syn, routes, boxes)?
+        let mission = match (sc.manager, sc.uavs.len()) {
+            (ManagerKind::Free, 1) => MissionController::free(syn, 1)?,
+            (ManagerKind::Free, n) => MissionController::manager(syn, jobs(sc), n)?,
+            (ManagerKind::Routes, _) => {
+                let routes = plan_routes(sc);
+                let loc = locations(sc);
+                let boxes = (0..loc.points.len())
+                    .map(|l| (l >= loc.box0 && l < loc.target0).then(|| l - loc.box0))
+                    .collect();
+                MissionController::routes(syn, routes, boxes)?
+            }
         };
         Ok(Controllers {
             axis,

@@ -37,6 +37,27 @@ pub struct Scenario {
     pub separation: f64,
     /// Longest simulated time (s).
     pub max_time: f64,
+    /// Which mission manager `dcs sim` synthesizes (`[manager] kind`).
+    pub manager: ManagerKind,
+}
+
+/// The mission manager of a scenario (`[manager] kind = "free" | "routes"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ManagerKind {
+    /// The controller picks every UAV's next destination (the default): for one UAV
+    /// [`crate::mission_text`], for several [`crate::manager_text`].
+    #[default]
+    Free,
+    /// Boxes are dealt to the UAVs in a fixed order ([`crate::plan_routes`]); the
+    /// controller only decides when each UAV starts its next leg ([`crate::routes_text`]).
+    Routes,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+struct RawManager {
+    kind: ManagerKind,
 }
 
 /// One quadcopter.
@@ -156,6 +177,8 @@ struct Raw {
     wind: Wind,
     #[serde(default)]
     safety: RawSafety,
+    #[serde(default)]
+    manager: RawManager,
     #[serde(default)]
     uav: Vec<Spanned<RawUav>>,
     #[serde(default, rename = "box")]
@@ -566,5 +589,6 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, Error> {
         wind: raw.wind,
         separation: raw.safety.separation,
         max_time: raw.safety.max_time,
+        manager: raw.manager.kind,
     })
 }
