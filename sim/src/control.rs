@@ -3,8 +3,9 @@
 
 use crate::gen::AxisSpec;
 use synth::{
-    encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, CompiledBdd,
-    CompiledController, CompiledDag, Controller, Engine, Error, Game, Packed, Signal, SynthOptions,
+    encode, parse_model, synthesize, triangulate, triangulate_with, Biodivine, BitRole, Budget,
+    CompiledBdd, CompiledController, CompiledDag, Controller, Engine, Error, Extraction, Game,
+    Packed, Signal, SynthOptions,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -108,8 +109,14 @@ impl std::fmt::Debug for Synthesized {
     }
 }
 
+/// Controllers whose preferred extraction has more nodes than this are care-set minimized
+/// ([`Extraction::Minimal`]) by [`Synthesized::build`]: in the loop, in `dcs-cosim` and in
+/// the RTL they are the same controller.
+pub const MINIMIZE_ABOVE: usize = 50_000;
+
 impl Synthesized {
-    /// Parse, encode, synthesize and triangulate a model text.
+    /// Parse, encode, synthesize and triangulate a model text (the preferred values, or the
+    /// care-set minimized controller when that has more than [`MINIMIZE_ABOVE`] nodes).
     pub fn build(which: &str, text: &str) -> Result<Self, SimError> {
         let model = parse_model(&format!("<generated {which}>"), text)?;
         let game = encode::<Biodivine>(&model, Budget::unlimited())?;
@@ -125,8 +132,14 @@ impl Synthesized {
                 why,
             });
         }
-        let ctl = triangulate(&game, &sol).map_err(Error::from)?;
-        let compiled = CompiledController::new(&ctl, &game.engine);
+        let mut ctl = triangulate(&game, &sol).map_err(Error::from)?;
+        let mut compiled = CompiledController::new(&ctl, &game.engine);
+        if compiled.node_count() > MINIMIZE_ABOVE {
+            // A large controller (collab3's free manager: 168,137 nodes) is care-set
+            // minimized instead (37,934 nodes); both make only allowed choices.
+            ctl = triangulate_with(&game, &sol, Extraction::Minimal).map_err(Error::from)?;
+            compiled = CompiledController::new(&ctl, &game.engine);
+        }
         let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
         Ok(Synthesized {
             game,

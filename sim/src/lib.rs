@@ -31,7 +31,7 @@ mod scenario;
 
 pub use control::{
     AxisController, AxisMode, AxisState, AxisStep, Evaluator, MissionController, MissionView,
-    SimError, SoftwareEvaluator, Synthesized,
+    SimError, SoftwareEvaluator, Synthesized, MINIMIZE_ABOVE,
 };
 pub use gen::{
     jobs, locations, manager_text, mission_text, plan_routes, routes_text, AxisSpec, Jobs,

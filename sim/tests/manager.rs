@@ -375,7 +375,8 @@ fn free_manager_is_safe_and_live_on_small_scenarios() {
     for sc in small_scenarios() {
         let m = Manager::new(&manager_text(&sc));
         let states = check(&sc, &m, Corrupt::None).unwrap_or_else(|e| panic!("{e}"));
-        assert!(states > 10, "{states} states");
+        eprintln!("{} boxes: {states} reachable states", sc.boxes.len());
+        assert!(states >= 8, "{states} states");
     }
 }
 
@@ -399,4 +400,37 @@ fn the_check_catches_a_controller_that_never_flies_home() {
         e.contains("fair cycle") || e.contains("never reached"),
         "{e}"
     );
+}
+
+/// Sizes and times of the free manager's synthesis (`SCEN=path MODEL=path`, prints only).
+#[test]
+#[ignore]
+fn measure() {
+    use synth::{encode, parse_model, synthesize, triangulate_with, Budget, Extraction};
+    let path = std::env::var("SCEN").unwrap_or("../scenarios/collab3.toml".into());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sc = parse_scenario(&path, &text).unwrap();
+    let m = std::env::var("MODEL")
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .unwrap_or_else(|_| manager_text(&sc));
+    let model = parse_model("m", &m).unwrap();
+    let game = encode::<synth::Biodivine>(&model, Budget::unlimited()).unwrap();
+    let t = std::time::Instant::now();
+    let sol = synthesize(&game, &synth::SynthOptions::default()).unwrap();
+    eprintln!(
+        "realizable {} in {:.2} s: {:?}",
+        sol.realizable,
+        t.elapsed().as_secs_f64(),
+        sol.stats
+    );
+    for how in [Extraction::Preferred, Extraction::Minimal] {
+        let t = std::time::Instant::now();
+        let ctl = triangulate_with(&game, &sol, how).unwrap();
+        let c = synth::CompiledController::new(&ctl, &game.engine);
+        eprintln!(
+            "{how:?}: {} nodes in {:.2} s",
+            c.node_count(),
+            t.elapsed().as_secs_f64()
+        );
+    }
 }

@@ -12,12 +12,17 @@ fn scenario(name: &str) -> Scenario {
 fn check_seeds(name: &str) {
     let sc = scenario(name);
     let mut ctl = Controllers::new(&sc).unwrap();
+    eprintln!("{name}: synthesis {:.1} s", ctl.synthesis_s);
     for seed in 0..20 {
         let opt = SimOptions {
             seed,
             ..SimOptions::default()
         };
         let r = simulate(&sc, &mut ctl, &opt, &mut |_| {});
+        eprintln!(
+            "{name} seed {seed}: {} ticks, {:.1} m, {} violations, {} misses",
+            r.ticks, r.path_length_m, r.safety_violations, r.abstraction_misses
+        );
         assert!(r.mission_complete, "{name} seed {seed}: {r:?}");
         assert_eq!(r.safety_violations, 0, "{name} seed {seed}: {r:?}");
         assert_eq!(r.abstraction_misses, 0, "{name} seed {seed}: {r:?}");
