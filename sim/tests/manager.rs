@@ -17,7 +17,10 @@
 //! Mutations: the same check catches a manager synthesized without the mutual-exclusion
 //! invariant, and a corrupted controller that never sends an empty UAV home.
 
-use sim::{jobs, locations, manager_text, parse_scenario, Scenario, Synthesized};
+use sim::{
+    jobs, locations, manager_text, mission_model, parse_scenario, ManagerKind, Scenario,
+    Synthesized,
+};
 use std::collections::HashMap;
 use synth::{CompiledDag, Packed};
 
@@ -294,9 +297,9 @@ fn check(sc: &Scenario, m: &Manager, corrupt: Corrupt) -> Result<usize, String> 
             let arr: Vec<bool> = (0..n).map(|i| bits >> i & 1 == 1).collect();
             let (mut c, model_next) = m.step(&s, &arr);
             if corrupt == Corrupt::NeverHome {
-                for i in 0..n {
-                    if !s.mv[i] && s.job[i] == 0 && s.wh[i] != 0 && c[i] == 1 {
-                        c[i] = 0;
+                for (i, ci) in c.iter_mut().enumerate() {
+                    if !s.mv[i] && s.job[i] == 0 && s.wh[i] != 0 && *ci == 1 {
+                        *ci = 0;
                     }
                 }
             }
@@ -400,6 +403,20 @@ fn the_check_catches_a_controller_that_never_flies_home() {
         e.contains("fair cycle") || e.contains("never reached"),
         "{e}"
     );
+}
+
+#[test]
+fn the_manager_kind_selects_the_model() {
+    let sc = &small_scenarios()[0];
+    assert_eq!(sc.manager, ManagerKind::Free);
+    assert!(mission_model(sc).contains("the free mission manager"));
+    let path = format!("{}/../scenarios/collab3.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap() + "\n[manager]\nkind = \"routes\"\n";
+    let routes = parse_scenario("r.toml", &text).unwrap();
+    assert_eq!(routes.manager, ManagerKind::Routes);
+    assert!(mission_model(&routes).contains("over fixed routes"));
+    let bad = parse_scenario("b.toml", &text.replace("\"routes\"", "\"fast\"")).unwrap_err();
+    assert!(format!("{bad:?}").contains("fast"), "{bad:?}");
 }
 
 /// Sizes and times of the free manager's synthesis (`SCEN=path MODEL=path`, prints only).
