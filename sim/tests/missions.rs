@@ -9,7 +9,7 @@ fn scenario(name: &str) -> Scenario {
     parse_scenario(&path, &text).unwrap()
 }
 
-fn check_seeds(name: &str) {
+fn check_seeds(name: &str) -> (Scenario, Controllers) {
     let sc = scenario(name);
     let mut ctl = Controllers::new(&sc).unwrap();
     eprintln!("{name}: synthesis {:.1} s", ctl.synthesis_s);
@@ -47,6 +47,7 @@ fn check_seeds(name: &str) {
     };
     let r = simulate(&sc, &mut ctl, &weak, &mut |_| {});
     assert!(r.safety_violations > 0, "{name}: {r:?}");
+    (sc, ctl)
 }
 
 #[test]
@@ -54,20 +55,11 @@ fn delivery5_is_safe_over_20_seeds() {
     check_seeds("delivery5");
 }
 
+/// Also: the trace has a row per tick and UAV (with the same controllers: the free
+/// manager takes most of the synthesis time).
 #[test]
 fn collab3_is_safe_over_20_seeds() {
-    check_seeds("collab3");
-}
-
-#[test]
-fn vrp10_is_safe_over_20_seeds() {
-    check_seeds("vrp10");
-}
-
-#[test]
-fn trace_has_a_row_per_tick_and_uav() {
-    let sc = scenario("collab3");
-    let mut ctl = Controllers::new(&sc).unwrap();
+    let (sc, mut ctl) = check_seeds("collab3");
     let opt = SimOptions {
         trace: true,
         ..SimOptions::default()
@@ -75,6 +67,11 @@ fn trace_has_a_row_per_tick_and_uav() {
     let r = simulate(&sc, &mut ctl, &opt, &mut |_| {});
     assert_eq!(r.trace.len() as u64, (r.ticks + 1) * 3);
     assert!(r.trace.iter().any(|t| !t.carrying.is_empty()));
+}
+
+#[test]
+fn vrp10_is_safe_over_20_seeds() {
+    check_seeds("vrp10");
 }
 
 #[test]

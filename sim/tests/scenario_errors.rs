@@ -60,9 +60,9 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
     (
         "pads_too_close",
         "collab3",
-        "start = [8.0, 1.5]",
-        "start = [7.5, 1.5]",
-        "[7.5, 1.5]",
+        "start = [8.0, 2.5]",
+        "start = [7.5, 2.5]",
+        "[7.5, 2.5]",
     ),
     (
         "waypoint_edge",
