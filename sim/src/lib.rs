@@ -6,8 +6,9 @@
 //!   rigid-body model, integrated with fixed-step RK4 ([`rk4`], [`derivative`]).
 //! - [`parse_scenario`]: `scenario.toml` files (arena, UAVs, boxes, targets, waypoints,
 //!   wind, plant and controller parameters), errors with `file:line:col`.
-//! - [`mission_text`] and [`AxisSpec::model_text`]: the generated `.ctrln` models, the
-//!   mission manager (mutual exclusion, no swaps, all delivered) and the per-axis
+//! - [`mission_text`], [`manager_text`] and [`AxisSpec::model_text`]: the generated `.ctrln`
+//!   models, the mission manager for one and for several UAVs (the controller picks each
+//!   UAV's next destination; mutual exclusion, no swaps, all delivered) and the per-axis
 //!   controller (a sound abstraction: quantization, wind and lag are bounded inputs).
 //! - [`simulate`]: the closed loop with seeded wind, counting safety violations on the
 //!   continuous plant.

@@ -406,6 +406,25 @@ fn the_check_catches_a_controller_that_never_flies_home() {
 }
 
 #[test]
+fn waypoints_are_jobs_too() {
+    // One box and two waypoints for two UAVs: the model is realizable, and its closed loop
+    // from the initial state reaches the goal when every flight ends at once.
+    let mut sc = scenario(&[("red", 4.0, 5.0)]);
+    sc.waypoints = vec![[4.0, 8.0], [12.0, 8.0]];
+    let syn = Synthesized::build("manager", &manager_text(&sc)).unwrap();
+    let mut m = sim::MissionController::manager(syn, jobs(&sc), 2).unwrap();
+    for _ in 0..60 {
+        if m.done() {
+            break;
+        }
+        let v = m.view();
+        let arr: Vec<bool> = v.pos.iter().zip(&v.dst).map(|(p, d)| p != d).collect();
+        assert!(m.step(&arr), "{}", m.describe());
+    }
+    assert!(m.done(), "{}", m.describe());
+}
+
+#[test]
 fn the_manager_kind_selects_the_model() {
     let sc = &small_scenarios()[0];
     assert_eq!(sc.manager, ManagerKind::Free);
