@@ -135,8 +135,8 @@ impl Synthesized {
         let mut ctl = triangulate(&game, &sol).map_err(Error::from)?;
         let mut compiled = CompiledController::new(&ctl, &game.engine);
         if compiled.node_count() > MINIMIZE_ABOVE {
-            // A large controller (collab3's free manager: 168,137 nodes) is care-set
-            // minimized instead (37,934 nodes); both make only allowed choices.
+            // A large controller (collab3's free manager: 207,894 nodes) is care-set
+            // minimized instead (38,267 nodes); both make only allowed choices.
             ctl = triangulate_with(&game, &sol, Extraction::Minimal).map_err(Error::from)?;
             compiled = CompiledController::new(&ctl, &game.engine);
         }

@@ -531,7 +531,10 @@ fn bits_for(max: usize) -> usize {
 /// The invariants are those of [`mission_text`]: the reservations `{here, dst}` of
 /// different UAVs are disjoint (no two UAVs at one location), no two UAVs swap in one
 /// step, and a UAV only takes a waiting job. Goal (`!reachable`): every job done, every
-/// UAV idle on its pad.
+/// UAV idle on its pad. (The choice itself checks that no other UAV holds the job, so a job
+/// being delivered in this tick cannot be taken. Checking that instead in the next state,
+/// as "a done job is held by nobody", kept unreachable states out of the winning region
+/// and made synthesis of collab3 slower: 32 s instead of 26 s.)
 ///
 /// Variable order: every cross-UAV condition compares with constants only, and the per-UAV
 /// integers `job`, `wh` are definitions over Boolean state bits (`jb`, `wb`), so the
@@ -654,9 +657,8 @@ pub fn manager_text(sc: &Scenario) -> String {
          // ... and no two UAVs swapping positions in one step.\n  \
          forall i in 0..NQ : forall j in i + 1..NQ : not (mv[i] and mv[j] and (exists l in 0..NL : dst[i] = l and here[j] = l) and (exists l in 0..NL : dst[j] = l and here[i] = l));\n  \
          // A UAV only takes a waiting job (not done, held by no other UAV); a loaded one only goes on.\n  \
-         forall i in 0..NQ : forall j in 0..NJ : (not mv[i] and job[i] = 0 and c[i] = j + 2) -> not dn[j];\n  \
+         forall i in 0..NQ : forall j in 0..NJ : (not mv[i] and job[i] = 0 and c[i] = j + 2) -> not dn[j] and (forall k in 0..NQ : k != i -> job[k] != j + 1);\n  \
          forall i in 0..NQ : forall k in i + 1..NQ : forall j in 1..NJ + 1 : not (job[i] = j and job[k] = j);\n  \
-         forall i in 0..NQ : forall j in 0..NJ : dn[j] -> job[i] != j + 1;\n  \
          forall i in 0..NQ : (not mv[i] and job[i] > 0) -> c[i] <= 1;\n  \
          // The codes stay in range; only a box job is ever loaded.\n  \
          forall i in 0..NQ : job[i] <= NJ and wh[i] <= NWH and (wh[i] = 1 -> job[i] > 0 and job[i] <= NB);"
