@@ -3,8 +3,9 @@
 
 use crate::gen::AxisSpec;
 use synth::{
-    encode, parse_model, synthesize, triangulate, Biodivine, BitRole, Budget, CompiledBdd,
-    CompiledController, CompiledDag, Controller, Engine, Error, Game, Packed, Signal, SynthOptions,
+    encode, parse_model, synthesize, triangulate, triangulate_with, Biodivine, BitRole, Budget,
+    CompiledBdd, CompiledController, CompiledDag, Controller, Engine, Error, Extraction, Game,
+    Packed, Signal, SynthOptions,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -108,8 +109,14 @@ impl std::fmt::Debug for Synthesized {
     }
 }
 
+/// Controllers whose preferred extraction has more nodes than this are care-set minimized
+/// ([`Extraction::Minimal`]) by [`Synthesized::build`]: in the loop, in `dcs-cosim` and in
+/// the RTL they are the same controller.
+pub const MINIMIZE_ABOVE: usize = 50_000;
+
 impl Synthesized {
-    /// Parse, encode, synthesize and triangulate a model text.
+    /// Parse, encode, synthesize and triangulate a model text (the preferred values, or the
+    /// care-set minimized controller when that has more than [`MINIMIZE_ABOVE`] nodes).
     pub fn build(which: &str, text: &str) -> Result<Self, SimError> {
         let model = parse_model(&format!("<generated {which}>"), text)?;
         let game = encode::<Biodivine>(&model, Budget::unlimited())?;
@@ -125,8 +132,14 @@ impl Synthesized {
                 why,
             });
         }
-        let ctl = triangulate(&game, &sol).map_err(Error::from)?;
-        let compiled = CompiledController::new(&ctl, &game.engine);
+        let mut ctl = triangulate(&game, &sol).map_err(Error::from)?;
+        let mut compiled = CompiledController::new(&ctl, &game.engine);
+        if compiled.node_count() > MINIMIZE_ABOVE {
+            // A large controller (collab3's free manager: 207,894 nodes) is care-set
+            // minimized instead (38,267 nodes); both make only allowed choices.
+            ctl = triangulate_with(&game, &sol, Extraction::Minimal).map_err(Error::from)?;
+            compiled = CompiledController::new(&ctl, &game.engine);
+        }
         let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
         Ok(Synthesized {
             game,
@@ -359,6 +372,13 @@ enum Kind {
         dst: Vec<Signal>,
         load: Vec<Signal>,
     },
+    Manager {
+        jobs: crate::gen::Jobs,
+        /// Per UAV: the bits of `job` and of `wh` (LSB first), and `mv`.
+        job: Vec<Vec<Signal>>,
+        wh: Vec<Vec<Signal>>,
+        mv: Vec<Signal>,
+    },
     Routes {
         routes: Vec<Vec<usize>>,
         /// Location index → box index, for boxes.
@@ -396,6 +416,23 @@ impl MissionController {
             load.push(syn.need(&format!("load[{i}]"))?);
         }
         Self::finish(syn, Kind::Free { pos, dst, load }, n)
+    }
+
+    /// The free multi-UAV manager of an already synthesized [`crate::manager_text`] for
+    /// `jobs` ([`crate::jobs`] of the same scenario) and `n` UAVs.
+    pub fn manager(syn: Synthesized, jobs: crate::gen::Jobs, n: usize) -> Result<Self, SimError> {
+        let bits = |name: &str, max: usize| -> Result<Vec<Signal>, SimError> {
+            let w = (usize::BITS - max.leading_zeros()) as usize;
+            (0..w).map(|k| syn.need(&format!("{name}[{k}]"))).collect()
+        };
+        let (mut job, mut wh, mut mv) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            job.push(bits(&format!("jb[{i}]"), jobs.fetch.len())?);
+            wh.push(bits(&format!("wb[{i}]"), jobs.places.len() + 1)?);
+            mv.push(syn.need(&format!("mv[{i}]"))?);
+        }
+        let kind = Kind::Manager { jobs, job, wh, mv };
+        Self::finish(syn, kind, n)
     }
 
     /// Synthesize the route mission model ([`crate::routes_text`]); `boxes[l]` is the box
@@ -520,6 +557,34 @@ impl MissionController {
                 view.pos.extend(pos.iter().map(d));
                 view.dst.extend(dst.iter().map(d));
                 view.load.extend(load.iter().map(d));
+            }
+            Kind::Manager { jobs, job, wh, mv } => {
+                let num = |bits: &[Signal]| {
+                    bits.iter()
+                        .enumerate()
+                        .map(|(k, b)| usize::from(self.assign.decode(b) != 0) << k)
+                        .sum::<usize>()
+                };
+                for (i, ((jb, wb), m)) in job.iter().zip(wh).zip(mv).enumerate() {
+                    let (j, w) = (num(jb), num(wb));
+                    let job_loc = |t: &[usize]| j.checked_sub(1).and_then(|x| t.get(x)).copied();
+                    let here = match w {
+                        0 => i,
+                        1 => job_loc(&jobs.fetch).unwrap_or(i),
+                        _ => jobs.places.get(w - 2).copied().unwrap_or(i),
+                    };
+                    let to = if j == 0 {
+                        i
+                    } else if w == 1 {
+                        job_loc(&jobs.end).unwrap_or(i)
+                    } else {
+                        job_loc(&jobs.fetch).unwrap_or(i)
+                    };
+                    view.pos.push(here);
+                    view.dst
+                        .push(if self.assign.decode(m) != 0 { to } else { here });
+                    view.load.push(if w == 1 { j } else { 0 });
+                }
             }
             Kind::Routes {
                 routes,

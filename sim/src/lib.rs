@@ -6,8 +6,9 @@
 //!   rigid-body model, integrated with fixed-step RK4 ([`rk4`], [`derivative`]).
 //! - [`parse_scenario`]: `scenario.toml` files (arena, UAVs, boxes, targets, waypoints,
 //!   wind, plant and controller parameters), errors with `file:line:col`.
-//! - [`mission_text`] and [`AxisSpec::model_text`]: the generated `.ctrln` models, the
-//!   mission manager (mutual exclusion, no swaps, all delivered) and the per-axis
+//! - [`mission_text`], [`manager_text`] and [`AxisSpec::model_text`]: the generated `.ctrln`
+//!   models, the mission manager for one and for several UAVs (the controller picks each
+//!   UAV's next destination; mutual exclusion, no swaps, all delivered) and the per-axis
 //!   controller (a sound abstraction: quantization, wind and lag are bounded inputs).
 //! - [`simulate`]: the closed loop with seeded wind, counting safety violations on the
 //!   continuous plant.
@@ -31,9 +32,12 @@ mod scenario;
 
 pub use control::{
     AxisController, AxisMode, AxisState, AxisStep, Evaluator, MissionController, MissionView,
-    SimError, SoftwareEvaluator, Synthesized,
+    SimError, SoftwareEvaluator, Synthesized, MINIMIZE_ABOVE,
 };
-pub use gen::{locations, mission_text, plan_routes, routes_text, AxisSpec, Locations};
+pub use gen::{
+    jobs, locations, manager_text, mission_text, plan_routes, routes_text, AxisSpec, Jobs,
+    Locations,
+};
 pub use lag::{lag_bound, LagBound};
 pub use plant::{
     derivative, derivative_nonlinear, derivative_small_angle, rk4, sin_cos, step_open, Actuation,
@@ -46,4 +50,4 @@ pub use route::dcs::{
 pub use run::{
     axis_spec, mission_model, simulate, Controllers, SimOptions, SimResult, TraceRow, Violations,
 };
-pub use scenario::{parse_scenario, ControlParams, Item, Scenario, Uav, Wind};
+pub use scenario::{parse_scenario, ControlParams, Item, ManagerKind, Scenario, Uav, Wind};
