@@ -59,7 +59,10 @@ pub use bdd::{
 };
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
-pub use eval::{CompiledBdd, CompiledController, CompiledDag, Link, Packed};
+pub use eval::{
+    BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link, Packed, BLOCK_VARS,
+    MAX_BLOCK_VARS,
+};
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
 };

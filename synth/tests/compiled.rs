@@ -3,7 +3,10 @@
 //!
 //! * exhaustively over every assignment of the random models of `gen` (small games);
 //! * on seeded random assignments for the shipped models;
-//! * a mutant (one output function negated) is caught, so the comparison can fail.
+//! * a mutant (one output function negated) is caught, so the comparison can fail;
+//! * the block table ([`BlockTable`], k variables per step) for every k against the binary
+//!   walk, a corrupted table entry is caught, and a controller over more than 64 tested
+//!   variables (the multi-word form) is checked on random assignments.
 
 mod gen;
 
@@ -11,7 +14,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use synth::{
     encode, parse_model, synthesize, triangulate, Biodivine, Budget, CompiledBdd,
-    CompiledController, Controller, Engine, Game, Packed, SynthOptions, Var,
+    CompiledController, Controller, Engine, Game, Packed, SynthOptions, Var, BLOCK_VARS,
+    MAX_BLOCK_VARS,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -70,19 +74,29 @@ fn compiled_matches_apply_exhaustively_on_random_models() {
             continue;
         };
         let n = game.engine.num_vars() as usize;
-        let compiled = CompiledController::new(&ctl, &game.engine);
-        let bad = if n <= 16 {
-            total_rows += 1 << n;
-            mismatch(&game, &ctl, &compiled, &winning, exhaustive(n))
+        // The default block size, the binary walk and every other block size.
+        let ks: Vec<u32> = if seed % 10 == 0 {
+            (1..=MAX_BLOCK_VARS).collect()
         } else {
-            total_rows += 20_000;
-            mismatch(&game, &ctl, &compiled, &winning, random(n, 20_000, seed))
+            vec![BLOCK_VARS, 1 + (seed as u32 % MAX_BLOCK_VARS)]
         };
-        assert!(
-            bad.is_none(),
-            "seed {seed}: compiled controller differs at {bad:?}\n{}",
-            gen::dump(&m)
-        );
+        for k in ks {
+            let compiled = CompiledController::with_block_vars(&ctl, &game.engine, k);
+            assert_eq!(compiled.uses_table(), k > 1);
+            let bad = if n <= 16 {
+                total_rows += 1 << n;
+                mismatch(&game, &ctl, &compiled, &winning, exhaustive(n))
+            } else {
+                total_rows += 20_000;
+                mismatch(&game, &ctl, &compiled, &winning, random(n, 20_000, seed))
+            };
+            assert!(
+                bad.is_none(),
+                "seed {seed}, k = {k}: compiled controller differs at {bad:?}\n{}",
+                gen::dump(&m)
+            );
+            assert!(compiled.table_steps() <= compiled.walk_steps());
+        }
         checked += 1;
     }
     println!("compiled evaluator: {checked} models, {total_rows} assignments");
@@ -105,6 +119,7 @@ fn compiled_matches_apply_on_the_shipped_models() {
         let game = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
         let (ctl, winning) = solved(&game).expect("shipped models are realizable");
         let compiled = CompiledController::new(&ctl, &game.engine);
+        assert!(compiled.uses_table(), "{}", path.display());
         let n = game.engine.num_vars() as usize;
         let bad = mismatch(
             &game,
@@ -167,4 +182,122 @@ fn packed_round_trips_and_ignores_out_of_range() {
     c.apply(&mut a);
     assert!(a.get(Var(1)) && !a.get(Var(0)));
     assert_eq!(c.node_count(), 0);
+}
+
+/// Swap two different children of the root entry of an output whose walk never tests an
+/// output computed before it: every bit it reads is a free bit of the assignment, the
+/// children are different functions, so the exhaustive comparison must see the mutant.
+#[test]
+fn a_corrupted_table_entry_is_caught() {
+    let mut caught = 0;
+    for seed in 0..300u64 {
+        let m = gen::model(seed);
+        let game = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
+        let Some((ctl, winning)) = solved(&game) else {
+            continue;
+        };
+        let good = CompiledController::new(&ctl, &game.engine);
+        let mut table = good.table().clone();
+        let outs: Vec<Var> = good.outputs().collect();
+        // Does the walk from entry r read any of `earlier`?
+        let free = |r: u32, earlier: &[Var]| {
+            let mut seen = vec![false; table.entries.len()];
+            let mut stack = vec![r];
+            while let Some(x) = stack.pop() {
+                if x < 2 || std::mem::replace(&mut seen[x as usize], true) {
+                    continue;
+                }
+                let e = &table.entries[x as usize];
+                let s = e.start as usize;
+                let end = (s + table.k as usize).min(table.levels.len());
+                if table.levels[s..end].iter().any(|v| earlier.contains(v)) {
+                    return false;
+                }
+                stack.extend(&e.children);
+            }
+            true
+        };
+        let Some(root) = (0..table.roots.len())
+            .find(|i| table.roots[*i] >= 2 && free(table.roots[*i], &outs[..*i]))
+            .map(|i| table.roots[i])
+        else {
+            continue;
+        };
+        let Some(entry) = table.entries.get_mut(root as usize) else {
+            continue;
+        };
+        let Some(j) = entry.children.iter().position(|c| *c != entry.children[0]) else {
+            continue;
+        };
+        entry.children.swap(0, j);
+        let mutant = good.clone().with_table(table);
+        assert!(mutant.uses_table());
+        // Exhaustive only: a sample may miss the few assignments where the children differ.
+        let n = game.engine.num_vars() as usize;
+        if n > 16 {
+            continue;
+        }
+        let found = mismatch(&game, &ctl, &mutant, &winning, exhaustive(n));
+        assert!(
+            found.is_some(),
+            "seed {seed}: the corrupted entry went unnoticed (root {root}, swapped 0 and {j}, outputs {outs:?}, levels {:?}, entry {:?})\n{}",
+            good.table().levels,
+            good.table().entries.get(root as usize),
+            gen::dump(&m)
+        );
+        caught += 1;
+    }
+    println!("{caught} corrupted tables caught");
+    assert!(caught >= 30, "only {caught} mutants");
+}
+
+/// A controller that tests 100 variables (three compact words of the table form), made of
+/// random functions: the table against the binary walk and the BDD on random assignments,
+/// for every block size.
+#[test]
+fn wide_controllers_use_the_multi_word_table() {
+    let n = 110u32;
+    let e = Biodivine::new(n, Budget::unlimited());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut funcs = Vec::new();
+    // Outputs 100..110; output i reads inputs 0..100 and the earlier outputs.
+    for out in 100..n {
+        let mut f = e.ff();
+        for _ in 0..12 {
+            let mut cube = e.tt();
+            for _ in 0..6 {
+                let v = if rng.gen_bool(0.1) && out > 100 {
+                    rng.gen_range(100..out)
+                } else {
+                    rng.gen_range(0..100)
+                };
+                let lit = e.var(Var(v));
+                let lit = if rng.gen_bool(0.5) { lit } else { e.not(&lit) };
+                cube = e.and(&cube, &lit).expect("and");
+            }
+            f = e.xor(&f, &cube).expect("xor");
+        }
+        funcs.push((Var(out), f));
+    }
+    let ctl = Controller::<Biodivine> { funcs };
+    let binary = CompiledController::with_block_vars(&ctl, &e, 1);
+    for k in 2..=MAX_BLOCK_VARS {
+        let c = CompiledController::with_block_vars(&ctl, &e, k);
+        assert!(c.uses_table());
+        assert!(
+            c.table().levels.len() > 64,
+            "{} levels",
+            c.table().levels.len()
+        );
+        for a in random(n as usize, 2_000, u64::from(k)) {
+            let mut want = a.clone();
+            ctl.apply(&e, &mut want);
+            let mut got = a.clone();
+            c.apply_bools(&mut got);
+            let mut bin = a.clone();
+            binary.apply_bools(&mut bin);
+            assert_eq!(got, want, "k = {k}");
+            assert_eq!(bin, want);
+        }
+    }
 }
