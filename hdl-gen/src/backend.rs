@@ -122,14 +122,19 @@ pub enum CLowering {
     /// Each output's BDD as a `static const` node table walked from its root: O(BDD depth)
     /// per controller (and, for `seq`, next-state) bit per tick, independent of the mux count.
     Walk,
+    /// The BDD as a k-ary block table (`synth::BlockTable`, `synth::BLOCK_VARS` tested bits
+    /// per step) walked over a compact word of the tested bits: about depth / k table loads
+    /// per output bit (the node walk when the netlist does not fit the table's link format).
+    Table,
 }
 
 impl CLowering {
-    /// `muxes` or `walk`.
+    /// `muxes`, `walk` or `table`.
     pub fn as_str(self) -> &'static str {
         match self {
             CLowering::Muxes => "muxes",
             CLowering::Walk => "walk",
+            CLowering::Table => "table",
         }
     }
 }

@@ -262,9 +262,21 @@ impl Backend for C {
             structs,
             protos,
         };
-        let prelude = match self.lowering {
-            CLowering::Muxes => Vec::new(),
-            CLowering::Walk => {
+        let table = match self.lowering {
+            CLowering::Table => crate::c_walk::Table::new(nl, name, ports),
+            _ => None,
+        };
+        let prelude = match (self.lowering, table) {
+            (_, Some(t)) => {
+                for f in &mut funcs {
+                    if f.sig.contains("_step(") {
+                        f.body = t.body();
+                    }
+                }
+                t.prelude()
+            }
+            (CLowering::Muxes, None) => Vec::new(),
+            (CLowering::Walk | CLowering::Table, None) => {
                 let w = crate::c_walk::Walk::new(nl, name, ports);
                 for f in &mut funcs {
                     if f.sig.contains("_step(") {

@@ -286,3 +286,315 @@ impl<'a> Walk<'a> {
         lines
     }
 }
+
+/// Low bits of a table link: the start level of the entry it points to (as in
+/// `synth::CompiledController`).
+const START_BITS: u32 = 8;
+
+/// `hdlgen --target c --c-lowering table`: the netlist's shared BDD as a k-ary block table
+/// ([`synth::BlockTable`], [`synth::BLOCK_VARS`] tested bits per step), walked over a compact
+/// word of the tested bits in BDD order.
+///
+/// The table is one `static const uint32_t` array of links; a link is `entry << (8 + k) |
+/// start`: `link >> 8` indexes the entry's first child, the low 8 bits are the level where
+/// the entry's window starts. Entries 0 and 1 are false and true. The tested bits are
+/// gathered once per tick into `c` (bit `q` = level `q`; over 64 levels, word `j` holds
+/// levels `32j .. 32j + 64` so a window never crosses a word); one step is
+/// `at = tab[(at >> 8) + ((c >> (at & 63)) & mask)]`.
+pub(crate) struct Table<'a> {
+    nl: &'a Netlist,
+    name: String,
+    ports: &'a [String],
+    table: synth::BlockTable,
+    /// (port, bit) of each level.
+    places: Vec<BitRef>,
+    /// Root link of each control, then of each next-state bit.
+    roots: Vec<u32>,
+    reads_controls: bool,
+}
+
+impl<'a> Table<'a> {
+    /// None when the netlist lacks BDD variables for its ports (a netlist not built from
+    /// a game) or the table does not fit the link format (over 256 levels or too many
+    /// entries): the caller then emits the node walk.
+    pub(crate) fn new(nl: &'a Netlist, name: &str, ports: &'a [String]) -> Option<Self> {
+        let var = |b: BitRef| {
+            nl.ports
+                .get(b.port)
+                .and_then(|p| p.vars.get(b.bit))
+                .copied()
+        };
+        // Port bits read directly get nodes of their own, before the muxes.
+        let mut direct: Vec<BitRef> = Vec::new();
+        let nets = nl
+            .muxes
+            .iter()
+            .flat_map(|m| [m.lo, m.hi])
+            .chain(nl.controls.iter().chain(&nl.next).map(|a| a.net));
+        for n in nets {
+            if let Net::Bit(b) = n {
+                if !direct.contains(&b) {
+                    direct.push(b);
+                }
+            }
+        }
+        let d = direct.len() as u32;
+        let node = |n: Net| match n {
+            Net::Const(false) => Some(synth::NodeRef::False),
+            Net::Const(true) => Some(synth::NodeRef::True),
+            Net::Mux(i) => Some(synth::NodeRef::Node(d + i as u32)),
+            Net::Bit(b) => direct
+                .iter()
+                .position(|x| *x == b)
+                .map(|i| synth::NodeRef::Node(i as u32)),
+        };
+        let mut dag = synth::Dag::default();
+        for b in &direct {
+            dag.nodes.push(synth::DagNode {
+                var: var(*b)?,
+                lo: synth::NodeRef::False,
+                hi: synth::NodeRef::True,
+            });
+        }
+        for m in &nl.muxes {
+            dag.nodes.push(synth::DagNode {
+                var: var(m.sel)?,
+                lo: node(m.lo)?,
+                hi: node(m.hi)?,
+            });
+        }
+        let seq = nl.style == Style::Seq;
+        for a in nl.controls.iter().chain(nl.next.iter().filter(|_| seq)) {
+            dag.roots.push(node(a.net)?);
+        }
+        let table = synth::BlockTable::new(&dag, synth::BLOCK_VARS);
+        let shift = START_BITS + table.k;
+        if table.levels.len() > 1 << START_BITS || table.entries.len() >= 1usize << (32 - shift) {
+            return None;
+        }
+        let mut at: HashMap<synth::Var, BitRef> = HashMap::new();
+        for (i, p) in nl.ports.iter().enumerate() {
+            for (b, v) in p.vars.iter().enumerate() {
+                at.insert(*v, BitRef { port: i, bit: b });
+            }
+        }
+        let places = table
+            .levels
+            .iter()
+            .map(|v| at.get(v).copied())
+            .collect::<Option<Vec<_>>>()?;
+        let link = |e: u32| (e << shift) | table.entries.get(e as usize).map_or(0, |x| x.start);
+        let roots = table.roots.iter().map(|r| link(*r)).collect();
+        let reads_controls = places
+            .iter()
+            .any(|b| nl.ports.get(b.port).map(|p| p.role) == Some(PortRole::Control));
+        Some(Table {
+            nl,
+            name: name.to_string(),
+            ports,
+            table,
+            places,
+            roots,
+            reads_controls,
+        })
+    }
+
+    fn walks(&self) -> bool {
+        !self.nl.controls.is_empty() || (self.nl.style == Style::Seq && !self.nl.next.is_empty())
+    }
+
+    /// One compact word (≤ 64 levels).
+    fn single(&self) -> bool {
+        self.table.levels.len() <= 64
+    }
+
+    /// Compact words.
+    fn words(&self) -> usize {
+        if self.single() {
+            1
+        } else {
+            self.table.levels.len().div_ceil(32)
+        }
+    }
+
+    /// (word, bit) of level `q` in the compact words.
+    fn slots(&self, q: usize) -> Vec<(usize, usize)> {
+        if self.single() {
+            vec![(0, q)]
+        } else {
+            let j = q / 32;
+            let mut v = vec![(j, q % 32)];
+            if j > 0 {
+                v.push((j - 1, q % 32 + 32));
+            }
+            v
+        }
+    }
+
+    fn word(&self, w: usize) -> String {
+        if self.single() {
+            "c".into()
+        } else {
+            format!("c[{w}]")
+        }
+    }
+
+    /// The table and the walk function (after the `#include`).
+    pub(crate) fn prelude(&self) -> Vec<String> {
+        if !self.walks() {
+            return Vec::new();
+        }
+        let n = &self.name;
+        let k = self.table.k;
+        let shift = START_BITS + k;
+        let mut l = vec![
+            String::new(),
+            format!(
+                "/* hdlgen --c-lowering table: the BDD as a {}-ary block table ({k} tested bits per",
+                1u32 << k
+            ),
+            " * step, in BDD order). A link is entry << (8 + k) | start: link >> 8 is the entry's"
+                .into(),
+            " * first child, the low 8 bits the level where its window starts in the compact".into(),
+            " * word c of tested bits. Entries 0 and 1 are false and true. */".into(),
+            format!("static const uint32_t {n}_tab[{}] = {{", self.table.links()),
+        ];
+        let link =
+            |e: u32| (e << shift) | self.table.entries.get(e as usize).map_or(0, |x| x.start);
+        let mut line = String::from("   ");
+        for e in &self.table.entries {
+            for c in &e.children {
+                let _ = write!(line, " {}u,", link(*c));
+                if line.len() > 90 {
+                    l.push(std::mem::take(&mut line));
+                    line.push_str("   ");
+                }
+            }
+        }
+        if !line.trim().is_empty() {
+            l.push(line);
+        }
+        l.push("};".into());
+        let mask = (1u32 << k) - 1;
+        let (arg, window) = if self.single() {
+            ("const uint64_t c", "c >> (at & 63u)")
+        } else {
+            ("const uint64_t *c", "c[(at & 255u) >> 5] >> (at & 31u)")
+        };
+        l.push(format!("static unsigned {n}_walk({arg}, uint32_t at)"));
+        l.push("{".into());
+        l.push(format!("    while (at >= {}u) {{", 2u32 << shift));
+        l.push(format!(
+            "        at = {n}_tab[(at >> {START_BITS}) + (unsigned)(({window}) & {mask}u)];"
+        ));
+        l.push("    }".into());
+        l.push(format!("    return at >= {}u;", 1u32 << shift));
+        l.push("}".into());
+        l
+    }
+
+    /// The body of the step function.
+    pub(crate) fn body(&self) -> Vec<String> {
+        let nl = self.nl;
+        let seq = nl.style == Style::Seq;
+        let mut lines = vec!["(void)in;".to_string()];
+        if seq {
+            lines.push("(void)s;".into());
+        }
+        if !self.walks() {
+            return lines;
+        }
+        lines.push(if self.single() {
+            "uint64_t c = 0;".into()
+        } else {
+            format!("uint64_t c[{}] = {{0}};", self.words())
+        });
+        // Gather the tested state and input bits (controls start at 0 and are written back
+        // as they are computed when some entry tests them), runs of consecutive bits of a
+        // port going to consecutive bits of a word at once.
+        let mut runs: Vec<(BitRef, usize, usize, usize)> = Vec::new(); // (first bit, word, bit, len)
+        for (q, b) in self.places.iter().enumerate() {
+            if nl.ports.get(b.port).map(|p| p.role) == Some(PortRole::Control) {
+                continue;
+            }
+            for (w, bit) in self.slots(q) {
+                match runs.iter_mut().find(|r| {
+                    r.0.port == b.port && r.0.bit + r.3 == b.bit && r.1 == w && r.2 + r.3 == bit
+                }) {
+                    Some(r) => r.3 += 1,
+                    None => runs.push((*b, w, bit, 1)),
+                }
+            }
+        }
+        for (b, w, bit, len) in runs {
+            let Some(p) = nl.ports.get(b.port) else {
+                continue;
+            };
+            let src = if seq && p.role == PortRole::State {
+                "s"
+            } else {
+                "in"
+            };
+            let field = format!(
+                "{src}->{}",
+                self.ports.get(b.port).map_or("", |s| s.as_str())
+            );
+            let shifted = if b.bit == 0 {
+                format!("(uint64_t){field}")
+            } else {
+                format!("((uint64_t){field} >> {})", b.bit)
+            };
+            let mask = if len >= 64 {
+                String::new()
+            } else {
+                format!(" & 0x{:x}u", (1u64 << len) - 1)
+            };
+            lines.push(format!("{} |= ({shifted}{mask}) << {bit};", self.word(w)));
+        }
+        let arg = "c";
+        let mut roots = self.roots.iter();
+        for a in &nl.controls {
+            let v = format!("dcs_c{}_{}", a.bit.port, a.bit.bit);
+            let r = roots.next().copied().unwrap_or(0);
+            lines.push(format!(
+                "const unsigned {v} = {}_walk({arg}, {r}u);",
+                self.name
+            ));
+            if self.reads_controls {
+                if let Some(q) = self.places.iter().position(|b| *b == a.bit) {
+                    for (w, bit) in self.slots(q) {
+                        lines.push(format!("{} |= (uint64_t){v} << {bit};", self.word(w)));
+                    }
+                }
+            }
+        }
+        for (i, p) in nl.ports.iter().enumerate() {
+            if p.role == PortRole::Control {
+                lines.push(format!(
+                    "out->{} = {};",
+                    self.ports.get(i).map_or("", |s| s.as_str()),
+                    crate::c::pack(p.width, |b| format!("dcs_c{i}_{b}"))
+                ));
+            }
+        }
+        if seq {
+            for a in &nl.next {
+                let r = roots.next().copied().unwrap_or(0);
+                lines.push(format!(
+                    "const unsigned dcs_t{}_{} = {}_walk({arg}, {r}u);",
+                    a.bit.port, a.bit.bit, self.name
+                ));
+            }
+            for (i, p) in nl.ports.iter().enumerate() {
+                if p.role == PortRole::State {
+                    lines.push(format!(
+                        "s->{} = {};",
+                        self.ports.get(i).map_or("", |s| s.as_str()),
+                        crate::c::pack(p.width, |b| format!("dcs_t{i}_{b}"))
+                    ));
+                }
+            }
+        }
+        lines
+    }
+}

@@ -1,8 +1,9 @@
 //! Golden-file tests: every backend's output for two small models (HDL `comb` also with
 //! registered outputs, in `<target>-registered/`) and the AIGER controlled system of a model
-//! with several initial states are compared with `tests/golden/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
+//! with several initial states are compared with `tests/golden/`; the C also with
+//! `--c-lowering table`, in `c-table/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
 
-use hdl_gen::{generate_opts, load, GenOptions, Limits, Style, Target};
+use hdl_gen::{generate_opts, load, CLowering, GenOptions, Limits, Style, Target};
 use std::path::Path;
 
 fn check(model: &str, only_aiger: bool) {
@@ -18,21 +19,25 @@ fn check(model: &str, only_aiger: bool) {
         Target::Rust,
         Target::Aiger,
     ] {
-        // (style, registered outputs, folder suffix)
-        for (style, registered, suffix) in [
-            (Style::Comb, false, ""),
-            (Style::Seq, false, ""),
-            (Style::Comb, true, "-registered"),
+        // (style, registered outputs, C lowering, folder suffix)
+        for (style, registered, c_lowering, suffix) in [
+            (Style::Comb, false, CLowering::Muxes, ""),
+            (Style::Seq, false, CLowering::Muxes, ""),
+            (Style::Comb, true, CLowering::Muxes, "-registered"),
+            (Style::Comb, false, CLowering::Table, "-table"),
+            (Style::Seq, false, CLowering::Table, "-table"),
         ] {
             let hdl = matches!(target, Target::Verilog | Target::Vhdl);
             if (target == Target::Aiger && style == Style::Comb)
                 || (registered && !hdl)
                 || (only_aiger && target != Target::Aiger)
+                || (c_lowering == CLowering::Table && target != Target::C)
             {
                 continue;
             }
             let opts = GenOptions {
                 register_outputs: registered,
+                c_lowering,
                 ..GenOptions::default()
             };
             let out = generate_opts(&design, target, style, false, &opts).expect("generates");

@@ -548,3 +548,121 @@ fn c_walk_compiles_pedantic_testbench_passes_and_corrupted_tables_fail() {
     }
     eprintln!("{mutants} corrupted walk tables rejected");
 }
+
+/// The generated C with `--c-lowering table`.
+fn table_c(d: &hdl_gen::Design, style: Style, lowering: hdl_gen::Lowering) -> hdl_gen::Output {
+    let opts = hdl_gen::GenOptions {
+        lowering,
+        c_lowering: hdl_gen::CLowering::Table,
+        ..hdl_gen::GenOptions::default()
+    };
+    hdl_gen::generate_opts(d, Target::C, style, true, &opts).expect("gen")
+}
+
+/// The links of a table design's `_tab` array: (offset of the list in the text, its end,
+/// the links).
+fn table_links(text: &str) -> Option<(usize, usize, Vec<u64>)> {
+    let start = text.find("_tab[")?;
+    let open = start + text[start..].find("= {")? + 3;
+    let end = open + text[open..].find("};")?;
+    let links = text[open..end]
+        .split(',')
+        .map(|x| x.trim().trim_end_matches('u'))
+        .filter(|x| !x.is_empty())
+        .map(|x| x.parse().ok())
+        .collect::<Option<Vec<u64>>>()?;
+    Some((open, end, links))
+}
+
+#[test]
+fn c_table_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
+    if !have("gcc") {
+        return;
+    }
+    let width = 1usize << synth::BLOCK_VARS;
+    let mut mutants = 0;
+    for (rel, stem) in [
+        (RESERVED, "reserved"),
+        (COUNTER, "counter"),
+        ("../models/uav_mutex.ctrln", "uav_mutex"),
+    ] {
+        let d = model(rel);
+        for style in [Style::Comb, Style::Seq] {
+            for lowering in [
+                hdl_gen::Lowering::Chained,
+                hdl_gen::Lowering::Flat,
+                hdl_gen::Lowering::Direct,
+            ] {
+                let dir = tmp(&format!("table-{stem}-{}-{lowering:?}", style.as_str()));
+                let out = table_c(&d, style, lowering);
+                write(&dir, &out.files);
+                write(&dir, &out.testbench);
+                let n = format!("dcs_{stem}_{}", style.as_str());
+                let cmd = format!(
+                    "gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"
+                );
+                let (ok, log) = run(&dir, &cmd);
+                assert!(ok && log.contains("PASS"), "{n} table {lowering:?}: {log}");
+                let file = dir.join(format!("{n}.c"));
+                let text = std::fs::read_to_string(&file).expect("read");
+                assert!(
+                    text.contains("_tab[") && text.contains("_walk("),
+                    "not a table design"
+                );
+                if stem != "counter" || style != Style::Comb {
+                    continue;
+                }
+                // Comb (exhaustive vectors): in every root entry, two different children
+                // swapped must fail the testbench.
+                let (open, end, links) = table_links(&text).expect("table");
+                let mut roots: Vec<u64> = text
+                    .match_indices("_walk(c, ")
+                    .filter_map(|(i, m)| {
+                        let rest = &text[i + m.len()..];
+                        rest[..rest.find('u')?].parse().ok()
+                    })
+                    .collect();
+                roots.sort_unstable();
+                roots.dedup();
+                let first = |link: u64| (link >> 8) as usize;
+                let mut swapped = 0;
+                for r in roots
+                    .iter()
+                    .filter(|r| **r >= (2u64 << (8 + synth::BLOCK_VARS)))
+                {
+                    let base = first(*r);
+                    let Some(entry) = links.get(base..base + width) else {
+                        panic!("root {r} outside the table");
+                    };
+                    let Some(j) = entry.iter().position(|c| *c != entry[0]) else {
+                        continue;
+                    };
+                    let mut bad = links.clone();
+                    bad.swap(base, base + j);
+                    let list: Vec<String> = bad.iter().map(|l| format!(" {l}u,")).collect();
+                    let m = format!("{}{}\n{}", &text[..open], list.concat(), &text[end..]);
+                    std::fs::write(&file, &m).expect("write");
+                    let (ok, log) = run(&dir, &cmd);
+                    assert!(
+                        !ok,
+                        "{n} table {lowering:?}: root {r} swapped passed:\n{log}"
+                    );
+                    swapped += 1;
+                    mutants += 1;
+                }
+                assert!(
+                    swapped > 0,
+                    "{n} table {lowering:?}: no root entry to corrupt"
+                );
+                // Walks that stop one entry early.
+                let m = text.replacen("while (at >= ", "while (at >= 2u * ", 1);
+                assert_ne!(m, text);
+                std::fs::write(&file, &m).expect("write");
+                let (ok, _) = run(&dir, &cmd);
+                assert!(!ok, "{n} table {lowering:?}: walks stopping early passed");
+                mutants += 1;
+            }
+        }
+    }
+    eprintln!("{mutants} corrupted block tables rejected");
+}
