@@ -41,6 +41,20 @@ fn bench(c: &mut Criterion) {
                 acc
             })
         });
+        // The binary node walk (one variable per step), what `compiled` was before the
+        // block table.
+        let binary = CompiledController::with_block_vars(&ctl, &game.engine, 1);
+        g.bench_function(format!("{name}/binary_walk"), |b| {
+            b.iter(|| {
+                let mut acc = 0u32;
+                for p in &packed {
+                    work.clone_from(p);
+                    binary.apply(&mut work);
+                    acc += u32::from(work.get(synth::Var(0)));
+                }
+                acc
+            })
+        });
         let mut a = vec![false; n];
         g.bench_function(format!("{name}/bdd_apply"), |b| {
             b.iter(|| {

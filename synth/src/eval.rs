@@ -87,12 +87,9 @@ impl Packed {
     #[inline]
     pub fn set(&mut self, v: Var, value: bool) {
         if let Some(w) = self.words.get_mut((v.0 >> 6) as usize) {
-            let m = 1u64 << (v.0 & 63);
-            if value {
-                *w |= m;
-            } else {
-                *w &= !m;
-            }
+            // Branch-free: a controller output is a coin flip for the branch predictor.
+            let sh = v.0 & 63;
+            *w = (*w & !(1u64 << sh)) | (u64::from(value) << sh);
         }
     }
 

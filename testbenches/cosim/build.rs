@@ -36,7 +36,7 @@ fn main() {
 
 #[cfg(feature = "native")]
 mod native {
-    use super::rtl::{fingerprint, lower_all, lower_variants, Rtl, MUX_C, VARIANTS};
+    use super::rtl::{fingerprint, lower_all, lower_variants, Rtl, MUX_C, VARIANTS, WALK_C};
     use hdl_gen::{CLowering, OutFile, Style, Target};
     use serde_json::Value;
     use std::collections::HashSet;
@@ -102,7 +102,13 @@ mod native {
                     continue;
                 }
                 let syn = sim::Synthesized::build(which, &text).map_err(|e| format!("{e:?}"))?;
-                let (_, rtls) = lower_all(which, syn);
+                // The binary walk too for the latency comparison (`make bench-cosim`).
+                let (_, rtls) = if std::env::var_os("DCS_COSIM_SWEEP").is_some() {
+                    let variants: Vec<_> = VARIANTS.iter().chain(&WALK_C).copied().collect();
+                    lower_variants(which, syn, &variants)
+                } else {
+                    lower_all(which, syn)
+                };
                 for r in rtls.map_err(|e| format!("{name} ({which}): {e}"))? {
                     let Rtl {
                         target,
@@ -136,7 +142,12 @@ mod native {
             let which = format!("sweep{k}");
             let syn = sim::Synthesized::build(&which, &super::rtl::sweep_model(k))
                 .map_err(|e| format!("{e:?}"))?;
-            let variants: Vec<_> = VARIANTS.iter().chain(&MUX_C).copied().collect();
+            let variants: Vec<_> = VARIANTS
+                .iter()
+                .chain(&MUX_C)
+                .chain(&WALK_C)
+                .copied()
+                .collect();
             let (_, rtls) = lower_variants(&which, syn, &variants);
             for r in rtls.map_err(|e| format!("{which}: {e}"))? {
                 items.push(Item {
@@ -261,13 +272,16 @@ mod native {
         let p = root().join("models/counter.ctrln");
         println!("cargo:rerun-if-changed={}", p.display());
         let syn = sim::Synthesized::build("counter", &read(&p)?).map_err(|e| format!("{e:?}"))?;
-        let walk: Vec<_> = VARIANTS
-            .iter()
-            .filter(|v| v.0 == Target::C)
-            .copied()
-            .collect();
+        let walk: Vec<_> = WALK_C.iter().chain(&VARIANTS).copied().collect();
         let (_, rtls) = lower_variants("counter", syn, &walk);
         for r in rtls.map_err(|e| format!("models/counter.ctrln: {e}"))? {
+            if r.target != Target::C {
+                continue;
+            }
+            if r.lowering == CLowering::Table {
+                table_items(r, items);
+                continue;
+            }
             let origin = format!("models/counter.ctrln ({}, walk)", r.style.as_str());
             let corrupt = |text: &str| -> Option<String> {
                 match r.style {
@@ -344,6 +358,61 @@ mod native {
             });
         }
         Ok(())
+    }
+
+    /// The block-table C of the counter and, for comb, a corrupted copy: two different
+    /// children of the controller bit's root entry swapped.
+    fn table_items(r: Rtl, items: &mut Vec<Item>) {
+        let origin = format!("models/counter.ctrln ({}, table)", r.style.as_str());
+        let corrupt = |text: &str| -> Option<String> {
+            let call = text.find("_walk(c, ")? + "_walk(c, ".len();
+            let root: usize = text[call..].split('u').next()?.parse().ok()?;
+            let t = text.find("_tab[")?;
+            let open = t + text[t..].find("= {")? + 3;
+            let end = open + text[open..].find("};")?;
+            let mut links: Vec<String> = text[open..end]
+                .split(',')
+                .map(|x| x.trim().to_string())
+                .filter(|x| !x.is_empty())
+                .collect();
+            let base = root >> 8;
+            // Children per entry: the walk's window mask + 1.
+            let m = text.find("(at & 63u)) & ")? + "(at & 63u)) & ".len();
+            let width = text[m..].split('u').next()?.parse::<usize>().ok()? + 1;
+            let first = links.get(base)?.clone();
+            let j = (base..base + width).find(|i| links.get(*i).is_some_and(|l| *l != first))?;
+            links.swap(base, j);
+            let list: String = links.iter().map(|l| format!(" {l},")).collect();
+            Some(format!("{}{list}\n{}", &text[..open], &text[end..]))
+        };
+        if r.style == Style::Comb {
+            let mut files = r.files.clone();
+            let mut changed = false;
+            for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
+                if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
+                    f.text = t;
+                    changed = true;
+                }
+            }
+            if changed {
+                items.push(Item {
+                    origin: format!("mutant (swapped table children) of {origin}"),
+                    target: Target::C,
+                    lowering: CLowering::Table,
+                    fingerprint: fingerprint(&files),
+                    files,
+                });
+            } else {
+                println!("cargo:warning=mutant `swapped table children` of {origin}: pattern not found, not built");
+            }
+        }
+        items.push(Item {
+            origin,
+            target: Target::C,
+            lowering: CLowering::Table,
+            fingerprint: r.fingerprint,
+            files: r.files,
+        });
     }
 
     fn ports(map: &Value) -> Res<Vec<Port>> {
@@ -989,6 +1058,7 @@ mod native {
             let _ = writeln!(s, "            style: Style::{style},");
             let lowering = match b.item.lowering {
                 CLowering::Walk => "Walk",
+                CLowering::Table => "Table",
                 CLowering::Muxes => "Muxes",
             };
             let _ = writeln!(s, "            lowering: CLowering::{lowering},");

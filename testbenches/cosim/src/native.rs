@@ -80,13 +80,15 @@ impl NativeImpl {
     }
 }
 
-/// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports (the
-/// straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`).
+/// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports (`c-*` is
+/// the block-table C the scenario controllers are built with; the binary node walk is
+/// `c-walk-comb`, `c-walk-seq`; the straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`).
 pub fn impl_name(entry: &Entry) -> String {
-    if entry.backend == crate::Native::C && entry.lowering == hdl_gen::CLowering::Muxes {
-        format!("c-muxes-{}", entry.style.as_str())
-    } else {
-        format!("{}-{}", entry.backend.as_str(), entry.style.as_str())
+    let style = entry.style.as_str();
+    match (entry.backend, entry.lowering) {
+        (crate::Native::C, hdl_gen::CLowering::Muxes) => format!("c-muxes-{style}"),
+        (crate::Native::C, hdl_gen::CLowering::Walk) => format!("c-walk-{style}"),
+        _ => format!("{}-{style}", entry.backend.as_str()),
     }
 }
 

@@ -5,11 +5,18 @@
 use hdl_gen::{generate_opts, CLowering, Design, GenError, GenOptions, OutFile, Style, Target};
 use sim::Synthesized;
 
-/// Every (target, style, C lowering) a controller is built for: the C is the node-table
-/// walk (`hdlgen --c-lowering walk`), the fastest in software.
+/// Every (target, style, C lowering) a controller is built for: the C is the block table
+/// (`hdlgen --c-lowering table`), the fastest in software (README "Cosimulation").
 pub const VARIANTS: [(Target, Style, CLowering); 4] = [
     (Target::Verilog, Style::Comb, CLowering::Muxes),
     (Target::Verilog, Style::Seq, CLowering::Muxes),
+    (Target::C, Style::Comb, CLowering::Table),
+    (Target::C, Style::Seq, CLowering::Table),
+];
+
+/// The binary node-table walk (`hdlgen --c-lowering walk`): the counter's lockstep tests and,
+/// with `DCS_COSIM_SWEEP=1`, the latency comparison of the scenario controllers and the sweep.
+pub const WALK_C: [(Target, Style, CLowering); 2] = [
     (Target::C, Style::Comb, CLowering::Walk),
     (Target::C, Style::Seq, CLowering::Walk),
 ];

@@ -317,45 +317,51 @@ mod native {
     }
 
     #[test]
-    fn node_table_c_of_the_counter_agrees_with_the_software_controller() {
+    fn node_table_and_block_table_c_of_the_counter_agree_with_the_software_controller() {
         let syn = model("counter.ctrln");
-        let walk = |style: hdl_gen::Style| {
-            cosim::entries()
-                .find(|e| {
-                    !e.is_mutant()
-                        && e.lowering == hdl_gen::CLowering::Walk
-                        && e.style == style
-                        && e.origin.starts_with("models/counter.ctrln")
-                })
-                .unwrap()
-        };
-        let comb = walk(hdl_gen::Style::Comb);
-        let seq = walk(hdl_gen::Style::Seq);
-        assert_eq!(cosim::impl_name(comb), "c-comb");
-        let log = new_log();
-        let lanes = Lanes {
-            primary: software(&syn),
-            primary_seq: false,
-            comb: vec![Box::new(NativeImpl::bind(comb, &syn).unwrap())],
-            seq: vec![Box::new(NativeImpl::bind(seq, &syn).unwrap())],
-        };
-        let mut ls = Lockstep::new("mission", &syn, 1, lanes, log.clone());
-        assert_eq!(
-            drive(&mut ls, &syn, 3000, 11),
-            3000,
-            "{:?}",
-            log.lock().unwrap().first
-        );
+        for (lowering, name) in [
+            (hdl_gen::CLowering::Walk, "c-walk-comb"),
+            (hdl_gen::CLowering::Table, "c-comb"),
+        ] {
+            let find = |style: hdl_gen::Style| {
+                cosim::entries()
+                    .find(|e| {
+                        !e.is_mutant()
+                            && e.lowering == lowering
+                            && e.style == style
+                            && e.origin.starts_with("models/counter.ctrln")
+                    })
+                    .unwrap()
+            };
+            let comb = find(hdl_gen::Style::Comb);
+            let seq = find(hdl_gen::Style::Seq);
+            assert_eq!(cosim::impl_name(comb), name);
+            let log = new_log();
+            let lanes = Lanes {
+                primary: software(&syn),
+                primary_seq: false,
+                comb: vec![Box::new(NativeImpl::bind(comb, &syn).unwrap())],
+                seq: vec![Box::new(NativeImpl::bind(seq, &syn).unwrap())],
+            };
+            let mut ls = Lockstep::new("mission", &syn, 1, lanes, log.clone());
+            assert_eq!(
+                drive(&mut ls, &syn, 3000, 11),
+                3000,
+                "{lowering:?}: {:?}",
+                log.lock().unwrap().first
+            );
+        }
     }
 
     #[test]
     fn lockstep_catches_every_corrupted_build() {
         let syn = model("counter.ctrln");
         let list: Vec<_> = mutants().collect();
-        // Four of rtl/ (straight-line C and Verilog), two of the node-table C.
+        // Four of rtl/ (straight-line C and Verilog), two of the node-table C, one of the
+        // block-table C.
         assert_eq!(
             list.len(),
-            6,
+            7,
             "{:?}",
             list.iter().map(|e| e.origin).collect::<Vec<_>>()
         );
