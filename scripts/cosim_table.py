@@ -2,14 +2,18 @@
 """Print the README latency table from criterion's results of `make bench-cosim`
 (target/criterion/tick/<design>_<N>mux_<S>steps/<implementation>/new/estimates.json, median
 ns; N = muxes of the comb design, S = walk steps of one tick = sum of the controllable bits'
-BDD depths). c-* is the node-table C (--c-lowering walk), c-muxes-* the straight-line C."""
+BDD depths). c-* is the block-table C (--c-lowering table), c-walk-* the node-table C
+(--c-lowering walk), c-muxes-* the straight-line C."""
 import json
 import pathlib
 import re
 import sys
 
 root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
-impls = ["bdd", "c-comb", "c-muxes-comb", "c-seq", "c-muxes-seq", "verilator-comb", "verilator-seq"]
+impls = [
+    "bdd", "c-comb", "c-walk-comb", "c-muxes-comb", "c-seq", "c-walk-seq", "c-muxes-seq",
+    "verilator-comb", "verilator-seq",
+]
 rows = []
 for d in sorted((root / "tick").glob("*_*mux_*steps")):
     m = re.match(r"(.+)_(\d+)mux_(\d+)steps$", d.name)

@@ -7,8 +7,8 @@
 //! Without the `native` feature only the software rows run.
 
 use cosim::{
-    entries, impl_name, lookup, lower_all, lower_variants, sweep_model, Choice, Entry, Native, Rtl,
-    Setup, MUX_C, SWEEP, VARIANTS,
+    entries, impl_name, lookup, lower_variants, sweep_model, Choice, Entry, Native, Rtl, Setup,
+    MUX_C, SWEEP, VARIANTS, WALK_C,
 };
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use hdl_gen::{Style, Target};
@@ -31,8 +31,8 @@ struct Subject {
     entries: Vec<(String, &'static Entry)>,
 }
 
-/// The built-in designs of a lowered controller, named `c-comb` (node-table walk),
-/// `c-muxes-comb` (straight-line muxes), `verilator-seq`, ...
+/// The built-in designs of a lowered controller, named `c-comb` (block table), `c-walk-comb`
+/// (node-table walk), `c-muxes-comb` (straight-line muxes), `verilator-seq`, ...
 fn native_entries(rtls: Vec<Rtl>) -> Vec<(String, &'static Entry)> {
     let mut entries = Vec::new();
     for r in rtls {
@@ -53,11 +53,15 @@ fn subjects() -> Vec<Subject> {
     for m in ["counter", "uav_altitude", "uav_mutex", "uav_attitude"] {
         let text = std::fs::read_to_string(root().join(format!("models/{m}.ctrln"))).unwrap();
         let syn = Synthesized::build(m, &text).unwrap();
-        // rtl/ (straight-line C) and, for the counter, its node-table C.
+        // rtl/ (straight-line C) and, for the counter, its node-walk and block-table C (built
+        // from models/counter.ctrln, whose design is named after the model's own name, so
+        // they are found by origin).
+        let origin = format!("models/{m}.ctrln");
         let entries: Vec<(String, &'static Entry)> = entries()
             .filter(|e| !e.is_mutant())
             .filter(|e| {
                 [format!("dcs_{m}_comb"), format!("dcs_{m}_seq")].contains(&e.design.to_string())
+                    || e.origin.starts_with(&origin)
             })
             .map(|e| (impl_name(e), e))
             .collect();
@@ -71,7 +75,12 @@ fn subjects() -> Vec<Subject> {
     for k in SWEEP {
         let which = format!("sweep{k}");
         let syn = Synthesized::build(&which, &sweep_model(k)).unwrap();
-        let variants: Vec<_> = VARIANTS.iter().chain(&MUX_C).copied().collect();
+        let variants: Vec<_> = VARIANTS
+            .iter()
+            .chain(&MUX_C)
+            .chain(&WALK_C)
+            .copied()
+            .collect();
         let (syn, rtls) = lower_variants(&which, syn, &variants);
         let entries = native_entries(rtls.unwrap());
         out.push(Subject {
@@ -92,7 +101,9 @@ fn subjects() -> Vec<Subject> {
                 continue;
             }
             let syn = Synthesized::build(which, &text).unwrap();
-            let (syn, rtls) = lower_all(which, syn);
+            // The node walk is built in with DCS_COSIM_SWEEP=1 (else not found, skipped).
+            let variants: Vec<_> = VARIANTS.iter().chain(&WALK_C).copied().collect();
+            let (syn, rtls) = lower_variants(which, syn, &variants);
             let entries = native_entries(rtls.unwrap());
             let label = if which == "axis" {
                 "axis".to_string()

@@ -30,7 +30,9 @@ pub use ffi::Instance;
 pub use lockstep::{BitDiff, Lanes, Lockstep, Log, Mismatch, SharedLog, SoftwareModel};
 pub use native::{impl_name, NativeImpl};
 pub use registry::{by_design, entries, lookup, mutants, native_built, Entry, Native, PortInfo};
-pub use rtl::{fingerprint, lower_all, lower_variants, sweep_model, Rtl, MUX_C, SWEEP, VARIANTS};
+pub use rtl::{
+    fingerprint, lower_all, lower_variants, sweep_model, Rtl, MUX_C, SWEEP, VARIANTS, WALK_C,
+};
 pub use vcd::{Recorder, SharedVcd, Vcd};
 
 use hdl_gen::{GenError, Style};
