@@ -41,9 +41,23 @@ struct Node {
 }
 
 /// An assignment of Booleans to BDD variables, 64 to a word.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(Debug, PartialEq, Eq, Hash, Default)]
 pub struct Packed {
     words: Vec<u64>,
+}
+
+impl Clone for Packed {
+    fn clone(&self) -> Self {
+        Packed {
+            words: self.words.clone(),
+        }
+    }
+
+    /// Reuses the buffer (the derived `clone_from` allocates a new one: 10–20 ns per tick
+    /// in the loops that copy an assignment in).
+    fn clone_from(&mut self, source: &Self) {
+        self.words.clone_from(&source.words);
+    }
 }
 
 impl Packed {
