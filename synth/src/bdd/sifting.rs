@@ -1165,6 +1165,18 @@ impl<const FIRST: usize> Sifting<FIRST> {
         f(&self.store.borrow())
     }
 
+    /// `exists vars. a` (`forall` when `!ex`).
+    fn quantify(&self, a: &SiftingBdd, vars: &[Var], ex: bool) -> Result<SiftingBdd, Exhausted> {
+        let a = a.id();
+        self.run(|s| {
+            let c = s.cube(vars);
+            match s.cube_bottom(c) {
+                Some(b) => s.quant(a, c, b, ex),
+                None => Ok(a),
+            }
+        })
+    }
+
     fn reachable(s: &Store, roots: &[Id]) -> Vec<Id> {
         let mut seen = std::collections::HashSet::new();
         let mut out = Vec::new();
@@ -1234,25 +1246,11 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
     }
 
     fn exists(&self, a: &SiftingBdd, vars: &[Var]) -> Result<SiftingBdd, Exhausted> {
-        let a = a.id();
-        self.run(|s| {
-            let c = s.cube(vars);
-            match s.cube_bottom(c) {
-                Some(b) => s.quant(a, c, b, true),
-                None => Ok(a),
-            }
-        })
+        self.quantify(a, vars, true)
     }
 
     fn forall(&self, a: &SiftingBdd, vars: &[Var]) -> Result<SiftingBdd, Exhausted> {
-        let a = a.id();
-        self.run(|s| {
-            let c = s.cube(vars);
-            match s.cube_bottom(c) {
-                Some(b) => s.quant(a, c, b, false),
-                None => Ok(a),
-            }
-        })
+        self.quantify(a, vars, false)
     }
 
     fn apply_exists(
