@@ -325,13 +325,6 @@ pub const DEFAULT_MAX_MEMORY_MB: u64 = 450;
 
 /// Resident set size of this process in MB, from `/proc/self/status` (`None` where there is
 /// no procfs).
-fn resident_mb() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024)
-}
-
 /// A BDD operation cannot be interrupted from inside, so the time and memory budgets are also
 /// enforced from outside: watchdogs end the process with status 3 shortly after the deadline,
 /// or as soon as the resident set passes `--max-memory` (a single biodivine operation keeps
@@ -339,27 +332,13 @@ fn resident_mb() -> Option<u64> {
 /// the time watchdog (`memory` false).
 fn watchdog(limits: &Limits, memory: bool) {
     if let Some(secs) = limits.timeout {
-        let grace = std::time::Duration::from_secs_f64(secs + 0.5);
-        std::thread::spawn(move || {
-            std::thread::sleep(grace);
-            eprintln!("resource limit reached: time budget of {secs:.1} s exceeded");
-            std::process::exit(3);
-        });
+        synth::watch_time(secs);
     }
-    let mb = limits.max_memory;
-    if memory && mb > 0 && resident_mb().is_some() {
-        let check = move || {
-            if resident_mb().is_some_and(|r| r > mb) {
-                eprintln!("resource limit reached: memory budget of {mb} MB exceeded");
-                eprintln!("  help: raise --max-memory, or simplify the model");
-                std::process::exit(3);
-            }
-        };
-        check();
-        std::thread::spawn(move || loop {
-            std::thread::sleep(std::time::Duration::from_millis(10));
-            check();
-        });
+    if memory {
+        synth::watch_memory(
+            limits.max_memory,
+            "raise --max-memory, or simplify the model",
+        );
     }
 }
 

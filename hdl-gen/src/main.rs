@@ -69,6 +69,10 @@ struct Cli {
     /// Time budget for synthesis in seconds.
     #[arg(long, value_name = "SECONDS")]
     timeout: Option<f64>,
+    /// Memory budget in MB (resident set, polled every 10 ms on Linux); exceeding it exits
+    /// with 3 and a message instead of running the machine out of memory. 0 turns it off.
+    #[arg(long, value_name = "MB", default_value_t = 2048)]
+    max_memory: u64,
     /// Solve the model as one game even when it splits into independent sub-games (by
     /// default each is solved and triangulated on its own, so every controller bit reads
     /// only its own sub-game's bits).
@@ -146,6 +150,10 @@ fn run(cli: &Cli) -> Result<(), GenError> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    synth::watch_memory(
+        cli.max_memory,
+        "raise --max-memory or --max-nodes, or simplify the model",
+    );
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

@@ -49,6 +49,7 @@ mod input;
 mod lang;
 mod model;
 mod solve;
+mod watchdog;
 
 pub use aiger::{
     aig_bdds, aiger_game, aiger_game_with, parse_aiger, Aig, AigAnd, AigInput, AigJustice,
@@ -81,3 +82,4 @@ pub use solve::{
     Representation, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict,
     VerifyReport,
 };
+pub use watchdog::{resident_mb, watch_memory, watch_time};
