@@ -303,10 +303,15 @@ impl Store {
         };
     }
 
-    fn clear_cache(&mut self) {
-        let want = (self.live / 2)
+    /// The computed-table size for the current store.
+    fn cache_size(&self) -> usize {
+        (self.live / 2)
             .next_power_of_two()
-            .clamp(CACHE_MIN, CACHE_MAX);
+            .clamp(CACHE_MIN, CACHE_MAX)
+    }
+
+    fn clear_cache(&mut self) {
+        let want = self.cache_size();
         if want > self.cache.len() {
             self.cache = vec![Entry::default(); want];
         } else {
@@ -317,11 +322,8 @@ impl Store {
     /// After a collection: drop the entries that name a freed node (`alive` by id), keep
     /// the others (a node id keeps its function until it is freed).
     fn sweep_cache(&mut self, alive: &[bool]) {
-        let want = (self.live / 2)
-            .next_power_of_two()
-            .clamp(CACHE_MIN, CACHE_MAX);
-        if want > self.cache.len() {
-            self.cache = vec![Entry::default(); want];
+        if self.cache_size() > self.cache.len() {
+            self.clear_cache();
             return;
         }
         let ok = |id: u32| alive.get(id as usize).copied().unwrap_or(false);
@@ -371,19 +373,36 @@ impl Store {
     }
 
     fn grow_table(&mut self, var: u32) {
-        let old = std::mem::take(&mut self.tables[var as usize].heads);
-        let mut heads = vec![NIL; old.len() * 4];
-        let mask = heads.len() - 1;
+        let size = self.tables[var as usize].heads.len() * 4;
+        self.rehash(var as usize, size, None);
+    }
+
+    /// Rebuild `var`'s table with `size` buckets (a power of two). With `keep`, the nodes it
+    /// does not mark are freed instead.
+    fn rehash(&mut self, var: usize, size: usize, keep: Option<&[bool]>) {
+        let old = std::mem::take(&mut self.tables[var].heads);
+        let mut t = Table {
+            heads: vec![NIL; size],
+            len: 0,
+        };
+        let mask = size - 1;
         for mut p in old {
             while p != NIL {
                 let n = self.nodes[p as usize];
-                let b = (hash2(n.lo.0, n.hi.0) as usize) & mask;
-                self.nodes[p as usize].next = heads[b];
-                heads[b] = p;
+                if keep.is_none_or(|k| k[p as usize]) {
+                    let b = (hash2(n.lo.0, n.hi.0) as usize) & mask;
+                    self.nodes[p as usize].next = t.heads[b];
+                    t.heads[b] = p;
+                    t.len += 1;
+                } else {
+                    self.nodes[p as usize].var = FREE;
+                    self.free.push(p);
+                    self.live -= 1;
+                }
                 p = n.next;
             }
         }
-        self.tables[var as usize].heads = heads;
+        self.tables[var] = t;
     }
 
     /// Take a node out of its variable's table.
@@ -742,36 +761,11 @@ impl Store {
             stack.push(n.hi);
         }
         for v in 0..self.num_vars as usize {
-            let heads = std::mem::take(&mut self.tables[v].heads);
-            let count = self.tables[v].len;
-            let fit = count.max(8).next_power_of_two();
-            let size = if heads.len() > 4 * fit {
-                fit
-            } else {
-                heads.len()
-            };
-            let mut kept = Table {
-                heads: vec![NIL; size],
-                len: 0,
-            };
-            let mask = size - 1;
-            for mut p in heads {
-                while p != NIL {
-                    let n = self.nodes[p as usize];
-                    if mark[p as usize] {
-                        let b = (hash2(n.lo.0, n.hi.0) as usize) & mask;
-                        self.nodes[p as usize].next = kept.heads[b];
-                        kept.heads[b] = p;
-                        kept.len += 1;
-                    } else {
-                        self.nodes[p as usize].var = FREE;
-                        self.free.push(p);
-                        self.live -= 1;
-                    }
-                    p = n.next;
-                }
-            }
-            self.tables[v] = kept;
+            // Shrink a table that outgrew its live nodes (a swap walks every bucket).
+            let fit = self.tables[v].len.max(8).next_power_of_two();
+            let size = self.tables[v].heads.len();
+            let size = if size > 4 * fit { fit } else { size };
+            self.rehash(v, size, Some(&mark));
         }
         self.sweep_cache(&mark);
         self.stats.collections += 1;
@@ -1054,14 +1048,6 @@ impl<const FIRST: usize> Sifting<FIRST> {
         s.set_gc_at();
     }
 
-    /// Live nodes in the store after a garbage collection.
-    pub fn live_nodes(&self) -> usize {
-        let mut s = self.store.borrow_mut();
-        s.collect();
-        s.set_gc_at();
-        s.live
-    }
-
     /// The current order: the variable at each level, top first.
     pub fn order(&self) -> Vec<Var> {
         self.store.borrow().var_at.iter().map(|&v| Var(v)).collect()
@@ -1160,7 +1146,7 @@ impl<const FIRST: usize> Sifting<FIRST> {
         }
     }
 
-    /// The store's node for a handle's root, walked with a read-only borrow.
+    /// Run `f` on the store, borrowed read-only.
     fn walk<T>(&self, f: impl FnOnce(&Store) -> T) -> T {
         f(&self.store.borrow())
     }
