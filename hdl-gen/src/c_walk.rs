@@ -225,10 +225,7 @@ impl<'a> Walk<'a> {
     pub(crate) fn body(&self) -> Vec<String> {
         let nl = self.nl;
         let seq = nl.style == Style::Seq;
-        let mut lines = vec!["(void)in;".to_string()];
-        if seq {
-            lines.push("(void)s;".into());
-        }
+        let mut lines = preamble(nl);
         if !self.walks() {
             return lines;
         }
@@ -255,15 +252,14 @@ impl<'a> Walk<'a> {
                 self.pack(&mut lines, &v, off, 1);
             }
         }
-        for (i, p) in nl.ports.iter().enumerate() {
-            if p.role == PortRole::Control {
-                lines.push(format!(
-                    "out->{} = {};",
-                    self.ports.get(i).map_or("", |s| s.as_str()),
-                    crate::c::pack(p.width, |b| format!("dcs_c{i}_{b}"))
-                ));
-            }
-        }
+        store_ports(
+            &mut lines,
+            nl,
+            self.ports,
+            PortRole::Control,
+            "out",
+            "dcs_c",
+        );
         if seq {
             for a in &nl.next {
                 lines.push(format!(
@@ -273,17 +269,39 @@ impl<'a> Walk<'a> {
                     self.walk(a.net)
                 ));
             }
-            for (i, p) in nl.ports.iter().enumerate() {
-                if p.role == PortRole::State {
-                    lines.push(format!(
-                        "s->{} = {};",
-                        self.ports.get(i).map_or("", |s| s.as_str()),
-                        crate::c::pack(p.width, |b| format!("dcs_t{i}_{b}"))
-                    ));
-                }
-            }
+            store_ports(&mut lines, nl, self.ports, PortRole::State, "s", "dcs_t");
         }
         lines
+    }
+}
+
+/// The start of every step function body: the unused-argument casts.
+fn preamble(nl: &Netlist) -> Vec<String> {
+    let mut lines = vec!["(void)in;".to_string()];
+    if nl.style == Style::Seq {
+        lines.push("(void)s;".into());
+    }
+    lines
+}
+
+/// `dest->port = packed bits;` for every port of `role`, from the computed bits
+/// `{prefix}{port}_{bit}`.
+fn store_ports(
+    lines: &mut Vec<String>,
+    nl: &Netlist,
+    ports: &[String],
+    role: PortRole,
+    dest: &str,
+    prefix: &str,
+) {
+    for (i, p) in nl.ports.iter().enumerate() {
+        if p.role == role {
+            lines.push(format!(
+                "{dest}->{} = {};",
+                ports.get(i).map_or("", |s| s.as_str()),
+                crate::c::pack(p.width, |b| format!("{prefix}{i}_{b}"))
+            ));
+        }
     }
 }
 
@@ -497,10 +515,7 @@ impl<'a> Table<'a> {
     pub(crate) fn body(&self) -> Vec<String> {
         let nl = self.nl;
         let seq = nl.style == Style::Seq;
-        let mut lines = vec!["(void)in;".to_string()];
-        if seq {
-            lines.push("(void)s;".into());
-        }
+        let mut lines = preamble(nl);
         if !self.walks() {
             return lines;
         }
@@ -568,15 +583,14 @@ impl<'a> Table<'a> {
                 }
             }
         }
-        for (i, p) in nl.ports.iter().enumerate() {
-            if p.role == PortRole::Control {
-                lines.push(format!(
-                    "out->{} = {};",
-                    self.ports.get(i).map_or("", |s| s.as_str()),
-                    crate::c::pack(p.width, |b| format!("dcs_c{i}_{b}"))
-                ));
-            }
-        }
+        store_ports(
+            &mut lines,
+            nl,
+            self.ports,
+            PortRole::Control,
+            "out",
+            "dcs_c",
+        );
         if seq {
             for a in &nl.next {
                 let r = roots.next().copied().unwrap_or(0);
@@ -585,15 +599,7 @@ impl<'a> Table<'a> {
                     a.bit.port, a.bit.bit, self.name
                 ));
             }
-            for (i, p) in nl.ports.iter().enumerate() {
-                if p.role == PortRole::State {
-                    lines.push(format!(
-                        "s->{} = {};",
-                        self.ports.get(i).map_or("", |s| s.as_str()),
-                        crate::c::pack(p.width, |b| format!("dcs_t{i}_{b}"))
-                    ));
-                }
-            }
+            store_ports(&mut lines, nl, self.ports, PortRole::State, "s", "dcs_t");
         }
         lines
     }
