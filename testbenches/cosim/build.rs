@@ -330,25 +330,7 @@ mod native {
                 Style::Comb => "swapped walk node",
                 Style::Seq => "swapped root node",
             };
-            let mut files = r.files.clone();
-            let mut changed = false;
-            for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
-                if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
-                    f.text = t;
-                    changed = true;
-                }
-            }
-            if changed {
-                items.push(Item {
-                    origin: format!("mutant ({what}) of {origin}"),
-                    target: Target::C,
-                    lowering: CLowering::Walk,
-                    fingerprint: fingerprint(&files),
-                    files,
-                });
-            } else {
-                println!("cargo:warning=mutant `{what}` of {origin}: pattern not found, not built");
-            }
+            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Walk);
             items.push(Item {
                 origin,
                 target: Target::C,
@@ -358,6 +340,37 @@ mod native {
             });
         }
         Ok(())
+    }
+
+    /// A mutant of a C design: `corrupt` applied to its `.c` files, built as
+    /// "mutant (`what`) of `origin`"; a warning when the pattern is not found.
+    fn push_mutant(
+        items: &mut Vec<Item>,
+        files: &[OutFile],
+        corrupt: impl Fn(&str) -> Option<String>,
+        what: &str,
+        origin: &str,
+        lowering: CLowering,
+    ) {
+        let mut files = files.to_vec();
+        let mut changed = false;
+        for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
+            if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
+                f.text = t;
+                changed = true;
+            }
+        }
+        if changed {
+            items.push(Item {
+                origin: format!("mutant ({what}) of {origin}"),
+                target: Target::C,
+                lowering,
+                fingerprint: fingerprint(&files),
+                files,
+            });
+        } else {
+            println!("cargo:warning=mutant `{what}` of {origin}: pattern not found, not built");
+        }
     }
 
     /// The block-table C of the counter and, for comb, a corrupted copy: two different
@@ -386,25 +399,8 @@ mod native {
             Some(format!("{}{list}\n{}", &text[..open], &text[end..]))
         };
         if r.style == Style::Comb {
-            let mut files = r.files.clone();
-            let mut changed = false;
-            for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
-                if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
-                    f.text = t;
-                    changed = true;
-                }
-            }
-            if changed {
-                items.push(Item {
-                    origin: format!("mutant (swapped table children) of {origin}"),
-                    target: Target::C,
-                    lowering: CLowering::Table,
-                    fingerprint: fingerprint(&files),
-                    files,
-                });
-            } else {
-                println!("cargo:warning=mutant `swapped table children` of {origin}: pattern not found, not built");
-            }
+            let what = "swapped table children";
+            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Table);
         }
         items.push(Item {
             origin,
