@@ -30,7 +30,7 @@ demo: build
 
 ## test: formatting, lints and every test (what CI runs).
 test: deps fmt-check clippy unit cosim rtl-check
-	$(MAKE) testbenches TB_MAX_BYTES=1000000
+	$(MAKE) testbenches TB_MAX_BYTES=300000
 
 fmt-check:
 	$(CARGO) fmt --all -- --check
@@ -98,8 +98,8 @@ rtl-check: build
 
 ## testbenches: run every testbench of rtl/ (iverilog, verilator, ghdl, gcc).
 ## TB_MAX_BYTES: designs whose Verilog is larger are skipped (empty: no limit); `make test`
-## passes 1 MB: the two 16,000- and 32,000-mux flight controllers take a quarter of an hour
-## there; equiv_all still proves their Verilog and VHDL formally equal and replays 10^6 C
+## passes 300 kB: the two flight controllers (8,000- and 16,000-mux, 0.6-1.4 MB of Verilog)
+## take 6 minutes (uav_altitude alone, loaded machine) and more there; equiv_all still proves their Verilog and VHDL formally equal and replays 10^6 C
 ## vectors, and the cosim lockstep runs their Verilated RTL (no iverilog/GHDL simulation of
 ## them in `make test`).
 TB_MAX_BYTES ?=

@@ -592,6 +592,51 @@ fn controller_only(
     Ok((s, spec_lits, ctl_lits))
 }
 
+/// Each AND gate's variable and its two input literals.
+fn gates_of(circuit: &Aig) -> HashMap<u32, (u32, u32)> {
+    circuit
+        .ands()
+        .iter()
+        .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
+        .collect()
+}
+
+/// The value of variable `var`, folding the gates below it bottom-up (iteratively, so deep
+/// circuits do not overflow the stack): `val` holds the values of the leaves (and of the
+/// gates already folded, which it also receives), and a gate's value is `gate` of its two
+/// input literals, each with the value of the literal's variable.
+fn fold_gates<T: Copy>(
+    gates: &HashMap<u32, (u32, u32)>,
+    val: &mut HashMap<u32, T>,
+    var: u32,
+    gate: &mut impl FnMut((u32, T), (u32, T)) -> T,
+) -> Result<T, GenError> {
+    let mut stack = vec![var];
+    while let Some(v) = stack.last().copied() {
+        if val.contains_key(&v) {
+            stack.pop();
+            continue;
+        }
+        let (r0, r1) = *gates.get(&v).ok_or(GenError::Dag)?;
+        match (val.get(&(r0 / 2)).copied(), val.get(&(r1 / 2)).copied()) {
+            (Some(a), Some(c)) => {
+                let t = gate((r0, a), (r1, c));
+                val.insert(v, t);
+                stack.pop();
+            }
+            (a, c) => {
+                if a.is_none() {
+                    stack.push(r0 / 2);
+                }
+                if c.is_none() {
+                    stack.push(r1 / 2);
+                }
+            }
+        }
+    }
+    val.get(&var).copied().ok_or(GenError::Dag)
+}
+
 /// The literals of `roots` of `circuit` rebuilt in `b`, with input `k` of `circuit` mapped
 /// to `leaf[k]` (structural hashing shares gates `b` already has).
 fn rebuild(
@@ -600,92 +645,33 @@ fn rebuild(
     roots: &[u32],
     b: &mut Builder,
 ) -> Result<Vec<u32>, GenError> {
-    let mut val: HashMap<u32, u32> = HashMap::new(); // var -> literal in b
+    // var -> its positive literal in b; variable 0 is the constant false.
+    let mut val: HashMap<u32, u32> = HashMap::from([(0, 0)]);
     for (k, x) in circuit.inputs().iter().enumerate() {
         val.insert(x.lit / 2, *leaf.get(k).ok_or(GenError::Dag)?);
     }
-    let gate_of: HashMap<u32, (u32, u32)> = circuit
-        .ands()
+    let gates = gates_of(circuit);
+    let mut and = |(r0, a): (u32, u32), (r1, c): (u32, u32)| b.and(a ^ (r0 & 1), c ^ (r1 & 1));
+    roots
         .iter()
-        .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
-        .collect();
-    let get = |lit: u32, val: &HashMap<u32, u32>| -> Option<u32> {
-        if lit / 2 == 0 {
-            Some(lit)
-        } else {
-            val.get(&(lit / 2)).map(|l| l ^ (lit & 1))
-        }
-    };
-    let mut out = Vec::with_capacity(roots.len());
-    for &root in roots {
-        let mut stack = vec![root / 2];
-        while let Some(v) = stack.last().copied() {
-            if v == 0 || val.contains_key(&v) {
-                stack.pop();
-                continue;
-            }
-            let (r0, r1) = *gate_of.get(&v).ok_or(GenError::Dag)?;
-            match (get(r0, &val), get(r1, &val)) {
-                (Some(a), Some(c)) => {
-                    let l = b.and(a, c);
-                    val.insert(v, l);
-                    stack.pop();
-                }
-                (a, c) => {
-                    if a.is_none() {
-                        stack.push(r0 / 2);
-                    }
-                    if c.is_none() {
-                        stack.push(r1 / 2);
-                    }
-                }
-            }
-        }
-        out.push(get(root, &val).ok_or(GenError::Dag)?);
-    }
-    Ok(out)
+        .map(|&root| Ok(fold_gates(&gates, &mut val, root / 2, &mut and)? ^ (root & 1)))
+        .collect()
 }
 
 /// Variables of the specification's gates that read a controllable input (directly or
 /// through other gates).
 fn reads_control(aig: &Aig) -> Result<std::collections::HashSet<u32>, GenError> {
-    let mut dep: HashMap<u32, bool> = HashMap::new();
+    let mut dep: HashMap<u32, bool> = HashMap::from([(0, false)]);
     for (i, x) in aig.inputs().iter().enumerate() {
         dep.insert(x.lit / 2, aig.is_controllable(i));
     }
     for x in aig.latches() {
         dep.insert(x.lit / 2, false);
     }
-    dep.insert(0, false);
-    let gate_of: HashMap<u32, (u32, u32)> = aig
-        .ands()
-        .iter()
-        .map(|g| (g.lhs / 2, (g.rhs0, g.rhs1)))
-        .collect();
+    let gates = gates_of(aig);
+    let mut or = |(_, a): (u32, bool), (_, c): (u32, bool)| a || c;
     for g in aig.ands() {
-        let mut stack = vec![g.lhs / 2];
-        while let Some(v) = stack.last().copied() {
-            if dep.contains_key(&v) {
-                stack.pop();
-                continue;
-            }
-            let (r0, r1) = *gate_of.get(&v).ok_or(GenError::Dag)?;
-            match (dep.get(&(r0 / 2)), dep.get(&(r1 / 2))) {
-                (Some(a), Some(c)) => {
-                    let d = *a || *c;
-                    dep.insert(v, d);
-                    stack.pop();
-                }
-                (a, c) => {
-                    if a.is_none() {
-                        stack.push(r0 / 2);
-                    }
-                    if c.is_none() {
-                        stack.push(r1 / 2);
-                    }
-                }
-            }
-        }
+        fold_gates(&gates, &mut dep, g.lhs / 2, &mut or)?;
     }
     Ok(dep
         .into_iter()

@@ -3,7 +3,9 @@
 use crate::aiger_out::AigerForm;
 use crate::load::Design;
 use crate::names::{sanitize, Namer};
-use crate::netlist::{compose_next, flatten, lower_with, pick_reset, Lowering, Netlist, Style};
+use crate::netlist::{
+    compose_next, flatten, lower_with, pick_reset, Lowering, MuxOrder, Netlist, Style,
+};
 use crate::portmap::PortMap;
 use crate::vectors::Vectors;
 use crate::GenError;
@@ -155,6 +157,8 @@ pub struct GenOptions {
     /// `aiger` only, [`AigerForm::Syntcomp`] games: pass the controller through ABC (proved
     /// equal with BDDs of at most this many nodes) before splicing it in.
     pub minimize: Option<usize>,
+    /// The variable order of the mux network (`hdlgen --mux-order`; not `aiger`).
+    pub mux_order: MuxOrder,
 }
 
 /// [`generate`] with a choice of [`Lowering`] (`hdlgen --flatten` is [`Lowering::Flat`]).
@@ -207,7 +211,15 @@ pub fn generate_opts(
             &flat
         }
     };
-    let mut nl = lower_with(game, ctl, style, &reset, &[], next.as_deref())?;
+    let mut nl = lower_with(
+        game,
+        ctl,
+        style,
+        &reset,
+        &[],
+        next.as_deref(),
+        opts.mux_order,
+    )?;
     nl.registered = opts.register_outputs && style == Style::Comb;
     if matches!(target, Target::C | Target::Rust) {
         if let Some(p) = nl.ports.iter().find(|p| p.width > 64) {

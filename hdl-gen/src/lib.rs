@@ -49,8 +49,8 @@ pub use load::{load, load_sifted, Design, Limits, SiftedController};
 pub use minimize::{minimize, minimize_until, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{
-    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, Net,
-    Netlist, Port, PortRole, Step, Style,
+    compose_next, flatten, lower, lower_with, pick_reset, Assign, BitRef, Lowering, Mux, MuxOrder,
+    Net, Netlist, Port, PortRole, Step, Style,
 };
 pub use portmap::PortMap;
 pub use vectors::{testbench, Vectors};

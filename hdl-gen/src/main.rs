@@ -8,7 +8,7 @@
 use clap::Parser;
 use hdl_gen::{
     generate_opts, load, load_sifted, minimize, syntcomp_sifted, AigerForm, CLowering, GenError,
-    GenOptions, Limits, Lowering, OutFile, Output, Style, Target, ABC_SCRIPT,
+    GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target, ABC_SCRIPT,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -46,6 +46,11 @@ struct Cli {
     /// Ignored by `aiger`.
     #[arg(long, value_enum, default_value = "direct")]
     lowering: Lowering,
+    /// The variable order of the mux network. sifted (default): the order sifting finds for
+    /// the lowered functions alone (fewer muxes); model: the synthesis engine's order.
+    /// Both compute the same functions. Ignored by `aiger`.
+    #[arg(long, value_enum, default_value = "sifted")]
+    mux_order: MuxOrder,
     /// `c` only: muxes (default): straight-line code evaluating every mux of the netlist on
     /// every tick; walk: each output's BDD as a `static const` node table walked from its
     /// root (O(BDD depth) per output bit instead of O(muxes); same header and functions);
@@ -133,6 +138,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         c_lowering: cli.c_lowering,
         aiger_form: cli.aiger_form,
         minimize: (cli.minimize && spliced).then_some(cli.max_nodes),
+        mux_order: cli.mux_order,
     };
     let mut out = generate_opts(&design, cli.target, cli.style, cli.testbench, &opts)?;
     if cli.minimize && cli.target == Target::Aiger && !spliced {

@@ -284,6 +284,19 @@ pub fn pick_reset<E: Engine>(
     Some(out)
 }
 
+/// Which variable order the mux network follows (`hdlgen --mux-order`). Every order lowers
+/// the same functions; only the number and arrangement of muxes differ.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum MuxOrder {
+    /// The order sifting finds for the lowered functions alone ([`synth::Dag::sifted`]):
+    /// usually far fewer muxes than the synthesis engine's order (which also had to keep
+    /// the transition relation and the fixpoints small).
+    #[default]
+    Sifted,
+    /// The synthesis engine's order, as the controller came out of triangulation.
+    Model,
+}
+
 /// How the controller functions are lowered (`hdlgen --lowering`; the default is
 /// [`Lowering::Direct`], the shallowest on the FPGA, see docs/hdlgen.md).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
@@ -341,11 +354,12 @@ pub fn lower<E: Engine>(
     reset: &[(Var, bool)],
     extra: &[(String, E::Bdd)],
 ) -> Result<Netlist, GenError> {
-    lower_with(game, ctl, style, reset, extra, None)
+    lower_with(game, ctl, style, reset, extra, None, MuxOrder::Model)
 }
 
 /// [`lower`] with the next-state functions given (`next`, in latch order, e.g. from
-/// [`compose_next`]) instead of the game's own; `None` uses the game's.
+/// [`compose_next`]) instead of the game's own; `None` uses the game's. `order` chooses the
+/// variable order of the mux network.
 pub fn lower_with<E: Engine>(
     game: &Game<E>,
     ctl: &Controller<E>,
@@ -353,6 +367,7 @@ pub fn lower_with<E: Engine>(
     reset: &[(Var, bool)],
     extra: &[(String, E::Bdd)],
     next: Option<&[E::Bdd]>,
+    order: MuxOrder,
 ) -> Result<Netlist, GenError> {
     if let Some(n) = next {
         if n.len() != game.latches.len() {
@@ -415,7 +430,10 @@ pub fn lower_with<E: Engine>(
         }
     }
     roots.extend(extra.iter().map(|(_, b)| b.clone()));
-    let dag: Dag = game.engine.to_dag(&roots);
+    let mut dag: Dag = game.engine.to_dag(&roots);
+    if order == MuxOrder::Sifted {
+        dag = dag.sifted(game.engine.budget().clone())?;
+    }
 
     // Emit the nodes reachable from each root in turn (DAG order is children first), so
     // that a mux reading controller bit c_j comes after c_j's own cone.

@@ -7,7 +7,7 @@
 
 use hdl_gen::{
     compose_next, flatten, load, lower, lower_with, pick_reset, testbench, Design, Limits,
-    Lowering, Net, Netlist, PortRole, Style, Vectors,
+    Lowering, MuxOrder, Net, Netlist, PortRole, Style, Vectors,
 };
 use std::path::Path;
 use synth::Engine;
@@ -18,17 +18,25 @@ fn model(rel: &str) -> Design {
 }
 
 fn netlist(d: &Design, style: Style, lowering: Lowering) -> Netlist {
+    netlist_in(d, style, lowering, MuxOrder::Model)
+}
+
+fn netlist_in(d: &Design, style: Style, lowering: Lowering, order: MuxOrder) -> Netlist {
     let reset = match style {
         Style::Comb => Vec::new(),
         Style::Seq => pick_reset(&d.game, Some(&d.winning)).expect("an initial state"),
     };
     if lowering == Lowering::Chained {
-        return lower(&d.game, &d.controller, style, &reset, &[]).expect("lowers");
+        if order == MuxOrder::Model {
+            return lower(&d.game, &d.controller, style, &reset, &[]).expect("lowers");
+        }
+        return lower_with(&d.game, &d.controller, style, &reset, &[], None, order)
+            .expect("lowers");
     }
     let ctl = flatten(&d.game, &d.controller).expect("flattens");
     let next = (lowering == Lowering::Direct && style == Style::Seq)
         .then(|| compose_next(&d.game, &ctl).expect("composes"));
-    lower_with(&d.game, &ctl, style, &reset, &[], next.as_deref()).expect("lowers")
+    lower_with(&d.game, &ctl, style, &reset, &[], next.as_deref(), order).expect("lowers")
 }
 
 /// Port values, one bool per bit, indexed like `nl.ports`.
@@ -131,8 +139,21 @@ fn check(rel: &str, style: Style) {
         v.rows.len(),
         v.exhaustive
     );
-    for lowering in [Lowering::Chained, Lowering::Flat, Lowering::Direct] {
-        let nl = netlist(&d, style, lowering);
+    for (lowering, order) in [Lowering::Chained, Lowering::Flat, Lowering::Direct]
+        .into_iter()
+        .flat_map(|l| [(l, MuxOrder::Model), (l, MuxOrder::Sifted)])
+    {
+        let nl = netlist_in(&d, style, lowering, order);
+        if order == MuxOrder::Sifted {
+            // The sifted order never lowers to more muxes than the synthesis order.
+            let model = netlist_in(&d, style, lowering, MuxOrder::Model);
+            assert!(
+                nl.muxes.len() <= model.muxes.len(),
+                "{rel}: sifted {} muxes, model order {}",
+                nl.muxes.len(),
+                model.muxes.len()
+            );
+        }
         if lowering == Lowering::Direct {
             // Nothing reads a controller bit: the next-state logic is a function of the
             // state and inputs alone.
@@ -205,7 +226,7 @@ fn flattened_functions_read_no_controller_bit() {
 fn replay_catches_a_swapped_mux() {
     let d = model("../models/uav_altitude.ctrln");
     let v = testbench(&d, &netlist(&d, Style::Comb, Lowering::Chained)).expect("vectors");
-    let nl = netlist(&d, Style::Comb, Lowering::Flat);
+    let nl = netlist_in(&d, Style::Comb, Lowering::Flat, MuxOrder::Sifted);
     for i in [0, nl.muxes.len() - 1] {
         let mut bad = nl.clone();
         let m = &mut bad.muxes[i];

@@ -17,6 +17,7 @@
 mod biodivine;
 mod dag;
 mod oxidd;
+mod resift;
 mod sifting;
 #[cfg(test)]
 mod tests;
