@@ -432,7 +432,7 @@ pub fn lower_with<E: Engine>(
     roots.extend(extra.iter().map(|(_, b)| b.clone()));
     let mut dag: Dag = game.engine.to_dag(&roots);
     if order == MuxOrder::Sifted {
-        dag = dag.sifted(game.engine.budget().clone())?;
+        dag = dag.sifted(*game.engine.budget())?;
     }
 
     // Emit the nodes reachable from each root in turn (DAG order is children first), so
