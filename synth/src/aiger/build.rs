@@ -288,7 +288,7 @@ fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>>
                 Err(e) => return Err(e),
             };
             let mut best = (game_size(&first), first.engine.peak_nodes().max(1), leaves);
-            drop(first);
+            let mut kept = Some(first);
             for (o, other) in candidates.iter().enumerate() {
                 if o == k {
                     continue;
@@ -296,9 +296,17 @@ fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>>
                 match build::<E>(aig, other, capped(best.1)) {
                     Ok(g) if game_size(&g) < best.0 => {
                         best = (game_size(&g), g.engine.peak_nodes().max(1), other);
+                        kept = Some(g);
                     }
                     Ok(_) | Err(Error::Exhausted(Exhausted::Nodes { .. })) => {}
                     Err(e) => return Err(e),
+                }
+            }
+            // Keep the winner when its engine can take the caller's node limit; rebuild
+            // it under that limit otherwise.
+            if let Some(mut g) = kept {
+                if g.engine.set_max_nodes(budget.max_nodes) {
+                    return Ok(g);
                 }
             }
             return build(aig, best.2, budget);

@@ -167,6 +167,13 @@ pub trait Engine: Sized {
     fn budget(&self) -> &Budget;
     /// Largest diagram produced so far (nodes), for reports.
     fn peak_nodes(&self) -> usize;
+    /// Replace the node limit of the budget in force (`--max-nodes`), keeping every
+    /// diagram. Returns `false` when the engine cannot (the default; its limit is then
+    /// unchanged, and a caller that needs the new limit builds a fresh engine).
+    fn set_max_nodes(&mut self, max_nodes: Option<usize>) -> bool {
+        let _ = max_nodes;
+        false
+    }
 
     /// The constant function.
     fn constant(&self, value: bool) -> Self::Bdd;

@@ -42,7 +42,11 @@ const FIRST_REORDER: usize = 1 << 12;
 const FIRST_GC: usize = 1 << 16;
 /// Sifting stops moving a variable once the diagrams grew by this factor over the best.
 const MAX_GROWTH: f64 = 1.2;
-/// Computed-table entries (a power of two), at least and at most.
+/// Computed-table entries (a power of two): at least `CACHE_MIN` once the store has
+/// `CACHE_MIN / 4` nodes, at most `CACHE_MAX`. A fresh store starts at `CACHE_START` and the
+/// table grows with the store (before an operation), so that a small game does not pay for
+/// a 1.3 MB table (`aiger`'s `auto` order builds several engines per game).
+const CACHE_START: usize = 1 << 11;
 const CACHE_MIN: usize = 1 << 16;
 const CACHE_MAX: usize = 1 << 22;
 
@@ -224,7 +228,7 @@ impl Store {
             level: (0..num_vars).collect(),
             var_at: (0..num_vars).collect(),
             num_vars,
-            cache: vec![Entry::default(); CACHE_MIN],
+            cache: vec![Entry::default(); CACHE_START],
             live: 0,
             cubes: HashMap::new(),
             cube_sets: Vec::new(),
@@ -307,11 +311,29 @@ impl Store {
         };
     }
 
-    /// The computed-table size for the current store.
+    /// The computed-table size for the current store: half the nodes, at least
+    /// `CACHE_MIN`, but never more than four times the nodes.
     fn cache_size(&self) -> usize {
+        let small = (self.live * 4).next_power_of_two().min(CACHE_MIN);
         (self.live / 2)
             .next_power_of_two()
-            .clamp(CACHE_MIN, CACHE_MAX)
+            .max(small)
+            .clamp(CACHE_START, CACHE_MAX)
+    }
+
+    /// Grow the computed table to [`Store::cache_size`], keeping its entries.
+    fn grow_cache(&mut self) {
+        let want = self.cache_size();
+        if want <= self.cache.len() {
+            return;
+        }
+        let old = std::mem::replace(&mut self.cache, vec![Entry::default(); want]);
+        for e in old {
+            if e.tag != 0 {
+                let s = self.slot(e.tag, e.a, e.b, e.c);
+                self.cache[s] = e;
+            }
+        }
     }
 
     fn clear_cache(&mut self) {
@@ -404,6 +426,39 @@ impl Store {
                     self.live -= 1;
                 }
                 p = n.next;
+            }
+        }
+        self.tables[var] = t;
+    }
+
+    /// Free the nodes of `var`'s table that `keep` does not mark, in place.
+    fn sweep_table(&mut self, var: usize, keep: &[bool]) {
+        let mut t = std::mem::replace(
+            &mut self.tables[var],
+            Table {
+                heads: Vec::new(),
+                len: 0,
+            },
+        );
+        for b in 0..t.heads.len() {
+            let mut prev = NIL;
+            let mut p = t.heads[b];
+            while p != NIL {
+                let next = self.nodes[p as usize].next;
+                if keep[p as usize] {
+                    prev = p;
+                } else {
+                    if prev == NIL {
+                        t.heads[b] = next;
+                    } else {
+                        self.nodes[prev as usize].next = next;
+                    }
+                    self.nodes[p as usize].var = FREE;
+                    self.free.push(p);
+                    self.live -= 1;
+                    t.len -= 1;
+                }
+                p = next;
             }
         }
         self.tables[var] = t;
@@ -765,11 +820,18 @@ impl Store {
             stack.push(n.hi);
         }
         for v in 0..self.num_vars as usize {
-            // Shrink a table that outgrew its live nodes (a swap walks every bucket).
+            if self.tables[v].len == 0 {
+                continue;
+            }
+            // Shrink a table that outgrew its live nodes (a swap walks every bucket);
+            // otherwise unlink the dead nodes in place.
             let fit = self.tables[v].len.max(8).next_power_of_two();
             let size = self.tables[v].heads.len();
-            let size = if size > 4 * fit { fit } else { size };
-            self.rehash(v, size, Some(&mark));
+            if size > 4 * fit {
+                self.rehash(v, fit, Some(&mark));
+            } else {
+                self.sweep_table(v, &mark);
+            }
         }
         self.sweep_cache(&mark);
         self.stats.collections += 1;
@@ -978,20 +1040,14 @@ impl Store {
     /// the interacting levels below can shrink. Moving up, a node below can lose its last
     /// reference, so only the non-interacting nodes count. (CUDD's bound for the upward
     /// direction also counts the interacting nodes below; measured here, that cuts sifting
-    /// short and leaves worse orders.)
-    fn sift_bound(&self, v: u32, down: bool) -> usize {
-        let l = self.level[v as usize] as usize;
-        let mut movable = 0;
-        for (k, &y) in self.var_at.iter().enumerate() {
-            let counts = if down {
-                k > l && self.interact(v, y)
-            } else {
-                self.interact(v, y)
-            };
-            if counts {
-                movable += self.tables[y as usize].len;
-            }
-        }
+    /// short and leaves worse orders.) `partners` are the variables interacting with `v`
+    /// (`v` included), `l` is `v`'s level.
+    fn sift_bound(&self, partners: &[u32], l: usize, down: bool) -> usize {
+        let movable: usize = partners
+            .iter()
+            .filter(|&&y| !down || self.level[y as usize] as usize > l)
+            .map(|&y| self.tables[y as usize].len)
+            .sum();
         self.live.saturating_sub(movable)
     }
 
@@ -1041,13 +1097,17 @@ impl Store {
             let mut best = self.live;
             let mut best_at = start;
             let limit = |best: usize| (best as f64 * MAX_GROWTH) as usize + 1;
+            // The variables interacting with `v` (for the bound of `sift_bound`).
+            let partners: Vec<u32> = (0..self.num_vars)
+                .filter(|&y| self.interact(v, y))
+                .collect();
             let sweep = |s: &mut Store, down: bool, best: &mut usize, best_at: &mut usize| loop {
                 let l = s.level[v as usize] as usize;
                 if (down && l == bottom) || (!down && l == 0) {
                     break;
                 }
                 // Nothing further this way can beat the best size.
-                if s.sift_bound(v, down) >= *best {
+                if s.sift_bound(&partners, l, down) >= *best {
                     break;
                 }
                 s.swap(if down { l } else { l - 1 });
@@ -1184,6 +1244,7 @@ impl<const FIRST: usize> Sifting<FIRST> {
         }
         self.budget.check_time()?;
         let mut s = self.store.borrow_mut();
+        s.grow_cache();
         if s.live > s.gc_at {
             s.collect();
             if s.reorder && s.live >= s.reorder_at {
@@ -1312,6 +1373,14 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
 
     fn budget(&self) -> &Budget {
         &self.budget
+    }
+
+    fn set_max_nodes(&mut self, max_nodes: Option<usize>) -> bool {
+        self.budget.max_nodes = max_nodes;
+        let s = self.store.get_mut();
+        s.budget.max_nodes = max_nodes;
+        s.limit = max_nodes;
+        true
     }
 
     fn peak_nodes(&self) -> usize {
