@@ -259,10 +259,11 @@ def summarize(name, results, key, peer):
     line = ("**%s**: solved %d of %d, wrong %d, errors %d, peak memory max %.0f MB"
             % (name, solved, len(results), wrong, errors, max_mb))
     if ours:
-        line += ("; on the %d games AbsSynthe also solves: median internal %.2f s, wall %.2f s, "
-                 "cpu %.2f s vs AbsSynthe %.2f s (internal); at least as fast on %d (internal) "
-                 "and %d (wall)"
-                 % (len(ours), statistics.median(ours_int), statistics.median(ours),
+        line += ("; on the %d games AbsSynthe also solves: median internal %.2f s (%.4f s; "
+                 "%d under 0.005 s), wall %.2f s, cpu %.2f s vs AbsSynthe %.2f s (internal); "
+                 "at least as fast on %d (internal) and %d (wall)"
+                 % (len(ours), statistics.median(ours_int), statistics.median(ours_int),
+                    sum(1 for t in ours_int if t < 0.005), statistics.median(ours),
                     statistics.median(ours_cpu), statistics.median(theirs), faster_int, faster))
     line += "."
     return line, wrong
@@ -329,7 +330,7 @@ def main():
     if not os.access(args.dcs, os.X_OK):
         print("no executable dcs at %s (cargo build --release)" % args.dcs, file=sys.stderr)
         return 2
-    count_ands = not args.no_ands and os.access(args.hdlgen, os.X_OK)
+    want_ands = not args.no_ands and os.access(args.hdlgen, os.X_OK)
     index = read_tsv(index_path)
     if args.games:
         index = [r for r in index if any(g in r["file"] for g in args.games)]
@@ -389,7 +390,7 @@ def main():
     def job(row):
         runs = {e: run_one(row, e) for e in engines}
         ands = None
-        if count_ands and any(r["verdict"] == "REALIZABLE" for r in runs.values()):
+        if want_ands and any(r["verdict"] == "REALIZABLE" for r in runs.values()):
             ands = count_ands(row)
         return {"row": row, "runs": runs, "ands": ands}
 
@@ -436,7 +437,7 @@ def main():
         line, wrong = summarize(e, results, e, peer)
         any_wrong += wrong
         lines.append(line)
-    if count_ands:
+    if want_ands:
         lines.append(summarize_ands(results, peer))
         any_wrong += sum(1 for r in results
                          if r.get("ands") and r["ands"]["ands"] is not None
@@ -450,7 +451,7 @@ def main():
                  "the end on %d cores%s)"
                  % (timeout_arg, args.jobs, ", ".join(engines), load, os.cpu_count() or 0,
                     (", extra: " + args.extra) if args.extra else ""))
-    if count_ands:
+    if want_ands:
         lines.append("(ctl ANDs: hdlgen --target aiger%s --timeout %g, one run per realizable "
                      "game)" % ("" if args.no_minimize else " --minimize", ands_budget))
     table = "\n".join(lines) + "\n"
