@@ -556,5 +556,15 @@ mod tests {
             .map(|o| names(&aiger_game_with::<Sifting>(&aig, o, unlimited).unwrap().bits))
             .collect();
         assert!(candidates.contains(&names(&auto_s.bits)));
+        // The kept candidate (sifting) and the rebuilt one (biodivine) both run under the
+        // caller's budget, not the probe's node limit.
+        assert_eq!(auto_s.engine.budget().max_nodes, None);
+        assert_eq!(auto_b.engine.budget().max_nodes, None);
+        let capped = Budget {
+            max_nodes: Some(1 << 20),
+            ..unlimited
+        };
+        let auto_c = aiger_game_with::<Sifting>(&aig, AigOrder::Auto, capped).unwrap();
+        assert_eq!(auto_c.engine.budget().max_nodes, Some(1 << 20));
     }
 }

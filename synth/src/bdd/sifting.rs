@@ -1786,6 +1786,112 @@ mod tests {
         }
     }
 
+    /// The computed table starts small and grows with the store, keeping its entries; every
+    /// result stays right (against biodivine's truth tables). Mutant: a growth that moved
+    /// the entries to the wrong slots would drop them (the lookup check fails).
+    #[test]
+    fn the_computed_table_grows_with_the_store() {
+        let n = 16u32;
+        let e: Sifting = Sifting::new(n, Budget::unlimited());
+        e.set_reordering(false);
+        let b = Biodivine::new(n, Budget::unlimited());
+        let start = e.store.borrow().cache.len();
+        assert_eq!(start, super::CACHE_START);
+        let (mut f, mut g) = (e.ff(), b.ff());
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..400 {
+            let (x, y) = (rng.gen_range(0..n), rng.gen_range(0..n));
+            let op = [Op::Xor, Op::Or, Op::And][rng.gen_range(0..3)];
+            let (lx, ly) = (e.var(Var(x)), e.var(Var(y)));
+            f = e.apply(op, &f, &e.xor(&lx, &ly).unwrap()).unwrap();
+            let (bx, by) = (b.var(Var(x)), b.var(Var(y)));
+            g = b.apply(op, &g, &b.xor(&bx, &by).unwrap()).unwrap();
+        }
+        assert_eq!(table(&e, &f, n), table(&b, &g, n));
+        let mut s = e.store.borrow_mut();
+        // Force a growth past the current size and check that an entry survives it.
+        s.live = 4 * s.cache.len();
+        let (tag, a, c) = (super::tag::NOT, super::Id(2), 0);
+        s.insert(tag, a, super::FALSE, c, super::TRUE);
+        let before = s.cache.len();
+        s.grow_cache();
+        assert!(s.cache.len() > before);
+        assert_eq!(s.lookup(tag, a, super::FALSE, c), Some(super::TRUE));
+    }
+
+    /// Collection frees exactly the nodes no handle reaches, in place, and leaves the
+    /// others findable in their unique tables.
+    #[test]
+    fn collection_keeps_exactly_the_reachable_nodes() {
+        let n = 12u32;
+        let e: Sifting = Sifting::new(n, Budget::unlimited());
+        e.set_reordering(false);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut keep = Vec::new();
+        for round in 0..60 {
+            let x = e.var(Var(rng.gen_range(0..n)));
+            let y = e.var(Var(rng.gen_range(0..n)));
+            let f = e
+                .and(&e.xor(&x, &y).unwrap(), &e.var(Var(round % n)))
+                .unwrap();
+            if round % 3 == 0 {
+                keep.push(f);
+            }
+        }
+        let tables: Vec<Vec<bool>> = keep.iter().map(|f| table(&e, f, n)).collect();
+        let mut s = e.store.borrow_mut();
+        let roots = s.collect();
+        let reach = Sifting::<{ super::FIRST_REORDER }>::reachable(&s, &roots);
+        assert_eq!(s.live, reach.len());
+        for id in reach {
+            let nd = s.node(id);
+            assert_eq!(s.find(nd.var, nd.lo, nd.hi), Some(id));
+        }
+        drop(s);
+        let after: Vec<Vec<bool>> = keep.iter().map(|f| table(&e, f, n)).collect();
+        assert_eq!(tables, after);
+    }
+
+    /// `set_max_nodes` lifts the node limit of a live engine, keeping its diagrams (the
+    /// `auto` AIGER order keeps the winning candidate's engine this way).
+    #[test]
+    fn the_node_limit_can_be_lifted() {
+        let n = 8;
+        let mut e: Sifting = Sifting::new(
+            2 * n,
+            Budget {
+                max_nodes: Some(40),
+                ..Budget::unlimited()
+            },
+        );
+        e.set_reordering(false);
+        let small = e.iff(&e.var(Var(0)), &e.var(Var(n))).unwrap();
+        let mut f = e.tt();
+        let mut failed = false;
+        for i in 0..n {
+            let eq = e.iff(&e.var(Var(i)), &e.var(Var(n + i))).unwrap();
+            match e.and(&f, &eq) {
+                Ok(g) => f = g,
+                Err(_) => {
+                    failed = true;
+                    break;
+                }
+            }
+        }
+        assert!(failed, "the comparator fits 40 nodes under the bad order");
+        assert!(e.set_max_nodes(None));
+        assert_eq!(e.budget().max_nodes, None);
+        let g = comparator(&e, n);
+        assert!(e.node_count(&g) >= 1 << n);
+        assert_eq!(
+            table(&e, &small, 2 * n),
+            table(&e, &e.iff(&e.var(Var(0)), &e.var(Var(n))).unwrap(), 2 * n)
+        );
+        // An engine without the method keeps its limit.
+        let mut b = Biodivine::new(4, Budget::unlimited());
+        assert!(!b.set_max_nodes(Some(3)));
+    }
+
     /// A swap of two levels one of which holds no node is a relabelling: the store keeps
     /// every node id and its function.
     #[test]
