@@ -537,7 +537,7 @@ fn bool_signal(name: String, role: BitRole, var: Var) -> Signal {
 #[cfg(test)]
 mod tests {
     use super::super::{aiger_game_with, parse_aiger, AigOrder};
-    use crate::bdd::{Biodivine, Budget, Sifting};
+    use crate::bdd::{Biodivine, Budget, Engine, Sifting};
 
     /// `auto` compares the candidates when they are small, under either kind of engine: the
     /// reordering engine keeps the same one as the static engine, and it is a candidate.
