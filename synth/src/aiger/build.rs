@@ -288,7 +288,7 @@ fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>>
                 Err(e) => return Err(e),
             };
             let mut best = (game_size(&first), first.engine.peak_nodes().max(1), leaves);
-            drop(first);
+            let mut kept = Some(first);
             for (o, other) in candidates.iter().enumerate() {
                 if o == k {
                     continue;
@@ -296,9 +296,17 @@ fn auto<E: Engine>(aig: &Aig, error: Literal, budget: Budget) -> Result<Game<E>>
                 match build::<E>(aig, other, capped(best.1)) {
                     Ok(g) if game_size(&g) < best.0 => {
                         best = (game_size(&g), g.engine.peak_nodes().max(1), other);
+                        kept = Some(g);
                     }
                     Ok(_) | Err(Error::Exhausted(Exhausted::Nodes { .. })) => {}
                     Err(e) => return Err(e),
+                }
+            }
+            // Keep the winner when its engine can take the caller's node limit; rebuild
+            // it under that limit otherwise.
+            if let Some(mut g) = kept {
+                if g.engine.set_max_nodes(budget.max_nodes) {
+                    return Ok(g);
                 }
             }
             return build(aig, best.2, budget);
@@ -529,7 +537,7 @@ fn bool_signal(name: String, role: BitRole, var: Var) -> Signal {
 #[cfg(test)]
 mod tests {
     use super::super::{aiger_game_with, parse_aiger, AigOrder};
-    use crate::bdd::{Biodivine, Budget, Sifting};
+    use crate::bdd::{Biodivine, Budget, Engine, Sifting};
 
     /// `auto` compares the candidates when they are small, under either kind of engine: the
     /// reordering engine keeps the same one as the static engine, and it is a candidate.
@@ -548,5 +556,15 @@ mod tests {
             .map(|o| names(&aiger_game_with::<Sifting>(&aig, o, unlimited).unwrap().bits))
             .collect();
         assert!(candidates.contains(&names(&auto_s.bits)));
+        // The kept candidate (sifting) and the rebuilt one (biodivine) both run under the
+        // caller's budget, not the probe's node limit.
+        assert_eq!(auto_s.engine.budget().max_nodes, None);
+        assert_eq!(auto_b.engine.budget().max_nodes, None);
+        let capped = Budget {
+            max_nodes: Some(1 << 20),
+            ..unlimited
+        };
+        let auto_c = aiger_game_with::<Sifting>(&aig, AigOrder::Auto, capped).unwrap();
+        assert_eq!(auto_c.engine.budget().max_nodes, Some(1 << 20));
     }
 }
