@@ -124,7 +124,7 @@ def measure(hdlgen, model, lowering, out, max_bytes):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hdlgen", default=str(ROOT / "target/release/hdlgen"))
-    ap.add_argument("--lowerings", default="table,walk,muxes")
+    ap.add_argument("--lowerings", default="composed,table,walk,muxes")
     ap.add_argument("--max-mux-bytes", type=int, default=200_000,
                     help="skip straight-line C larger than this (gcc -O3 takes minutes)")
     ap.add_argument("--out", default=str(ROOT / "out/bench-c"))

@@ -127,15 +127,23 @@ pub enum CLowering {
     /// per step) walked over a compact word of the tested bits: about depth / k table loads
     /// per output bit (the node walk when the netlist does not fit the table's link format).
     Table,
+    /// What `synth::CompiledController` evaluates: the composed controller split into
+    /// independent components of outputs, each a truth table (at most
+    /// `synth::TRUTH_LEVELS` tested bits: one load per component per tick) or a block
+    /// table with the block size chosen per component (`synth::BlockTable::choose`);
+    /// components with equal tables share one array. `Table` for a `chained` netlist or a
+    /// component over 64 tested bits.
+    Composed,
 }
 
 impl CLowering {
-    /// `muxes`, `walk` or `table`.
+    /// `muxes`, `walk`, `table` or `composed`.
     pub fn as_str(self) -> &'static str {
         match self {
             CLowering::Muxes => "muxes",
             CLowering::Walk => "walk",
             CLowering::Table => "table",
+            CLowering::Composed => "composed",
         }
     }
 }

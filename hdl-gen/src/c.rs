@@ -9,7 +9,7 @@ use askama::Template;
 
 /// The C backend.
 pub struct C {
-    /// Straight-line muxes or node-table walks.
+    /// Straight-line muxes, node-table walks, block tables or the composed form.
     pub(crate) lowering: CLowering,
 }
 
@@ -186,6 +186,33 @@ fn code(bits: &[bool]) -> u64 {
         .sum()
 }
 
+impl C {
+    /// The header and the source.
+    fn files(
+        &self,
+        h: HeaderView,
+        name: &str,
+        prelude: Vec<String>,
+        funcs: Vec<Func>,
+    ) -> Result<Vec<OutFile>, GenError> {
+        let s = SourceView {
+            name: name.to_string(),
+            prelude,
+            funcs,
+        };
+        Ok(vec![
+            OutFile {
+                name: format!("{name}.h"),
+                text: h.render()?,
+            },
+            OutFile {
+                name: format!("{name}.c"),
+                text: s.render()?,
+            },
+        ])
+    }
+}
+
 impl Backend for C {
     fn target(&self) -> Target {
         Target::C
@@ -262,8 +289,20 @@ impl Backend for C {
             structs,
             protos,
         };
+        let composed = match self.lowering {
+            CLowering::Composed => crate::c_composed::Composed::new(nl, name, ports),
+            _ => None,
+        };
+        if let Some(t) = composed {
+            for f in &mut funcs {
+                if f.sig.contains("_step(") {
+                    f.body = t.body();
+                }
+            }
+            return self.files(h, name, t.prelude(), funcs);
+        }
         let table = match self.lowering {
-            CLowering::Table => crate::c_walk::Table::new(nl, name, ports),
+            CLowering::Table | CLowering::Composed => crate::c_walk::Table::new(nl, name, ports),
             _ => None,
         };
         let prelude = match (self.lowering, table) {
@@ -276,7 +315,7 @@ impl Backend for C {
                 t.prelude()
             }
             (CLowering::Muxes, None) => Vec::new(),
-            (CLowering::Walk | CLowering::Table, None) => {
+            (CLowering::Walk | CLowering::Table | CLowering::Composed, None) => {
                 let w = crate::c_walk::Walk::new(nl, name, ports);
                 for f in &mut funcs {
                     if f.sig.contains("_step(") {
@@ -286,21 +325,7 @@ impl Backend for C {
                 w.prelude()
             }
         };
-        let s = SourceView {
-            name: name.to_string(),
-            prelude,
-            funcs,
-        };
-        Ok(vec![
-            OutFile {
-                name: format!("{name}.h"),
-                text: h.render()?,
-            },
-            OutFile {
-                name: format!("{name}.c"),
-                text: s.render()?,
-            },
-        ])
+        self.files(h, name, prelude, funcs)
     }
 
     fn testbench(

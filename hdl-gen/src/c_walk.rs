@@ -276,7 +276,7 @@ impl<'a> Walk<'a> {
 }
 
 /// The start of every step function body: the unused-argument casts.
-fn preamble(nl: &Netlist) -> Vec<String> {
+pub(crate) fn preamble(nl: &Netlist) -> Vec<String> {
     let mut lines = vec!["(void)in;".to_string()];
     if nl.style == Style::Seq {
         lines.push("(void)s;".into());
@@ -286,7 +286,7 @@ fn preamble(nl: &Netlist) -> Vec<String> {
 
 /// `dest->port = packed bits;` for every port of `role`, from the computed bits
 /// `{prefix}{port}_{bit}`.
-fn store_ports(
+pub(crate) fn store_ports(
     lines: &mut Vec<String>,
     nl: &Netlist,
     ports: &[String],
@@ -336,66 +336,13 @@ impl<'a> Table<'a> {
     /// a game) or the table does not fit the link format (over 256 levels or too many
     /// entries): the caller then emits the node walk.
     pub(crate) fn new(nl: &'a Netlist, name: &str, ports: &'a [String]) -> Option<Self> {
-        let var = |b: BitRef| {
-            nl.ports
-                .get(b.port)
-                .and_then(|p| p.vars.get(b.bit))
-                .copied()
-        };
-        // Port bits read directly get nodes of their own, before the muxes.
-        let mut direct: Vec<BitRef> = Vec::new();
-        let nets = nl
-            .muxes
-            .iter()
-            .flat_map(|m| [m.lo, m.hi])
-            .chain(nl.controls.iter().chain(&nl.next).map(|a| a.net));
-        for n in nets {
-            if let Net::Bit(b) = n {
-                if !direct.contains(&b) {
-                    direct.push(b);
-                }
-            }
-        }
-        let d = direct.len() as u32;
-        let node = |n: Net| match n {
-            Net::Const(false) => Some(synth::NodeRef::False),
-            Net::Const(true) => Some(synth::NodeRef::True),
-            Net::Mux(i) => Some(synth::NodeRef::Node(d + i as u32)),
-            Net::Bit(b) => direct
-                .iter()
-                .position(|x| *x == b)
-                .map(|i| synth::NodeRef::Node(i as u32)),
-        };
-        let mut dag = synth::Dag::default();
-        for b in &direct {
-            dag.nodes.push(synth::DagNode {
-                var: var(*b)?,
-                lo: synth::NodeRef::False,
-                hi: synth::NodeRef::True,
-            });
-        }
-        for m in &nl.muxes {
-            dag.nodes.push(synth::DagNode {
-                var: var(m.sel)?,
-                lo: node(m.lo)?,
-                hi: node(m.hi)?,
-            });
-        }
-        let seq = nl.style == Style::Seq;
-        for a in nl.controls.iter().chain(nl.next.iter().filter(|_| seq)) {
-            dag.roots.push(node(a.net)?);
-        }
+        let dag = netlist_dag(nl)?;
         let table = synth::BlockTable::new(&dag, synth::BLOCK_VARS);
         let shift = START_BITS + table.k;
         if table.levels.len() > 1 << START_BITS || table.entries.len() >= 1usize << (32 - shift) {
             return None;
         }
-        let mut at: HashMap<synth::Var, BitRef> = HashMap::new();
-        for (i, p) in nl.ports.iter().enumerate() {
-            for (b, v) in p.vars.iter().enumerate() {
-                at.insert(*v, BitRef { port: i, bit: b });
-            }
-        }
+        let at = var_places(nl);
         let places = table
             .levels
             .iter()
@@ -525,47 +472,14 @@ impl<'a> Table<'a> {
             format!("uint64_t c[{}] = {{0}};", self.words())
         });
         // Gather the tested state and input bits (controls start at 0 and are written back
-        // as they are computed when some entry tests them), runs of consecutive bits of a
-        // port going to consecutive bits of a word at once.
-        let mut runs: Vec<(BitRef, usize, usize, usize)> = Vec::new(); // (first bit, word, bit, len)
-        for (q, b) in self.places.iter().enumerate() {
-            if nl.ports.get(b.port).map(|p| p.role) == Some(PortRole::Control) {
-                continue;
-            }
-            for (w, bit) in self.slots(q) {
-                match runs.iter_mut().find(|r| {
-                    r.0.port == b.port && r.0.bit + r.3 == b.bit && r.1 == w && r.2 + r.3 == bit
-                }) {
-                    Some(r) => r.3 += 1,
-                    None => runs.push((*b, w, bit, 1)),
-                }
-            }
-        }
-        for (b, w, bit, len) in runs {
-            let Some(p) = nl.ports.get(b.port) else {
-                continue;
-            };
-            let src = if seq && p.role == PortRole::State {
-                "s"
-            } else {
-                "in"
-            };
-            let field = format!(
-                "{src}->{}",
-                self.ports.get(b.port).map_or("", |s| s.as_str())
-            );
-            let shifted = if b.bit == 0 {
-                format!("(uint64_t){field}")
-            } else {
-                format!("((uint64_t){field} >> {})", b.bit)
-            };
-            let mask = if len >= 64 {
-                String::new()
-            } else {
-                format!(" & 0x{:x}u", (1u64 << len) - 1)
-            };
-            lines.push(format!("{} |= ({shifted}{mask}) << {bit};", self.word(w)));
-        }
+        // as they are computed when some entry tests them).
+        lines.extend(gather(
+            nl,
+            self.ports,
+            &self.places,
+            |q| self.slots(q),
+            |w| self.word(w),
+        ));
         let arg = "c";
         let mut roots = self.roots.iter();
         for a in &nl.controls {
@@ -603,4 +517,123 @@ impl<'a> Table<'a> {
         }
         lines
     }
+}
+
+/// The netlist's shared BDD as a [`synth::Dag`] over the ports' BDD variables: one node per
+/// port bit read directly (first), then one per mux (same order, so children come first);
+/// the roots are the controls, then (`seq`) the next-state bits. None when a port lacks
+/// its BDD variables (a netlist not built from a game).
+pub(crate) fn netlist_dag(nl: &Netlist) -> Option<synth::Dag> {
+    let var = |b: BitRef| {
+        nl.ports
+            .get(b.port)
+            .and_then(|p| p.vars.get(b.bit))
+            .copied()
+    };
+    // Port bits read directly get nodes of their own, before the muxes.
+    let mut direct: Vec<BitRef> = Vec::new();
+    let nets = nl
+        .muxes
+        .iter()
+        .flat_map(|m| [m.lo, m.hi])
+        .chain(nl.controls.iter().chain(&nl.next).map(|a| a.net));
+    for n in nets {
+        if let Net::Bit(b) = n {
+            if !direct.contains(&b) {
+                direct.push(b);
+            }
+        }
+    }
+    let d = direct.len() as u32;
+    let node = |n: Net| match n {
+        Net::Const(false) => Some(synth::NodeRef::False),
+        Net::Const(true) => Some(synth::NodeRef::True),
+        Net::Mux(i) => Some(synth::NodeRef::Node(d + i as u32)),
+        Net::Bit(b) => direct
+            .iter()
+            .position(|x| *x == b)
+            .map(|i| synth::NodeRef::Node(i as u32)),
+    };
+    let mut dag = synth::Dag::default();
+    for b in &direct {
+        dag.nodes.push(synth::DagNode {
+            var: var(*b)?,
+            lo: synth::NodeRef::False,
+            hi: synth::NodeRef::True,
+        });
+    }
+    for m in &nl.muxes {
+        dag.nodes.push(synth::DagNode {
+            var: var(m.sel)?,
+            lo: node(m.lo)?,
+            hi: node(m.hi)?,
+        });
+    }
+    let seq = nl.style == Style::Seq;
+    for a in nl.controls.iter().chain(nl.next.iter().filter(|_| seq)) {
+        dag.roots.push(node(a.net)?);
+    }
+    Some(dag)
+}
+
+/// Where each BDD variable of the netlist's ports is: (port, bit).
+pub(crate) fn var_places(nl: &Netlist) -> HashMap<synth::Var, BitRef> {
+    let mut at: HashMap<synth::Var, BitRef> = HashMap::new();
+    for (i, p) in nl.ports.iter().enumerate() {
+        for (b, v) in p.vars.iter().enumerate() {
+            at.insert(*v, BitRef { port: i, bit: b });
+        }
+    }
+    at
+}
+
+/// `word |= bits << at;` statements gathering the state and input bits of `places` (level
+/// `q` goes to every `(word, bit)` of `slots(q)`; control bits are skipped), runs of
+/// consecutive bits of a port going to consecutive bits of a word at once.
+pub(crate) fn gather(
+    nl: &Netlist,
+    ports: &[String],
+    places: &[BitRef],
+    slots: impl Fn(usize) -> Vec<(usize, usize)>,
+    word: impl Fn(usize) -> String,
+) -> Vec<String> {
+    let seq = nl.style == Style::Seq;
+    let mut lines = Vec::new();
+    let mut runs: Vec<(BitRef, usize, usize, usize)> = Vec::new(); // (first bit, word, bit, len)
+    for (q, b) in places.iter().enumerate() {
+        if nl.ports.get(b.port).map(|p| p.role) == Some(PortRole::Control) {
+            continue;
+        }
+        for (w, bit) in slots(q) {
+            match runs.iter_mut().find(|r| {
+                r.0.port == b.port && r.0.bit + r.3 == b.bit && r.1 == w && r.2 + r.3 == bit
+            }) {
+                Some(r) => r.3 += 1,
+                None => runs.push((*b, w, bit, 1)),
+            }
+        }
+    }
+    for (b, w, bit, len) in runs {
+        let Some(p) = nl.ports.get(b.port) else {
+            continue;
+        };
+        let src = if seq && p.role == PortRole::State {
+            "s"
+        } else {
+            "in"
+        };
+        let field = format!("{src}->{}", ports.get(b.port).map_or("", |s| s.as_str()));
+        let shifted = if b.bit == 0 {
+            format!("(uint64_t){field}")
+        } else {
+            format!("((uint64_t){field} >> {})", b.bit)
+        };
+        let mask = if len >= 64 {
+            String::new()
+        } else {
+            format!(" & 0x{:x}u", (1u64 << len) - 1)
+        };
+        lines.push(format!("{} |= ({shifted}{mask}) << {bit};", word(w)));
+    }
+    lines
 }

@@ -28,6 +28,7 @@
 mod aiger_out;
 mod backend;
 mod c;
+mod c_composed;
 mod c_walk;
 mod hdl_body;
 mod load;

@@ -49,7 +49,11 @@ struct Cli {
     /// `c` only: muxes (default): straight-line code evaluating every mux of the netlist on
     /// every tick; walk: each output's BDD as a `static const` node table walked from its
     /// root (O(BDD depth) per output bit instead of O(muxes); same header and functions);
-    /// table: the BDD as a k-ary block table, 6 tested bits per step (about depth / 6 steps).
+    /// table: the BDD as a k-ary block table, 6 tested bits per step (about depth / 6 steps);
+    /// composed: the software controller's form (synth's CompiledController): per
+    /// independent component of outputs a truth table (at most 16 tested bits: one load per
+    /// tick) or a block table of 6..8 bits per step chosen per component (falls back to
+    /// table for --lowering chained).
     #[arg(long, value_enum, default_value = "muxes")]
     c_lowering: CLowering,
     /// Shorthand for `--lowering flat`.

@@ -666,3 +666,161 @@ fn c_table_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
     }
     eprintln!("{mutants} corrupted block tables rejected");
 }
+
+/// The generated C with `--c-lowering composed`.
+fn composed_c(d: &hdl_gen::Design, style: Style, lowering: hdl_gen::Lowering) -> hdl_gen::Output {
+    let opts = hdl_gen::GenOptions {
+        lowering,
+        c_lowering: hdl_gen::CLowering::Composed,
+        ..hdl_gen::GenOptions::default()
+    };
+    hdl_gen::generate_opts(d, Target::C, style, true, &opts).expect("gen")
+}
+
+/// The values of the `static const` array `NAME[` in `text`: (offset of the list, its end,
+/// the values).
+fn c_array(text: &str, name: &str) -> Option<(usize, usize, Vec<u64>)> {
+    let start = text.find(&format!("{name}["))?;
+    let open = start + text[start..].find("= {")? + 3;
+    let end = open + text[open..].find("};")?;
+    let values = text[open..end]
+        .split(',')
+        .map(|x| x.trim().trim_end_matches('u').trim_end_matches("ll"))
+        .map(|x| x.trim_end_matches('u'))
+        .filter(|x| !x.is_empty())
+        .map(|x| x.parse().ok())
+        .collect::<Option<Vec<u64>>>()?;
+    Some((open, end, values))
+}
+
+/// `text` with the array list between `open` and `end` replaced by `values`.
+fn with_array(text: &str, open: usize, end: usize, values: &[u64]) -> String {
+    let list: Vec<String> = values.iter().map(|v| format!(" {v}u,")).collect();
+    format!("{}{}\n{}", &text[..open], list.concat(), &text[end..])
+}
+
+/// `--c-lowering composed`: every model, style and lowering compiles pedantic and passes its
+/// testbench (the vectors are the software controller's outputs: every input combination
+/// for the comb designs of the counter, `reserved` and `uav_mutex`, seeded random plus
+/// corner cases and reachable states otherwise). Composed netlists (flat, direct) get
+/// truth tables (counter, `uav_mutex`) or block-table walks (`wide`: two components over
+/// 18 tested bits sharing one table); chained falls back to `--c-lowering table`. Corrupted
+/// truth-table entries, gather tables and block-table entries, and walks that stop early,
+/// must each fail the testbench.
+#[test]
+fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
+    if !have("gcc") {
+        return;
+    }
+    let mut mutants = 0;
+    for (rel, stem) in [
+        (RESERVED, "reserved"),
+        (COUNTER, "counter"),
+        ("../models/uav_mutex.ctrln", "uav_mutex"),
+        ("tests/models/wide.ctrln", "wide"),
+    ] {
+        let d = model(rel);
+        for style in [Style::Comb, Style::Seq] {
+            for lowering in [
+                hdl_gen::Lowering::Chained,
+                hdl_gen::Lowering::Flat,
+                hdl_gen::Lowering::Direct,
+            ] {
+                let dir = tmp(&format!("composed-{stem}-{}-{lowering:?}", style.as_str()));
+                let out = composed_c(&d, style, lowering);
+                write(&dir, &out.files);
+                write(&dir, &out.testbench);
+                let n = format!("dcs_{stem}_{}", style.as_str());
+                let cmd = format!(
+                    "gcc -std=c99 -Wall -Wextra -Werror -pedantic -o tb {n}_tb.c {n}.c && ./tb"
+                );
+                let (ok, log) = run(&dir, &cmd);
+                assert!(
+                    ok && log.contains("PASS"),
+                    "{n} composed {lowering:?}: {log}"
+                );
+                let file = dir.join(format!("{n}.c"));
+                let text = std::fs::read_to_string(&file).expect("read");
+                let composed = text.contains("hdlgen --c-lowering composed");
+                let chained = lowering == hdl_gen::Lowering::Chained;
+                // Seq flat: the next-state functions read the controller bits.
+                let reads_controls =
+                    chained || (style == Style::Seq && lowering == hdl_gen::Lowering::Flat);
+                // Composed netlists must get the composed form; the others get it when
+                // nothing reads a controller bit (a constant or single-output controller),
+                // else the table fallback (`uav_mutex`'s chained bits read earlier ones).
+                if !reads_controls {
+                    assert!(composed, "{n} composed {lowering:?}: not composed");
+                }
+                if !composed {
+                    assert!(
+                        text.contains("_tab["),
+                        "{n} {lowering:?}: no table fallback"
+                    );
+                }
+                if stem == "uav_mutex" && chained {
+                    assert!(!composed, "{n} {lowering:?}: chained bits composed");
+                }
+                if style != Style::Comb
+                    || lowering != hdl_gen::Lowering::Direct
+                    || stem == "reserved"
+                {
+                    continue;
+                }
+                let truth = c_array(&text, &format!("{n}_tt0"));
+                assert_eq!(
+                    truth.is_some(),
+                    stem != "wide",
+                    "{n}: truth table expected for at most 16 tested bits"
+                );
+                let mut fails = |m: String, what: &str| {
+                    std::fs::write(&file, &m).expect("write");
+                    let (ok, log) = run(&dir, &cmd);
+                    assert!(!ok, "{n} composed: {what} passed:\n{log}");
+                    mutants += 1;
+                };
+                if let Some((open, end, entries)) = truth {
+                    // Exhaustive vectors cover every entry: flip bit 0 of spread entries.
+                    let step = (entries.len() / 6).max(1);
+                    for e in (0..entries.len()).step_by(step) {
+                        let mut bad = entries.clone();
+                        bad[e] ^= 1;
+                        fails(
+                            with_array(&text, open, end, &bad),
+                            &format!("entry {e} flipped"),
+                        );
+                    }
+                }
+                if let Some((open, end, lut)) = c_array(&text, &format!("{n}_lut0")) {
+                    // The gathered byte always read as 0 (the outputs depend on its bits, as a
+                    // reduced BDD tests only variables it depends on, and the vectors are
+                    // exhaustive, so some vector differs).
+                    let bad = vec![lut[0]; lut.len()];
+                    fails(with_array(&text, open, end, &bad), "gather table corrupted");
+                }
+                if stem == "wide" {
+                    // Two components, one shared table; swapping two different children
+                    // of the root entry, and walks stopping one entry early, fail.
+                    assert_eq!(text.matches(&format!("_walk6({n}_tab0, ")).count(), 2);
+                    let (open, end, links) = c_array(&text, &format!("{n}_tab0")).expect("table");
+                    let root: u64 = text
+                        .split(&format!("_walk6({n}_tab0, c0, "))
+                        .nth(1)
+                        .and_then(|r| r.split('u').next())
+                        .and_then(|r| r.parse().ok())
+                        .expect("root link");
+                    let base = (root >> 8) as usize;
+                    let entry = &links[base..base + 64];
+                    let j = entry.iter().position(|c| *c != entry[0]).expect("a test");
+                    let mut bad = links.clone();
+                    bad.swap(base, base + j);
+                    fails(with_array(&text, open, end, &bad), "root entry swapped");
+                    let m = text.replacen("while (at >= ", "while (at >= 2u * ", 1);
+                    assert_ne!(m, text);
+                    fails(m, "walks stopping early");
+                }
+            }
+        }
+    }
+    eprintln!("{mutants} corrupted composed tables rejected");
+}

@@ -401,6 +401,75 @@ impl BlockTable {
     pub fn links(&self) -> usize {
         self.entries.len() << self.k
     }
+
+    /// The table [`CompiledController::new`] builds for `dag`: block size from
+    /// [`BLOCK_VARS`] to [`MAX_BLOCK_VARS`], the fewest steps per tick within
+    /// [`TABLE_BUDGET`] links, then the smallest table (the smallest block size when none
+    /// fits). Also what `hdlgen --c-lowering composed` emits.
+    pub fn choose(dag: &Dag) -> Self {
+        let mut best: Option<(usize, usize, BlockTable)> = None;
+        for k in BLOCK_VARS..=MAX_BLOCK_VARS {
+            // Entries are at most the nodes: skip sizes that cannot fit.
+            if (dag.nodes.len() + 2) << k > TABLE_BUDGET.saturating_mul(4) {
+                break;
+            }
+            let t = BlockTable::new(dag, k);
+            if t.links() > TABLE_BUDGET && best.is_some() {
+                continue;
+            }
+            let key = (t.steps(), t.links());
+            if best.as_ref().is_none_or(|(s, l, _)| key < (*s, *l)) {
+                best = Some((key.0, key.1, t));
+            }
+        }
+        best.map_or_else(|| BlockTable::new(dag, BLOCK_VARS), |(_, _, t)| t)
+    }
+
+    /// Walk from entry `at` over a compact word `c` of the tested bits (bit `q` = level `q`,
+    /// so at most 64 levels; levels beyond read as false). Bounded by the number of entries,
+    /// so it ends even on a corrupted table (false then).
+    pub fn eval_word(&self, mut at: u32, c: u64) -> bool {
+        let mask = (1u64 << self.k) - 1;
+        for _ in 0..=self.entries.len() {
+            if at < 2 {
+                return at == 1;
+            }
+            let Some(e) = self.entries.get(at as usize) else {
+                return false;
+            };
+            let idx = if e.start < 64 {
+                ((c >> e.start) & mask) as usize
+            } else {
+                0
+            };
+            at = e.children.get(idx).copied().unwrap_or(0);
+        }
+        false
+    }
+
+    /// The truth-table form of a composed controller's table ([`CompiledController`] uses it
+    /// for ticks; `hdlgen --c-lowering composed` emits it): bit `i << levels | c` is root `i`
+    /// under the compact word `c` of the tested bits (bit `q` = level `q`). Only valid when
+    /// the roots read no output of the table (composed). None over [`TRUTH_LEVELS`] levels
+    /// or [`TRUTH_BITS`] bits.
+    pub fn truth_table(&self) -> Option<Vec<u64>> {
+        let l = self.levels.len();
+        if l > TRUTH_LEVELS || self.roots.len() << l > TRUTH_BITS {
+            return None;
+        }
+        let mut truth = vec![0u64; (self.roots.len() << l).div_ceil(64)];
+        for (i, r) in self.roots.iter().enumerate() {
+            for c in 0..1u64 << l {
+                if self.eval_word(*r, c) {
+                    let bit = (i << l) | c as usize;
+                    if let Some(w) = truth.get_mut(bit >> 6) {
+                        *w |= 1 << (bit & 63);
+                    }
+                }
+            }
+        }
+        Some(truth)
+    }
 }
 
 /// Low bits of a [`Flat`] link: the start level of the entry it points to.
@@ -458,9 +527,11 @@ struct Flat {
 }
 
 /// Composed controllers over at most this many tested variables are evaluated as truth
-/// tables (2^levels bits per output), if they take at most [`TRUTH_BITS`] bits.
-const TRUTH_LEVELS: usize = 16;
-const TRUTH_BITS: usize = 1 << 21;
+/// tables (2^levels bits per output), if they take at most [`TRUTH_BITS`] bits
+/// ([`BlockTable::truth_table`]).
+pub const TRUTH_LEVELS: usize = 16;
+/// The most bits (outputs × 2^levels) of a truth table: 2^21 = 256 KB.
+pub const TRUTH_BITS: usize = 1 << 21;
 
 impl Flat {
     /// None when the table does not fit the link format (over 256 levels or too many
@@ -610,38 +681,12 @@ impl Flat {
             truth: Vec::new(),
             levels: t.levels.len() as u32,
         };
-        let l = t.levels.len();
-        if composed && l <= TRUTH_LEVELS && flat.outs.len() << l <= TRUTH_BITS {
-            let mut truth = vec![0u64; (flat.outs.len() << l).div_ceil(64)];
-            for (i, o) in flat.outs.iter().enumerate() {
-                for c in 0..1u64 << l {
-                    if flat.walk1(c, o.root) {
-                        let bit = (i << l) | c as usize;
-                        if let Some(w) = truth.get_mut(bit >> 6) {
-                            *w |= 1 << (bit & 63);
-                        }
-                    }
-                }
+        if composed && t.levels.len() <= 64 {
+            if let Some(truth) = t.truth_table() {
+                flat.truth = truth;
             }
-            flat.truth = truth;
         }
         Some(flat)
-    }
-
-    /// The walk from `at` over one compact word `c`.
-    #[inline]
-    fn walk1(&self, c: u64, mut at: u32) -> bool {
-        let term = 2u32 << (START_BITS + self.k);
-        let mask = (1u64 << self.k) - 1;
-        while at >= term {
-            let idx = ((c >> (at & 63)) & mask) as usize;
-            at = self
-                .links
-                .get((at >> START_BITS) as usize + idx)
-                .copied()
-                .unwrap_or(0);
-        }
-        at >= 1u32 << (START_BITS + self.k)
     }
 
     #[inline]
@@ -870,24 +915,7 @@ impl CompiledController {
         let tdag = composed.as_ref().unwrap_or(&dag);
         out.table = match k {
             Some(k) => BlockTable::new(tdag, k),
-            None => {
-                let mut best: Option<(usize, usize, BlockTable)> = None;
-                for k in BLOCK_VARS..=MAX_BLOCK_VARS {
-                    // Entries are at most the nodes: skip sizes that cannot fit.
-                    if (tdag.nodes.len() + 2) << k > TABLE_BUDGET.saturating_mul(4) {
-                        break;
-                    }
-                    let t = BlockTable::new(tdag, k);
-                    if t.links() > TABLE_BUDGET && best.is_some() {
-                        continue;
-                    }
-                    let key = (t.steps(), t.links());
-                    if best.as_ref().is_none_or(|(s, l, _)| key < (*s, *l)) {
-                        best = Some((key.0, key.1, t));
-                    }
-                }
-                best.map_or_else(|| BlockTable::new(tdag, BLOCK_VARS), |(_, _, t)| t)
-            }
+            None => BlockTable::choose(tdag),
         };
         out.flat = Flat::new(&out.table, &out.outputs, out.composed);
         out

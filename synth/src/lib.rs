@@ -63,7 +63,7 @@ pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use eval::{
     BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link, Packed, BLOCK_VARS,
-    COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET,
+    COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET, TRUTH_BITS, TRUTH_LEVELS,
 };
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,
