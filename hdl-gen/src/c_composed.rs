@@ -93,7 +93,9 @@ pub(crate) struct Composed<'a> {
 /// and masked copy when its tested bits are one run going to consecutive levels, else a
 /// lookup table (added to `luts`, shared when equal).
 fn plan(places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)>) -> Vec<Gather> {
-    let mut bytes: Vec<((usize, usize), Vec<(usize, usize)>)> = Vec::new();
+    // (port, byte) -> (bit in the byte, level) of its tested bits.
+    type Byte = ((usize, usize), Vec<(usize, usize)>);
+    let mut bytes: Vec<Byte> = Vec::new();
     for (q, b) in places.iter().enumerate() {
         let key = (b.port, b.bit / 8);
         match bytes.iter_mut().find(|(k, _)| *k == key) {
@@ -479,7 +481,7 @@ impl<'a> Composed<'a> {
                 let f = self.field(port);
                 let narrow = self.nl.ports.get(port).is_some_and(|p| p.width <= 8);
                 let idx = if narrow {
-                    format!("{f}")
+                    f
                 } else {
                     format!("(unsigned)(({f} >> {}) & 255u)", byte * 8)
                 };
