@@ -9,8 +9,9 @@
 //! * By simulation over (state, input) vectors, exhaustive when they have at most 20 bits,
 //!   otherwise 10^6 seeded random vectors plus corner cases: the C (comb: controller
 //!   outputs; seq: controller outputs and next state, plus resets), all compiled with one gcc
-//!   call and one driver, both lowerings (straight-line muxes and `--c-lowering walk` node
-//!   tables, the latter also with a swapped node, which must be caught); the comb Verilog with one iverilog testbench for all designs, and
+//!   call and one driver, three lowerings (straight-line muxes, `--c-lowering walk` node
+//!   tables, the latter also with a swapped node, which must be caught, and `--c-lowering
+//!   composed` truth and block tables); the comb Verilog with one iverilog testbench for all designs, and
 //!   the comb VHDL with one GHDL testbench for all designs (plus one run of their mutants).
 //!
 //! A missing tool fails the test when `DCS_REQUIRE_TOOLS=1` (set by `make test`).
@@ -699,7 +700,12 @@ fn c_simulates_like_the_software_controller() {
     let (driver, units) = c_build(&ds, &dir.join("muxes"), CLowering::Muxes, false);
     let (walk, walk_units) = c_build(&ds, &dir.join("walk"), CLowering::Walk, false);
     let (mutant, mutant_units) = c_build(&ds, &dir.join("mutant"), CLowering::Walk, true);
+    let t_composed = Instant::now();
+    let (composed, composed_units) =
+        c_build(&ds, &dir.join("composed"), CLowering::Composed, false);
+    let t_composed = t_composed.elapsed().as_secs_f64();
     assert_eq!(units.len(), walk_units.len());
+    assert_eq!(units.len(), composed_units.len());
     let t_build = t.elapsed().as_secs_f64();
     // The vectors come from the software controller on this thread (a `Design` is not
     // `Sync`); two workers run the drivers (single-threaded processes) and compare.
@@ -743,6 +749,12 @@ fn c_simulates_like_the_software_controller() {
                     // The node-table walk of the same design, on the same vectors.
                     let got = run_driver(&walk, j.n, &inp);
                     let w = &walk_units[j.n].2;
+                    if let Err(e) = compare(&w.display().to_string(), &got, &j.expect, &j.input) {
+                        failures.push(e);
+                    }
+                    // The composed form (truth tables, block tables) on the same vectors.
+                    let got = run_driver(&composed, j.n, &inp);
+                    let w = &composed_units[j.n].2;
                     if let Err(e) = compare(&w.display().to_string(), &got, &j.expect, &j.input) {
                         failures.push(e);
                     }
@@ -811,8 +823,9 @@ fn c_simulates_like_the_software_controller() {
     let (ran, failures, caught, exhaustive_mutants) = acc.into_inner().expect("lock");
     assert_eq!(ran, units.len(), "a driver run failed");
     eprintln!(
-        "C: {} designs ({exhaustive} exhaustive), {total} vectors, muxes and walk; {} walk mutants, \
-         {caught} caught ({exhaustive_mutants} exhaustive); gcc {t_build:.1} s, total {:.1} s",
+        "C: {} designs ({exhaustive} exhaustive), {total} vectors, muxes, walk and composed; {} walk \
+         mutants, {caught} caught ({exhaustive_mutants} exhaustive); gcc {t_build:.1} s (composed \
+         {t_composed:.1} s), total {:.1} s",
         units.len(),
         mutant_units.len(),
         t.elapsed().as_secs_f64()

@@ -519,10 +519,21 @@ impl<'a> Composed<'a> {
                     }
                 }
                 (Form::Walk { k, roots }, _) => {
+                    // The first step of every walk taken here (a root is never a terminal,
+                    // and its window is known): its load does not wait for the loop, which
+                    // makes `uav_attitude` 16 % faster (gcc -O3).
+                    let mask = (1u32 << k) - 1;
                     for (v, r) in c.outs.iter().zip(roots) {
+                        let start = r & ((1 << START_BITS) - 1);
+                        let window = if start == 0 {
+                            format!("{word} & {mask}u")
+                        } else {
+                            format!("({word} >> {start}) & {mask}u")
+                        };
                         lines.push(format!(
-                            "const unsigned {v} = {}_walk{k}({arr}, {word}, {r}u);",
-                            self.name
+                            "const unsigned {v} = {}_walk{k}({arr}, {word}, {arr}[{}u + (unsigned)({window})]);",
+                            self.name,
+                            r >> START_BITS
                         ));
                     }
                 }

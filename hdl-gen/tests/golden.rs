@@ -1,7 +1,7 @@
 //! Golden-file tests: every backend's output for two small models (HDL `comb` also with
 //! registered outputs, in `<target>-registered/`) and the AIGER controlled system of a model
 //! with several initial states are compared with `tests/golden/`; the C also with
-//! `--c-lowering table`, in `c-table/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
+//! `--c-lowering table`, in `c-table/`, and `--c-lowering composed`, in `c-composed/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
 
 use hdl_gen::{generate_opts, load, CLowering, GenOptions, Limits, Style, Target};
 use std::path::Path;
@@ -26,12 +26,14 @@ fn check(model: &str, only_aiger: bool) {
             (Style::Comb, true, CLowering::Muxes, "-registered"),
             (Style::Comb, false, CLowering::Table, "-table"),
             (Style::Seq, false, CLowering::Table, "-table"),
+            (Style::Comb, false, CLowering::Composed, "-composed"),
+            (Style::Seq, false, CLowering::Composed, "-composed"),
         ] {
             let hdl = matches!(target, Target::Verilog | Target::Vhdl);
             if (target == Target::Aiger && style == Style::Comb)
                 || (registered && !hdl)
                 || (only_aiger && target != Target::Aiger)
-                || (c_lowering == CLowering::Table && target != Target::C)
+                || (c_lowering != CLowering::Muxes && target != Target::C)
             {
                 continue;
             }

@@ -705,8 +705,8 @@ fn with_array(text: &str, open: usize, end: usize, values: &[u64]) -> String {
 /// corner cases and reachable states otherwise). Composed netlists (flat, direct) get
 /// truth tables (counter, `uav_mutex`) or block-table walks (`wide`: two components over
 /// 18 tested bits sharing one table); chained falls back to `--c-lowering table`. Corrupted
-/// truth-table entries, gather tables and block-table entries, and walks that stop early,
-/// must each fail the testbench.
+/// truth-table entries, gather tables and block-table entries, and walks that stop early
+/// (after two of `wide`'s three steps), must each fail the testbench.
 #[test]
 fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
     if !have("gcc") {
@@ -803,21 +803,21 @@ fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
                     // of the root entry, and walks stopping one entry early, fail.
                     assert_eq!(text.matches(&format!("_walk6({n}_tab0, ")).count(), 2);
                     let (open, end, links) = c_array(&text, &format!("{n}_tab0")).expect("table");
-                    let root: u64 = text
-                        .split(&format!("_walk6({n}_tab0, c0, "))
+                    // The first step is taken in the step function: `tab0[base + window]`.
+                    let base: usize = text
+                        .split(&format!("_walk6({n}_tab0, c0, {n}_tab0["))
                         .nth(1)
                         .and_then(|r| r.split('u').next())
                         .and_then(|r| r.parse().ok())
-                        .expect("root link");
-                    let base = (root >> 8) as usize;
+                        .expect("root entry");
                     let entry = &links[base..base + 64];
                     let j = entry.iter().position(|c| *c != entry[0]).expect("a test");
                     let mut bad = links.clone();
                     bad.swap(base, base + j);
                     fails(with_array(&text, open, end, &bad), "root entry swapped");
-                    let m = text.replacen("while (at >= ", "while (at >= 2u * ", 1);
+                    let m = text.replacen("while (at >= ", "if (at >= ", 1);
                     assert_ne!(m, text);
-                    fails(m, "walks stopping early");
+                    fails(m, "walks stopping after two steps");
                 }
             }
         }
