@@ -64,7 +64,7 @@ bench-cosim: deps
 	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native
 	python3 scripts/cosim_table.py target/criterion
 
-## bench-c: per-tick latency of the generated C (hdlgen --c-lowering table, walk, muxes; gcc -O3;
+## bench-c: per-tick latency of the generated C (hdlgen --c-lowering composed, table, walk, muxes; gcc -O3;
 ## README "Cosimulation").
 bench-c: deps
 	$(CARGO) build --release -p dcs-hdl-gen --bin hdlgen

@@ -2,14 +2,15 @@
 """Per-tick latency of the generated C (README "Cosimulation", `make bench-c`).
 
 For every model with an rtl/ design (or the models given), lower the comb controller with
-`hdlgen --target c --c-lowering {table,walk,muxes}` into out/bench-c/, compile it with
+`hdlgen --target c --c-lowering {composed,table,walk,muxes}` into out/bench-c/, compile it with
 `gcc -O3` beside a driver (separate translation units: the step function is called, not
 inlined, as through the cosimulation's FFI), and time the step function over 1,024 seeded
 random input structs (each port's code masked to its width; the same vectors for every
 lowering). Prints one markdown row per model: ns per tick = the minimum over rounds of
-(round time / calls), so interference from other processes only ever adds time.
+(round time / calls), so interference from other processes only ever adds time; and, for
+`composed`, the form of each component (truth table or block table).
 
-Usage: scripts/bench_c.py [--hdlgen target/release/hdlgen] [--lowerings table,walk,muxes]
+Usage: scripts/bench_c.py [--hdlgen target/release/hdlgen] [--lowerings composed,table,walk,muxes]
                           [--max-mux-bytes 200000] [MODEL.ctrln ...]
 """
 import argparse
@@ -118,7 +119,29 @@ def measure(hdlgen, model, lowering, out, max_bytes):
     run(["gcc", "-O3", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-I", str(d),
          str(d / "driver.c"), str(src), "-o", str(exe)])
     ns = float(run([str(exe)]).stdout.split()[0])
+    if lowering == "composed":
+        FORMS.setdefault(model.stem, form(src.read_text()))
     return ns, muxes
+
+
+# The form of each model's composed C (from the comment of its `.c`), for the table.
+FORMS = {}
+
+
+def form(text):
+    """`3 outputs over 22 tested bits, 8-bit block table, 598016 links; ...` per component,
+    equal components counted once with a multiplier."""
+    comps = []
+    for line in text.splitlines():
+        line = line.strip()
+        if line.startswith("* component "):
+            body = line.split(": ", 1)[1]
+            comps.append(body.rsplit(" (", 1)[0].replace("block table", "table"))
+    out = []
+    for c in dict.fromkeys(comps):
+        n = comps.count(c)
+        out.append(f"{n} × {c}" if n > 1 else c)
+    return "; ".join(out) or "constant"
 
 
 def main():
@@ -137,8 +160,10 @@ def main():
     load = os.getloadavg()[0]
     print(f"C per-tick latency (gcc -O3, 1,024 seeded input structs, min over rounds), "
           f"load {load:.1f}")
-    print("| design | comb muxes | " + " | ".join(f"c {l} (ns)" for l in lowerings) + " |")
-    print("|---|---|" + "---|" * len(lowerings))
+    composed = "composed" in lowerings
+    print("| design | comb muxes | " + " | ".join(f"c {l} (ns)" for l in lowerings) + " |"
+          + (" composed form |" if composed else ""))
+    print("|---|---|" + "---|" * len(lowerings) + ("---|" if composed else ""))
     for m in models:
         cells = []
         muxes = None
@@ -150,7 +175,8 @@ def main():
                 sys.exit(1)
             muxes = muxes or mx
             cells.append("-" if ns is None else f"{ns:.1f}")
-        print(f"| {m.stem} | {muxes if muxes is not None else '-'} | " + " | ".join(cells) + " |")
+        print(f"| {m.stem} | {muxes if muxes is not None else '-'} | " + " | ".join(cells) + " |"
+              + (f" {FORMS.get(m.stem, '-')} |" if composed else ""))
         sys.stdout.flush()
 
 
