@@ -278,8 +278,8 @@ mod native {
             if r.target != Target::C {
                 continue;
             }
-            if r.lowering == CLowering::Table {
-                table_items(r, items);
+            if r.lowering == CLowering::Composed {
+                composed_items(r, items);
                 continue;
             }
             let origin = format!("models/counter.ctrln ({}, walk)", r.style.as_str());
@@ -373,39 +373,27 @@ mod native {
         }
     }
 
-    /// The block-table C of the counter and, for comb, a corrupted copy: two different
-    /// children of the controller bit's root entry swapped.
-    fn table_items(r: Rtl, items: &mut Vec<Item>) {
-        let origin = format!("models/counter.ctrln ({}, table)", r.style.as_str());
+    /// The composed C of the counter (one truth table) and, for comb, a corrupted copy: bit 0
+    /// of entry 0 flipped (the controller's choice at x = 0, mode up, no tick: reached from
+    /// reset at once).
+    fn composed_items(r: Rtl, items: &mut Vec<Item>) {
+        let origin = format!("models/counter.ctrln ({}, composed)", r.style.as_str());
         let corrupt = |text: &str| -> Option<String> {
-            let call = text.find("_walk(c, ")? + "_walk(c, ".len();
-            let root: usize = text[call..].split('u').next()?.parse().ok()?;
-            let t = text.find("_tab[")?;
+            let t = text.find("_tt0[")?;
             let open = t + text[t..].find("= {")? + 3;
-            let end = open + text[open..].find("};")?;
-            let mut links: Vec<String> = text[open..end]
-                .split(',')
-                .map(|x| x.trim().to_string())
-                .filter(|x| !x.is_empty())
-                .collect();
-            let base = root >> 8;
-            // Children per entry: the walk's window mask + 1.
-            let m = text.find("(at & 63u)) & ")? + "(at & 63u)) & ".len();
-            let width = text[m..].split('u').next()?.parse::<usize>().ok()? + 1;
-            let first = links.get(base)?.clone();
-            let j = (base..base + width).find(|i| links.get(*i).is_some_and(|l| *l != first))?;
-            links.swap(base, j);
-            let list: String = links.iter().map(|l| format!(" {l},")).collect();
-            Some(format!("{}{list}\n{}", &text[..open], &text[end..]))
+            let first = open + text[open..].find(|c: char| c.is_ascii_digit())?;
+            let end = first + text[first..].find('u')?;
+            let v: u64 = text[first..end].parse().ok()?;
+            Some(format!("{}{}{}", &text[..first], v ^ 1, &text[end..]))
         };
         if r.style == Style::Comb {
-            let what = "swapped table children";
-            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Table);
+            let what = "flipped truth-table entry";
+            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Composed);
         }
         items.push(Item {
             origin,
             target: Target::C,
-            lowering: CLowering::Table,
+            lowering: CLowering::Composed,
             fingerprint: r.fingerprint,
             files: r.files,
         });
@@ -1055,6 +1043,7 @@ mod native {
             let lowering = match b.item.lowering {
                 CLowering::Walk => "Walk",
                 CLowering::Table => "Table",
+                CLowering::Composed => "Composed",
                 CLowering::Muxes => "Muxes",
             };
             let _ = writeln!(s, "            lowering: CLowering::{lowering},");

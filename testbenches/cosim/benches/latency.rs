@@ -31,7 +31,7 @@ struct Subject {
     entries: Vec<(String, &'static Entry)>,
 }
 
-/// The built-in designs of a lowered controller, named `c-comb` (block table), `c-walk-comb`
+/// The built-in designs of a lowered controller, named `c-comb` (composed: truth or block tables), `c-walk-comb`
 /// (node-table walk), `c-muxes-comb` (straight-line muxes), `verilator-seq`, ...
 fn native_entries(rtls: Vec<Rtl>) -> Vec<(String, &'static Entry)> {
     let mut entries = Vec::new();
@@ -53,7 +53,7 @@ fn subjects() -> Vec<Subject> {
     for m in ["counter", "uav_altitude", "uav_mutex", "uav_attitude"] {
         let text = std::fs::read_to_string(root().join(format!("models/{m}.ctrln"))).unwrap();
         let syn = Synthesized::build(m, &text).unwrap();
-        // rtl/ (straight-line C) and, for the counter, its node-walk and block-table C (built
+        // rtl/ (straight-line C) and, for the counter, its node-walk and composed C (built
         // from models/counter.ctrln, whose design is named after the model's own name, so
         // they are found by origin).
         let origin = format!("models/{m}.ctrln");

@@ -81,7 +81,7 @@ impl NativeImpl {
 }
 
 /// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports (`c-*` is
-/// the block-table C the scenario controllers are built with; the binary node walk is
+/// the composed C the scenario controllers are built with; the binary node walk is
 /// `c-walk-comb`, `c-walk-seq`; the straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`).
 pub fn impl_name(entry: &Entry) -> String {
     let style = entry.style.as_str();

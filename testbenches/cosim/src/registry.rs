@@ -57,8 +57,8 @@ pub struct Entry {
     pub backend: Native,
     /// Comb or seq.
     pub style: Style,
-    /// C: straight-line muxes (rtl/) or node-table walks (scenario controllers); `Muxes`
-    /// for Verilator.
+    /// C: straight-line muxes (rtl/), node-table walks or the composed form (scenario
+    /// controllers); `Muxes` for Verilator.
     pub lowering: CLowering,
     /// 2:1 muxes (BDD nodes) of the design.
     pub muxes: u64,

@@ -5,13 +5,14 @@
 use hdl_gen::{generate_opts, CLowering, Design, GenError, GenOptions, OutFile, Style, Target};
 use sim::Synthesized;
 
-/// Every (target, style, C lowering) a controller is built for: the C is the block table
-/// (`hdlgen --c-lowering table`), the fastest in software (README "Cosimulation").
+/// Every (target, style, C lowering) a controller is built for: the C is the composed form
+/// (`hdlgen --c-lowering composed`: truth tables or block tables per component, what the
+/// software controller evaluates), the fastest in software (README "Cosimulation").
 pub const VARIANTS: [(Target, Style, CLowering); 4] = [
     (Target::Verilog, Style::Comb, CLowering::Muxes),
     (Target::Verilog, Style::Seq, CLowering::Muxes),
-    (Target::C, Style::Comb, CLowering::Table),
-    (Target::C, Style::Seq, CLowering::Table),
+    (Target::C, Style::Comb, CLowering::Composed),
+    (Target::C, Style::Seq, CLowering::Composed),
 ];
 
 /// The binary node-table walk (`hdlgen --c-lowering walk`): the counter's lockstep tests and,

@@ -317,11 +317,11 @@ mod native {
     }
 
     #[test]
-    fn node_table_and_block_table_c_of_the_counter_agree_with_the_software_controller() {
+    fn node_table_and_composed_c_of_the_counter_agree_with_the_software_controller() {
         let syn = model("counter.ctrln");
         for (lowering, name) in [
             (hdl_gen::CLowering::Walk, "c-walk-comb"),
-            (hdl_gen::CLowering::Table, "c-comb"),
+            (hdl_gen::CLowering::Composed, "c-comb"),
         ] {
             let find = |style: hdl_gen::Style| {
                 cosim::entries()
@@ -358,7 +358,7 @@ mod native {
         let syn = model("counter.ctrln");
         let list: Vec<_> = mutants().collect();
         // Four of rtl/ (straight-line C and Verilog), two of the node-table C, one of the
-        // block-table C.
+        // composed C.
         assert_eq!(
             list.len(),
             7,
