@@ -267,7 +267,7 @@ mod native {
 
     /// The node-table C (`--c-lowering walk`) of `models/counter.ctrln`, comb and seq, and
     /// two corrupted builds of it for the lockstep mutation tests: the children of the first
-    /// mux node swapped (comb), of the first controller bit's root node (seq).
+    /// mux node swapped (comb), of the first next-state bit's root node (seq).
     fn walk_items(items: &mut Vec<Item>) -> Res<()> {
         let p = root().join("models/counter.ctrln");
         println!("cargo:rerun-if-changed={}", p.display());
@@ -304,9 +304,12 @@ mod native {
                             &text[end..]
                         ))
                     }
-                    // The root of the first controller bit's walk.
+                    // The root of the first next-state bit's walk (x[0]: it changes on
+                    // most ticks; the controller bit's walk was missed once the sifted mux
+                    // order gave it a root whose two children agree on the states reached).
                     Style::Seq => {
-                        let call = text.find("_walk(w, ")? + "_walk(w, ".len();
+                        let first = text.find("dcs_t0_0 = ")?;
+                        let call = first + text[first..].find("_walk(w, ")? + "_walk(w, ".len();
                         let root: usize = text[call..].split('u').next()?.parse().ok()?;
                         let t = text.find("_nodes[")?;
                         let mut at = t;
