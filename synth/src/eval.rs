@@ -276,6 +276,59 @@ pub struct BlockTable {
     pub roots: Vec<u32>,
 }
 
+/// The tested variables of `dag` in the order its paths test them: the smallest topological
+/// order of "tested above" (Kahn's algorithm, smallest variable first), so an index-ordered
+/// DAG keeps the index order and a DAG in another variable order (`Dag::sifted`, `hdlgen
+/// --mux-order sifted`) gets its own, and windows of `k` levels follow its paths. Variables
+/// on a cycle of that relation (no single order, a malformed DAG) follow in index order.
+fn path_order(dag: &Dag) -> Vec<u32> {
+    use std::cmp::Reverse;
+    use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+    let mut below: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
+    for n in &dag.nodes {
+        below.entry(n.var.0).or_default();
+    }
+    for n in &dag.nodes {
+        for c in [n.lo, n.hi] {
+            if let NodeRef::Node(i) = c {
+                if let Some(m) = dag.nodes.get(i as usize) {
+                    if m.var != n.var {
+                        below.entry(n.var.0).or_default().insert(m.var.0);
+                    }
+                }
+            }
+        }
+    }
+    let mut above: HashMap<u32, usize> = below.keys().map(|v| (*v, 0)).collect();
+    for set in below.values() {
+        for v in set {
+            *above.entry(*v).or_default() += 1;
+        }
+    }
+    let mut ready: BinaryHeap<Reverse<u32>> = above
+        .iter()
+        .filter(|(_, n)| **n == 0)
+        .map(|(v, _)| Reverse(*v))
+        .collect();
+    let mut order = Vec::with_capacity(below.len());
+    while let Some(Reverse(v)) = ready.pop() {
+        order.push(v);
+        for w in below.get(&v).into_iter().flatten() {
+            if let Some(n) = above.get_mut(w) {
+                *n -= 1;
+                if *n == 0 {
+                    ready.push(Reverse(*w));
+                }
+            }
+        }
+    }
+    if order.len() < below.len() {
+        let placed: BTreeSet<u32> = order.iter().copied().collect();
+        order.extend(below.keys().filter(|v| !placed.contains(v)));
+    }
+    order
+}
+
 impl BlockTable {
     /// Build the table of every root of `dag` with `k` variables per step (clamped to
     /// 1..=[`MAX_BLOCK_VARS`]). Links that do not point to an earlier node (a malformed DAG)
@@ -283,13 +336,16 @@ impl BlockTable {
     /// a node above its window starts an entry of its own.
     pub fn new(dag: &Dag, k: u32) -> Self {
         let k = k.clamp(1, MAX_BLOCK_VARS);
-        let mut vars: Vec<u32> = dag.nodes.iter().map(|n| n.var.0).collect();
-        vars.sort_unstable();
-        vars.dedup();
+        let vars = path_order(dag);
+        let rank: HashMap<u32, u32> = vars
+            .iter()
+            .enumerate()
+            .map(|(q, v)| (*v, q as u32))
+            .collect();
         let level: Vec<u32> = dag
             .nodes
             .iter()
-            .map(|n| vars.binary_search(&n.var.0).unwrap_or(0) as u32)
+            .map(|n| rank.get(&n.var.0).copied().unwrap_or(0))
             .collect();
         let fix = |r: NodeRef, here: usize| match r {
             NodeRef::Node(i) if i as usize >= here => NodeRef::False,
@@ -913,6 +969,18 @@ impl CompiledController {
             .flatten();
         out.composed = composed.is_some();
         let tdag = composed.as_ref().unwrap_or(&dag);
+        // The table follows the DAG's own paths, so it is built in the order sifting finds
+        // for these functions alone (the game's order serves the fixpoints, not the
+        // controller: `uav_altitude` 23,436 -> 9,413 nodes); the smaller DAG wins.
+        // Only for tables gathered into one word (at most 64 tested variables): sifting
+        // costs about vars × nodes per pass (110 variables: over a second a DAG).
+        let sifted = (path_order(tdag).len() <= 64)
+            .then(|| tdag.sifted(*engine.budget()).ok())
+            .flatten();
+        let tdag = match &sifted {
+            Some(s) if s.nodes.len() < tdag.nodes.len() => s,
+            _ => tdag,
+        };
         out.table = match k {
             Some(k) => BlockTable::new(tdag, k),
             None => BlockTable::choose(tdag),

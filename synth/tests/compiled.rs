@@ -331,3 +331,44 @@ fn wide_controllers_use_the_multi_word_table() {
         }
     }
 }
+
+/// A block table follows the DAG's own variable order: x7 ∧ x6 ∧ … ∧ x0 tested from x7 down
+/// (the order `Dag::sifted` may leave) takes one entry per window of k levels, as in the
+/// index order, and computes the same function on every assignment; read with index
+/// levels, every node would start an entry of its own.
+#[test]
+fn block_tables_follow_the_dags_variable_order() {
+    use synth::{BlockTable, Dag, DagNode, NodeRef};
+    let mut nodes = Vec::new();
+    let mut below = NodeRef::True;
+    for v in 0..8u32 {
+        nodes.push(DagNode {
+            var: Var(v),
+            lo: NodeRef::False,
+            hi: below,
+        });
+        below = NodeRef::Node(v);
+    }
+    let dag = Dag {
+        nodes,
+        roots: vec![below],
+    };
+    let t = BlockTable::new(&dag, 4);
+    let levels: Vec<u32> = t.levels.iter().map(|v| v.0).collect();
+    assert_eq!(levels, (0..8).rev().collect::<Vec<u32>>());
+    // false, true and one entry per window of four levels.
+    assert_eq!(t.entries.len(), 4);
+    for bits in exhaustive(8) {
+        let c: u64 = levels
+            .iter()
+            .enumerate()
+            .map(|(q, v)| u64::from(bits[*v as usize]) << q)
+            .sum();
+        assert_eq!(
+            t.eval_word(t.roots[0], c),
+            bits.iter().all(|b| *b),
+            "{bits:?}"
+        );
+        assert_eq!(dag.eval(dag.roots[0], &bits), bits.iter().all(|b| *b));
+    }
+}
