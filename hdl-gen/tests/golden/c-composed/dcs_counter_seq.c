@@ -9,24 +9,26 @@
  * component 0: 5 outputs over 6 tested bits, truth table, 64 x uint8_t (dcs_counter_seq_tt0).
  */
 static const uint8_t dcs_counter_seq_tt0[64] = {
-    0u, 8u, 4u, 12u, 2u, 10u, 6u, 14u, 16u, 24u, 20u, 28u, 18u, 26u, 22u, 30u, 2u, 27u, 6u,
-    14u, 4u, 12u, 8u, 14u, 16u, 22u, 18u, 26u, 16u, 24u, 20u, 28u, 0u, 8u, 4u, 12u, 2u, 10u,
-    6u, 14u, 16u, 24u, 20u, 28u, 18u, 26u, 22u, 30u, 4u, 12u, 8u, 14u, 6u, 14u, 10u, 14u, 16u,
-    22u, 18u, 26u, 16u, 24u, 20u, 28u,
+    0u, 2u, 16u, 16u, 4u, 6u, 20u, 18u, 8u, 27u, 24u, 22u, 12u, 14u, 28u, 26u, 0u, 4u, 16u,
+    16u, 4u, 8u, 20u, 18u, 8u, 12u, 24u, 22u, 12u, 14u, 28u, 26u, 2u, 4u, 18u, 16u, 6u, 8u,
+    22u, 20u, 10u, 12u, 26u, 24u, 14u, 14u, 30u, 28u, 2u, 6u, 18u, 16u, 6u, 10u, 22u, 20u, 10u,
+    14u, 26u, 24u, 14u, 14u, 30u, 28u,
 };
 static const uint8_t dcs_counter_seq_lut0[256] = {
-    0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u,
-    3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u,
-    1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u,
-    2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u,
-    0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u,
-    3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u,
-    1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u,
-    2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u,
-    0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u,
-    3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u,
-    1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u,
-    2u, 6u, 1u, 5u, 3u, 7u, 0u, 4u, 2u, 6u, 1u, 5u, 3u, 7u,
+    0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u,
+    8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u,
+    44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u,
+    4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u,
+    12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u,
+    32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u,
+    8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u,
+    44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u,
+    4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u,
+    12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u,
+    32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u,
+    8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u,
+    44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u, 4u, 36u, 8u, 40u, 12u, 44u, 0u, 32u,
+    4u, 36u, 8u, 40u, 12u, 44u,
 };
 
 void dcs_counter_seq_reset(dcs_counter_seq_state *s)
@@ -39,7 +41,7 @@ void dcs_counter_seq_step(dcs_counter_seq_state *s, const dcs_counter_seq_in *in
 {
     (void)in;
     (void)s;
-    const uint64_t c0 = (uint64_t)dcs_counter_seq_lut0[s->x] | (((uint64_t)s->mode & 0x1u) << 3) | (((uint64_t)in->tick & 0x1u) << 4) | (((uint64_t)in->double_v & 0x1u) << 5);
+    const uint64_t c0 = (((uint64_t)in->tick & 0x1u) << 0) | (((uint64_t)s->mode & 0x1u) << 1) | (uint64_t)dcs_counter_seq_lut0[s->x] | (((uint64_t)in->double_v & 0x1u) << 4);
     const uint8_t e0 = dcs_counter_seq_tt0[c0];
     const unsigned dcs_c4_0 = (unsigned)(e0 >> 0) & 1u;
     const unsigned dcs_t0_0 = (unsigned)(e0 >> 1) & 1u;

@@ -11,7 +11,7 @@
  * component 2: 2 outputs over 3 tested bits, truth table, 8 x uint8_t (dcs_reserved_seq_tt2).
  */
 static const uint8_t dcs_reserved_seq_tt0[4] = {
-    0u, 1u, 0u, 2u,
+    0u, 0u, 1u, 2u,
 };
 static const uint8_t dcs_reserved_seq_tt1[2] = {
     0u, 1u,
@@ -53,7 +53,7 @@ void dcs_reserved_seq_step(dcs_reserved_seq_state *s, const dcs_reserved_seq_in 
     const unsigned dcs_c10_0 = 0u;
     const unsigned dcs_t3_0 = 0u;
     const unsigned dcs_t4_0 = 0u;
-    const uint64_t c0 = (uint64_t)dcs_reserved_seq_lut0[s->module];
+    const uint64_t c0 = (((uint64_t)s->module & 0x3u) << 0);
     const uint8_t e0 = dcs_reserved_seq_tt0[c0];
     const unsigned dcs_t0_0 = (unsigned)(e0 >> 0) & 1u;
     const unsigned dcs_t0_1 = (unsigned)(e0 >> 1) & 1u;

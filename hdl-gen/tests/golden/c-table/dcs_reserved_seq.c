@@ -5,7 +5,7 @@
  * step, in BDD order). A link is entry << (8 + k) | start: link >> 8 is the entry's
  * first child, the low 8 bits the level where its window starts in the compact
  * word c of tested bits. Entries 0 and 1 are false and true. */
-static const uint32_t dcs_reserved_seq_tab[512] = {
+static const uint32_t dcs_reserved_seq_tab[448] = {
     0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u,
     0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u,
     0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u,
@@ -14,16 +14,14 @@ static const uint32_t dcs_reserved_seq_tab[512] = {
     16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u,
     16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u,
     16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u,
-    16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 114688u, 0u, 114688u, 0u,
-    114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u,
-    114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u,
-    114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u,
-    114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u,
-    114688u, 0u, 114688u, 0u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u,
-    0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u,
-    0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u,
-    0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u,
-    0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 114688u, 0u, 16384u,
+    16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 16384u, 0u, 0u, 16384u, 0u, 0u,
+    0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u,
+    0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u,
+    0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u,
+    0u, 0u, 0u, 16384u, 0u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u,
+    0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u,
+    16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u,
+    0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 0u, 0u, 16384u, 0u, 16384u,
     0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u,
     16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u,
     0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u,
@@ -34,12 +32,7 @@ static const uint32_t dcs_reserved_seq_tab[512] = {
     0u, 0u, 0u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u,
     0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u,
     16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u,
-    0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u,
-    16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u,
-    0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u,
-    16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u,
-    0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u, 16384u, 0u,
-    16384u, 0u, 16384u,
+    0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u, 0u, 0u, 0u, 0u, 0u, 16384u, 16384u, 0u,
 };
 static unsigned dcs_reserved_seq_walk(const uint64_t c, uint32_t at)
 {
@@ -63,8 +56,7 @@ void dcs_reserved_seq_step(dcs_reserved_seq_state *s, const dcs_reserved_seq_in 
     (void)in;
     (void)s;
     uint64_t c = 0;
-    c |= (((uint64_t)s->module >> 1) & 0x1u) << 0;
-    c |= ((uint64_t)s->module & 0x1u) << 1;
+    c |= ((uint64_t)s->module & 0x3u) << 0;
     c |= (((uint64_t)s->begin >> 1) & 0x1u) << 2;
     c |= ((uint64_t)s->begin & 0x1u) << 3;
     c |= ((uint64_t)in->reg & 0x1u) << 4;
@@ -76,8 +68,8 @@ void dcs_reserved_seq_step(dcs_reserved_seq_state *s, const dcs_reserved_seq_in 
     out->end = (uint8_t)(((uint8_t)dcs_c8_0 << 0));
     out->input = (uint8_t)(((uint8_t)dcs_c9_0 << 0) | ((uint8_t)dcs_c9_1 << 1));
     out->type = (uint8_t)(((uint8_t)dcs_c10_0 << 0));
-    const unsigned dcs_t0_0 = dcs_reserved_seq_walk(c, 32769u);
-    const unsigned dcs_t0_1 = dcs_reserved_seq_walk(c, 49153u);
+    const unsigned dcs_t0_0 = dcs_reserved_seq_walk(c, 32768u);
+    const unsigned dcs_t0_1 = dcs_reserved_seq_walk(c, 49152u);
     const unsigned dcs_t1_0 = dcs_reserved_seq_walk(c, 65541u);
     const unsigned dcs_t2_0 = dcs_reserved_seq_walk(c, 81922u);
     const unsigned dcs_t2_1 = dcs_reserved_seq_walk(c, 98306u);
