@@ -580,6 +580,10 @@ struct Flat {
     /// is output `i` under compact word `c`; one load per output, no walk. Empty otherwise.
     truth: Vec<u64>,
     levels: u32,
+    /// Single word: some output is fed back into the compact word (an output's `cmask`
+    /// is set). When none is (composed), the walks of a tick are independent and run
+    /// without the update, so none waits for an earlier one's last load.
+    feedback: bool,
 }
 
 /// Composed controllers over at most this many tested variables are evaluated as truth
@@ -736,7 +740,9 @@ impl Flat {
             updates,
             truth: Vec::new(),
             levels: t.levels.len() as u32,
+            feedback: false,
         };
+        flat.feedback = flat.outs.iter().any(|o| o.cmask != 0);
         if composed && t.levels.len() <= 64 {
             if let Some(truth) = t.truth_table() {
                 flat.truth = truth;
@@ -800,6 +806,25 @@ impl Flat {
         let mask = (1u64 << self.k) - 1;
         // (Measured: a fixed-length walk of each root's depth, terminals looping to
         // themselves, and collecting the outputs of a word before one write were slower.)
+        if !self.feedback {
+            // `c` stays as gathered: the next walk's first load does not depend on this
+            // walk's result (with the update below it would, even with a zero mask).
+            // (Measured: advancing up to 8 walks together, one step each per round, was
+            // no faster.)
+            for o in &self.outs {
+                let mut at = o.root;
+                while at >= term {
+                    let idx = ((c >> (at & 63)) & mask) as usize;
+                    at = self
+                        .links
+                        .get((at >> START_BITS) as usize + idx)
+                        .copied()
+                        .unwrap_or(0);
+                }
+                a.set(Var(o.var), at >= one);
+            }
+            return;
+        }
         for o in &self.outs {
             let mut at = o.root;
             while at >= term {
