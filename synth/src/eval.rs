@@ -801,9 +801,7 @@ impl Flat {
             }
             return;
         }
-        let term = 2u32 << (START_BITS + self.k);
         let one = 1u32 << (START_BITS + self.k);
-        let mask = (1u64 << self.k) - 1;
         // (Measured: a fixed-length walk of each root's depth, terminals looping to
         // themselves, and collecting the outputs of a word before one write were slower.)
         if !self.feedback {
@@ -812,33 +810,31 @@ impl Flat {
             // (Measured: advancing up to 8 walks together, one step each per round, was
             // no faster.)
             for o in &self.outs {
-                let mut at = o.root;
-                while at >= term {
-                    let idx = ((c >> (at & 63)) & mask) as usize;
-                    at = self
-                        .links
-                        .get((at >> START_BITS) as usize + idx)
-                        .copied()
-                        .unwrap_or(0);
-                }
-                a.set(Var(o.var), at >= one);
+                a.set(Var(o.var), self.walk1(o.root, c) >= one);
             }
             return;
         }
         for o in &self.outs {
-            let mut at = o.root;
-            while at >= term {
-                let idx = ((c >> (at & 63)) & mask) as usize;
-                at = self
-                    .links
-                    .get((at >> START_BITS) as usize + idx)
-                    .copied()
-                    .unwrap_or(0);
-            }
-            let b = at >= one;
+            let b = self.walk1(o.root, c) >= one;
             a.set(Var(o.var), b);
             c = (c & !o.cmask) | (o.cmask & u64::from(b).wrapping_neg());
         }
+    }
+
+    /// The terminal link a single-word walk from link `at` reaches under compact word `c`.
+    #[inline(always)]
+    fn walk1(&self, mut at: u32, c: u64) -> u32 {
+        let term = 2u32 << (START_BITS + self.k);
+        let mask = (1u64 << self.k) - 1;
+        while at >= term {
+            let idx = ((c >> (at & 63)) & mask) as usize;
+            at = self
+                .links
+                .get((at >> START_BITS) as usize + idx)
+                .copied()
+                .unwrap_or(0);
+        }
+        at
     }
 }
 
