@@ -86,7 +86,9 @@ pub fn design_name(model: &str, style: Style) -> String {
 
 fn backend(target: Target, opts: &GenOptions) -> Option<Box<dyn Backend>> {
     match target {
-        Target::Verilog => Some(Box::new(crate::verilog::Verilog)),
+        Target::Verilog => Some(Box::new(crate::verilog::Verilog {
+            lowering: opts.verilog_lowering,
+        })),
         Target::Vhdl => Some(Box::new(crate::vhdl::Vhdl)),
         Target::C => Some(Box::new(crate::c::C {
             lowering: opts.c_lowering,
@@ -150,6 +152,29 @@ impl CLowering {
     }
 }
 
+/// How the Verilog target evaluates the lowered netlist (`hdlgen --verilog-lowering`). Both
+/// keep the same ports, port map, registers and testbench.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum VerilogLowering {
+    /// One 2:1 mux per BDD node, shared by every output (the default, what rtl/ holds).
+    #[default]
+    Muxes,
+    /// The plan of [`CLowering::Composed`] as ROMs: per independent component of outputs a
+    /// truth table read once, or a block table whose walk is unrolled to its longest path.
+    /// The muxes for a `chained` netlist or a component over 64 tested bits.
+    Composed,
+}
+
+impl VerilogLowering {
+    /// `muxes` or `composed`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VerilogLowering::Muxes => "muxes",
+            VerilogLowering::Composed => "composed",
+        }
+    }
+}
+
 /// Generation options beyond target and style.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct GenOptions {
@@ -157,6 +182,8 @@ pub struct GenOptions {
     pub lowering: Lowering,
     /// How the C target evaluates it (ignored by the other targets).
     pub c_lowering: CLowering,
+    /// How the Verilog target evaluates it (ignored by the other targets).
+    pub verilog_lowering: VerilogLowering,
     /// `comb` only: register the controllable outputs (`hdlgen --register-outputs`, see
     /// [`Netlist::registered`]).
     pub register_outputs: bool,

@@ -50,7 +50,7 @@ pub(crate) struct Body {
 }
 
 /// A source bit: the controller's own wire, a state register in seq, otherwise the port.
-fn bit(nl: &Netlist, ports: &[String], sp: &impl Spelling, b: BitRef) -> String {
+pub(crate) fn bit(nl: &Netlist, ports: &[String], sp: &impl Spelling, b: BitRef) -> String {
     let p = &nl.ports[b.port];
     match (p.role, nl.style) {
         (PortRole::Control, _) => format!("dcs_c{}_{}", b.port, b.bit),

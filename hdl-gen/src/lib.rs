@@ -30,6 +30,7 @@ mod backend;
 mod c;
 mod c_composed;
 mod c_walk;
+mod composed;
 mod hdl_body;
 mod load;
 mod minimize;
@@ -37,6 +38,7 @@ mod names;
 mod netlist;
 mod portmap;
 mod rust;
+mod v_composed;
 mod vectors;
 mod verilog;
 mod vhdl;
@@ -44,7 +46,7 @@ mod vhdl;
 pub use aiger_out::{syntcomp_sifted, AigerForm};
 pub use backend::{
     design_name, generate, generate_opts, generate_with, Backend, CLowering, GenOptions, OutFile,
-    Output, Target,
+    Output, Target, VerilogLowering,
 };
 pub use load::{load, load_sifted, Design, Limits, SiftedController};
 pub use minimize::{minimize, minimize_until, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};

@@ -8,7 +8,8 @@
 use clap::Parser;
 use hdl_gen::{
     generate_opts, load, load_sifted, minimize, syntcomp_sifted, AigerForm, CLowering, GenError,
-    GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target, ABC_SCRIPT,
+    GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target, VerilogLowering,
+    ABC_SCRIPT,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -61,6 +62,12 @@ struct Cli {
     /// table for --lowering chained).
     #[arg(long, value_enum, default_value = "muxes")]
     c_lowering: CLowering,
+    /// `verilog` only: muxes (default): one 2:1 mux per BDD node; composed: the form of
+    /// `--c-lowering composed` as ROMs (per independent component of outputs a truth table
+    /// read once, or a block table whose walk is unrolled to its longest path; same ports
+    /// and port map; falls back to muxes for --lowering chained).
+    #[arg(long, value_enum, default_value = "muxes")]
+    verilog_lowering: VerilogLowering,
     /// Shorthand for `--lowering flat`.
     #[arg(long, conflicts_with = "lowering")]
     flatten: bool,
@@ -140,6 +147,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         lowering,
         register_outputs: cli.register_outputs,
         c_lowering: cli.c_lowering,
+        verilog_lowering: cli.verilog_lowering,
         aiger_form: cli.aiger_form,
         minimize: (cli.minimize && spliced).then_some(cli.max_nodes),
         mux_order: cli.mux_order,

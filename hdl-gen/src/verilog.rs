@@ -1,6 +1,6 @@
 //! Verilog-2005 (`verilator --lint-only -Wall` clean).
 
-use crate::backend::{Backend, OutFile, Target};
+use crate::backend::{Backend, OutFile, Target, VerilogLowering};
 use crate::hdl_body::{binary_digits, body, Body, Spelling};
 use crate::netlist::{BitRef, Netlist, PortRole, Style};
 use crate::vectors::{Slice, TbFields, Vectors};
@@ -8,7 +8,20 @@ use crate::GenError;
 use askama::Template;
 
 /// The Verilog backend.
-pub struct Verilog;
+pub struct Verilog {
+    /// One mux per BDD node, or the composed ROM form.
+    pub(crate) lowering: VerilogLowering,
+}
+
+#[derive(Template)]
+#[template(path = "verilog/composed.v", escape = "none")]
+struct ComposedView {
+    header: Vec<String>,
+    waiver: Option<String>,
+    name: String,
+    ports: Vec<String>,
+    body: crate::v_composed::ComposedBody,
+}
 
 #[derive(Template)]
 #[template(path = "verilog/design.v", escape = "none")]
@@ -96,7 +109,7 @@ pub(crate) fn header(nl: &Netlist, name: &str, ports: &[String]) -> Vec<String> 
 }
 
 /// Verilog's bit selects, `1'b0`/`1'b1` and sized binary literals.
-struct Spelled;
+pub(crate) struct Spelled;
 
 impl Spelling for Spelled {
     fn index(&self, name: &str, b: usize) -> String {
@@ -163,6 +176,38 @@ impl Backend for Verilog {
                 unused.join(", ")
             )
         });
+        let composed = match self.lowering {
+            VerilogLowering::Composed => {
+                crate::v_composed::composed_body(nl, name, ports, &Spelled)
+            }
+            VerilogLowering::Muxes => None,
+        };
+        if let Some(body) = composed {
+            let mut header = header(nl, name, ports);
+            if let Some(line) = header.get_mut(1) {
+                *line = format!(
+                    "hdlgen --verilog-lowering composed: the composed controller ({} muxes as a \
+                     netlist) as ROMs,",
+                    nl.muxes.len()
+                );
+                header.insert(
+                    2,
+                    "per independent component of outputs a truth table or an unrolled block-table walk."
+                        .into(),
+                );
+            }
+            let view = ComposedView {
+                header,
+                waiver,
+                name: name.to_string(),
+                ports: decls,
+                body,
+            };
+            return Ok(vec![OutFile {
+                name: format!("{name}.v"),
+                text: view.render()?,
+            }]);
+        }
         let view = DesignView {
             header: header(nl, name, ports),
             waiver,

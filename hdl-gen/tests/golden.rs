@@ -1,9 +1,13 @@
 //! Golden-file tests: every backend's output for two small models (HDL `comb` also with
 //! registered outputs, in `<target>-registered/`) and the AIGER controlled system of a model
 //! with several initial states are compared with `tests/golden/`; the C also with
-//! `--c-lowering table`, in `c-table/`, and `--c-lowering composed`, in `c-composed/`. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
+//! `--c-lowering table`, in `c-table/`, and `--c-lowering composed`, in `c-composed/`, and the
+//! Verilog with `--verilog-lowering composed`, in `verilog-composed/`. Regenerate with
+//! `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
 
-use hdl_gen::{generate_opts, load, CLowering, GenOptions, Limits, Style, Target};
+use hdl_gen::{
+    generate_opts, load, CLowering, GenOptions, Limits, Style, Target, VerilogLowering,
+};
 use std::path::Path;
 
 fn check(model: &str, only_aiger: bool) {
@@ -19,27 +23,36 @@ fn check(model: &str, only_aiger: bool) {
         Target::Rust,
         Target::Aiger,
     ] {
-        // (style, registered outputs, C lowering, folder suffix)
-        for (style, registered, c_lowering, suffix) in [
-            (Style::Comb, false, CLowering::Muxes, ""),
-            (Style::Seq, false, CLowering::Muxes, ""),
-            (Style::Comb, true, CLowering::Muxes, "-registered"),
-            (Style::Comb, false, CLowering::Table, "-table"),
-            (Style::Seq, false, CLowering::Table, "-table"),
-            (Style::Comb, false, CLowering::Composed, "-composed"),
-            (Style::Seq, false, CLowering::Composed, "-composed"),
+        // (style, registered outputs, C lowering, Verilog lowering, folder suffix)
+        let (cm, vm, vc) = (
+            CLowering::Muxes,
+            VerilogLowering::Muxes,
+            VerilogLowering::Composed,
+        );
+        for (style, registered, c_lowering, verilog_lowering, suffix) in [
+            (Style::Comb, false, cm, vm, ""),
+            (Style::Seq, false, cm, vm, ""),
+            (Style::Comb, true, cm, vm, "-registered"),
+            (Style::Comb, false, CLowering::Table, vm, "-table"),
+            (Style::Seq, false, CLowering::Table, vm, "-table"),
+            (Style::Comb, false, CLowering::Composed, vm, "-composed"),
+            (Style::Seq, false, CLowering::Composed, vm, "-composed"),
+            (Style::Comb, false, cm, vc, "-composed"),
+            (Style::Seq, false, cm, vc, "-composed"),
         ] {
             let hdl = matches!(target, Target::Verilog | Target::Vhdl);
             if (target == Target::Aiger && style == Style::Comb)
                 || (registered && !hdl)
                 || (only_aiger && target != Target::Aiger)
                 || (c_lowering != CLowering::Muxes && target != Target::C)
+                || (verilog_lowering != vm && target != Target::Verilog)
             {
                 continue;
             }
             let opts = GenOptions {
                 register_outputs: registered,
                 c_lowering,
+                verilog_lowering,
                 ..GenOptions::default()
             };
             let out = generate_opts(&design, target, style, false, &opts).expect("generates");

@@ -1,0 +1,247 @@
+//! `hdlgen --target verilog --verilog-lowering composed`: the composed plan
+//! ([`crate::composed::Plan`], what `--c-lowering composed` and the software controller
+//! evaluate) in Verilog-2005. Per independent component of outputs, the component's tested
+//! bits are concatenated into its compact word (wiring only), and
+//!
+//! - a truth table is a ROM (`reg` array written by an `initial` block, one entry per value
+//!   of the compact word) read once: output `i` is bit `i` of the entry;
+//! - a block table is a ROM of links (`entry << (8 + k) | start`) and each output's walk is
+//!   unrolled to its longest path: step `s` reads the link of step `s - 1` and takes the
+//!   child of the `k` bits of the word at the link's start level; the constants (entries 0
+//!   and 1) point to themselves, so a walk that ends early stays put. The ROM is written
+//!   one 2^k-link row (one entry) per statement and unpacked by a loop at time 0: one
+//!   statement per link would cost Verilator and the C++ compiler minutes for the ~1.2 M
+//!   links of `uav_altitude` (measured: verilator 75 s, g++ -O0 over 4 min), the rows take
+//!   seconds.
+//!
+//! The ports, port map, registers (seq: synchronous reset to the initial state, tick
+//! enable) and registered outputs are those of the mux design.
+
+use crate::composed::{Array, Form, Out, Plan, START_BITS};
+use crate::hdl_body::{body, Body, Spelling};
+use crate::netlist::Netlist;
+use std::fmt::Write as _;
+
+/// One ROM written by an `initial` block.
+pub(crate) struct Rom {
+    /// What it holds (a comment).
+    pub comment: String,
+    /// `reg [msb:0] name [0:last];`
+    pub decl: String,
+    /// Row array (block tables): its declaration, or None.
+    pub rows_decl: Option<String>,
+    /// The loop variable (block tables).
+    pub var: Option<String>,
+    /// Statements of the `initial` block.
+    pub init: Vec<String>,
+}
+
+/// Everything of a composed design below its port list.
+pub(crate) struct ComposedBody {
+    /// Registers, registered outputs and port assignments of the mux design's body.
+    pub base: Body,
+    /// The ROMs.
+    pub roms: Vec<Rom>,
+    /// Comment lines describing the components.
+    pub notes: Vec<String>,
+    /// Wire declarations (`[msb:0] name` or `name`).
+    pub wires: Vec<String>,
+    /// Continuous assignments (target, source).
+    pub assigns: Vec<(String, String)>,
+}
+
+/// Bits needed to index `n` positions (at least 1).
+fn index_bits(n: usize) -> usize {
+    let mut b = 1;
+    while (1usize << b) < n {
+        b += 1;
+    }
+    b
+}
+
+/// A `width`-bit hex literal of the bits `words` (32 bits each, least significant first).
+fn hex32(width: usize, words: &[u32]) -> String {
+    let mut s = format!("{width}'h");
+    for w in words.iter().rev() {
+        let _ = write!(s, "{w:08x}");
+    }
+    s
+}
+
+/// The composed body of `nl`, or None when the netlist is not composed (the caller emits
+/// the muxes).
+pub(crate) fn composed_body(
+    nl: &Netlist,
+    name: &str,
+    ports: &[String],
+    sp: &impl Spelling,
+) -> Option<ComposedBody> {
+    let plan = Plan::new(nl)?;
+    let mut base = body(nl, ports, sp);
+    // The mux network goes; the registers, registered outputs and port assignments stay.
+    base.muxes.clear();
+    base.wires.clear();
+    base.assigns.retain(|(t, _)| !t.starts_with("dcs_c"));
+    for ((_, src), a) in base.next.iter_mut().zip(&nl.next) {
+        *src = Out::Next(a.bit).name();
+    }
+    let mut wires = Vec::new();
+    let mut assigns = Vec::new();
+    for a in &nl.controls {
+        wires.push(Out::Control(a.bit).name());
+    }
+    for a in base.next.iter().zip(&nl.next).map(|(_, a)| a) {
+        wires.push(Out::Next(a.bit).name());
+    }
+    for (o, v) in &plan.consts {
+        assigns.push((o.name(), sp.constant(*v).to_string()));
+    }
+    let array_name = |a: usize| match plan.arrays.get(a) {
+        Some(Array::Truth { .. }) => format!("dcs_tt{a}"),
+        _ => format!("dcs_tab{a}"),
+    };
+    let mut notes = Vec::new();
+    for (j, c) in plan.comps.iter().enumerate() {
+        let l = c.places.len();
+        let arr = array_name(c.array);
+        let what = match (&c.form, plan.arrays.get(c.array)) {
+            (Form::Truth, Some(Array::Truth { width, entries })) => {
+                format!("truth table, {} x {width} bits", entries.len())
+            }
+            (Form::Walk { k, depths, .. }, Some(Array::Links { links, .. })) => format!(
+                "{k}-bit block table, {} links, walks of at most {} steps",
+                links.len(),
+                depths.iter().max().copied().unwrap_or(0)
+            ),
+            _ => String::new(),
+        };
+        notes.push(format!(
+            "component {j}: {} outputs over {l} tested bits, {what} ({arr}).",
+            c.outs.len()
+        ));
+        // The compact word, bit q = level q (block tables: k zero bits on top, so that a
+        // window never reads past it).
+        let mut bits: Vec<String> = c
+            .places
+            .iter()
+            .rev()
+            .map(|b| crate::hdl_body::bit(nl, ports, sp, *b))
+            .collect();
+        let word = format!("dcs_w{j}");
+        match (&c.form, plan.arrays.get(c.array)) {
+            (Form::Truth, _) => {
+                wires.push(format!("[{}:0] {word}", l - 1));
+                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                for (i, o) in c.outs.iter().enumerate() {
+                    assigns.push((o.name(), format!("{arr}[{word}][{i}]")));
+                }
+            }
+            (Form::Walk { k, roots, depths }, Some(Array::Links { links, .. })) => {
+                let k = *k as usize;
+                bits.insert(0, format!("{k}'d0"));
+                wires.push(format!("[{}:0] {word}", l + k - 1));
+                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                let ib = index_bits(links.len());
+                let sb = index_bits(l + k);
+                let shift = START_BITS as usize + k;
+                let pad = |x: String| format!("{{{}'d0, {x}}}", ib - k);
+                for (o, ((out, r), d)) in c.outs.iter().zip(roots).zip(depths).enumerate() {
+                    if *d == 0 {
+                        let v = (r >> shift) == 1;
+                        assigns.push((out.name(), sp.constant(v).to_string()));
+                        continue;
+                    }
+                    let start = r & ((1 << START_BITS) - 1);
+                    let step = |s: usize| format!("dcs_i{j}_{o}_{s}");
+                    wires.push(format!("[{}:0] {}", ib - 1, step(1)));
+                    assigns.push((
+                        step(1),
+                        format!(
+                            "{ib}'d{} + {}",
+                            r >> START_BITS,
+                            pad(format!("{word}[{start} +: {k}]"))
+                        ),
+                    ));
+                    for s in 2..=*d {
+                        let prev = format!("{arr}[{}]", step(s - 1));
+                        wires.push(format!("[{}:0] {}", ib - 1, step(s)));
+                        assigns.push((
+                            step(s),
+                            format!(
+                                "{prev}[{}:{START_BITS}] + {}",
+                                ib - 1 + START_BITS as usize,
+                                pad(format!("{word}[{prev}[{}:0] +: {k}]", sb - 1))
+                            ),
+                        ));
+                    }
+                    assigns.push((out.name(), format!("{arr}[{}][{shift}]", step(*d))));
+                }
+            }
+            _ => return None,
+        }
+    }
+    let mut roms = Vec::new();
+    for (a, arr) in plan.arrays.iter().enumerate() {
+        let n = array_name(a);
+        match arr {
+            Array::Truth { width, entries } => {
+                let digits = width.div_ceil(4);
+                roms.push(Rom {
+                    comment: format!(
+                        "{n}: truth table, entry c = the component's outputs under the tested bits c."
+                    ),
+                    decl: format!("reg [{}:0] {n} [0:{}]", width - 1, entries.len() - 1),
+                    rows_decl: None,
+                    var: None,
+                    init: entries
+                        .iter()
+                        .enumerate()
+                        .map(|(i, e)| format!("{n}[{i}] = {width}'h{e:0digits$x};"))
+                        .collect(),
+                });
+            }
+            Array::Links { k, links } => {
+                let per = 1usize << k;
+                let rows = format!("{n}_rows");
+                let var = format!("{n}_i");
+                let mut init: Vec<String> = links
+                    .chunks(per)
+                    .enumerate()
+                    .map(|(e, row)| format!("{rows}[{e}] = {};", hex32(32 * per, row)))
+                    .collect();
+                let ib = index_bits(links.len());
+                let eb = index_bits(links.len() / per);
+                init.push(format!(
+                    "for ({var} = 0; {var} < {}; {var} = {var} + 1) {n}[{var}[{}:0]] = {rows}[{var}[{}:{k}]][{{{var}[{}:0], 5'd0}} +: 32];",
+                    links.len(),
+                    ib - 1,
+                    eb + *k as usize - 1,
+                    k - 1
+                ));
+                roms.push(Rom {
+                    comment: format!(
+                        "{n}: {k}-bit block table (link = entry << {} | start; entry e's children \
+                         are links e << {k} on; entries 0 and 1, false and true, point to themselves), \
+                         written one entry ({per} links) per row."
+                    , START_BITS as usize + *k as usize),
+                    decl: format!("reg [31:0] {n} [0:{}]", links.len() - 1),
+                    rows_decl: Some(format!(
+                        "reg [{}:0] {rows} [0:{}]",
+                        32 * per - 1,
+                        links.len() / per - 1
+                    )),
+                    var: Some(var),
+                    init,
+                });
+            }
+        }
+    }
+    let _ = name;
+    Some(ComposedBody {
+        base,
+        roms,
+        notes,
+        wires,
+        assigns,
+    })
+}
