@@ -3,7 +3,8 @@
 (target/criterion/tick/<design>_<N>mux_<S>steps/<implementation>/new/estimates.json, median
 ns; N = muxes of the comb design, S = walk steps of one tick = sum of the controllable bits'
 BDD depths). c-* is the block-table C (--c-lowering table), c-walk-* the node-table C
-(--c-lowering walk), c-muxes-* the straight-line C."""
+(--c-lowering walk), c-muxes-* the straight-line C, verilator-composed-* the composed-ROM Verilog
+(--verilog-lowering composed)."""
 import json
 import pathlib
 import re
@@ -12,7 +13,7 @@ import sys
 root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
 impls = [
     "bdd", "c-comb", "c-walk-comb", "c-muxes-comb", "c-seq", "c-walk-seq", "c-muxes-seq",
-    "verilator-comb", "verilator-seq",
+    "verilator-comb", "verilator-seq", "verilator-composed-comb", "verilator-composed-seq",
 ]
 rows = []
 for d in sorted((root / "tick").glob("*_*mux_*steps")):

@@ -296,3 +296,53 @@ fn json_report_and_tool_errors() {
     );
     assert_eq!(code, 1, "{out}");
 }
+
+/// `hdlgen --verilog-lowering composed` (ROMs instead of muxes, same ports and port map) of
+/// the counter and `uav_mutex`, comb and seq, is proved equivalent; the counter's comb design
+/// with bit 0 of truth-table entry 0 flipped is not.
+#[test]
+fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
+    if !have("yosys") {
+        return;
+    }
+    let opts = hdl_gen::GenOptions {
+        verilog_lowering: hdl_gen::VerilogLowering::Composed,
+        ..hdl_gen::GenOptions::default()
+    };
+    for m in ["counter", "uav_mutex"] {
+        let model = root().join(format!("models/{m}.ctrln"));
+        let d = hdl_gen::load(&model, &hdl_gen::Limits::default()).expect("loads");
+        for style in [hdl_gen::Style::Comb, hdl_gen::Style::Seq] {
+            let dir = tmp(&format!("composed-{m}-{}", style.as_str()));
+            let out = hdl_gen::generate_opts(&d, hdl_gen::Target::Verilog, style, false, &opts)
+                .expect("generates");
+            for f in &out.files {
+                std::fs::write(dir.join(&f.name), &f.text).expect("write");
+            }
+            let name = format!("dcs_{m}_{}.v", style.as_str());
+            let file = dir.join(&name);
+            let text = std::fs::read_to_string(&file).expect("read");
+            assert!(
+                text.contains("hdlgen --verilog-lowering composed"),
+                "{name}"
+            );
+            let (code, out) = equiv(&model, &file, &[], None);
+            assert_eq!(code, 0, "{name}: {out}");
+            assert_eq!(out.lines().next(), Some("EQUIVALENT"), "{out}");
+            if m == "counter" && style == hdl_gen::Style::Comb {
+                let bad = edit_line(&text, "dcs_tt0[0] = ", |l| {
+                    if l.contains("1'h0;") {
+                        l.replace("1'h0;", "1'h1;")
+                    } else {
+                        l.replace("1'h1;", "1'h0;")
+                    }
+                });
+                assert_ne!(bad, text, "flipped nothing");
+                std::fs::write(&file, bad).expect("write");
+                let (code, out) = equiv(&model, &file, &[], None);
+                assert_eq!(code, 1, "{name} flipped: {out}");
+                assert!(out.contains("distinguishing input: "), "{out}");
+            }
+        }
+    }
+}

@@ -5,7 +5,7 @@
 //!
 //! 1. [`read_back`] turns RTL files into AIGER circuits with the external tools: VHDL goes
 //!    through `ghdl --synth --std=08 --out=verilog` first, then yosys runs
-//!    `read_verilog; hierarchy -auto-top; proc; flatten; dffunmap; simplemap; aigmap;
+//!    `read_verilog; hierarchy -auto-top; proc; memory; flatten; dffunmap; simplemap; aigmap;
 //!    write_aiger -ascii -symbols` (one yosys process for a whole batch of files). The
 //!    symbol table names every AIGER input and output by port and bit.
 //! 2. [`check`] builds BDDs of the circuit ([`synth::aig_bdds`]) over the variables of the

@@ -138,11 +138,12 @@ fn ghdl(file: &Path, out: &Path, work: &Path) -> Result<(), ToolError> {
 /// The yosys commands that read design `k` (`d<k>.v` in the scratch folder, where yosys
 /// runs: no path needs quoting) and write `d<k>.aag` with a symbol table (`i3 tick`,
 /// `o0 x[2]`). The symbols, not `-map`, name the ports: yosys' map file leaves out outputs
-/// driven by constants.
+/// driven by constants. `memory` maps the ROMs of `hdlgen --verilog-lowering composed`
+/// (arrays written by `initial` blocks) to logic; without memories it does nothing.
 fn script_for(k: usize) -> String {
     format!(
-        "design -reset\nread_verilog d{k}.v\nhierarchy -auto-top\nproc\nflatten\ndffunmap\n\
-         simplemap\naigmap\nwrite_aiger -ascii -symbols d{k}.aag\n"
+        "design -reset\nread_verilog d{k}.v\nhierarchy -auto-top\nproc\nmemory\nflatten\n\
+         dffunmap\nsimplemap\naigmap\nwrite_aiger -ascii -symbols d{k}.aag\n"
     )
 }
 

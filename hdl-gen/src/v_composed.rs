@@ -19,7 +19,7 @@
 
 use crate::composed::{Array, Form, Out, Plan, START_BITS};
 use crate::hdl_body::{body, Body, Spelling};
-use crate::netlist::Netlist;
+use crate::netlist::{Netlist, Style};
 use std::fmt::Write as _;
 
 /// One ROM written by an `initial` block.
@@ -72,7 +72,6 @@ fn hex32(width: usize, words: &[u32]) -> String {
 /// the muxes).
 pub(crate) fn composed_body(
     nl: &Netlist,
-    name: &str,
     ports: &[String],
     sp: &impl Spelling,
 ) -> Option<ComposedBody> {
@@ -90,8 +89,10 @@ pub(crate) fn composed_body(
     for a in &nl.controls {
         wires.push(Out::Control(a.bit).name());
     }
-    for a in base.next.iter().zip(&nl.next).map(|(_, a)| a) {
-        wires.push(Out::Next(a.bit).name());
+    if nl.style == Style::Seq {
+        for a in &nl.next {
+            wires.push(Out::Next(a.bit).name());
+        }
     }
     for (o, v) in &plan.consts {
         assigns.push((o.name(), sp.constant(*v).to_string()));
@@ -236,7 +237,6 @@ pub(crate) fn composed_body(
             }
         }
     }
-    let _ = name;
     Some(ComposedBody {
         base,
         roms,

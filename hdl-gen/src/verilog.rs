@@ -177,9 +177,7 @@ impl Backend for Verilog {
             )
         });
         let composed = match self.lowering {
-            VerilogLowering::Composed => {
-                crate::v_composed::composed_body(nl, name, ports, &Spelled)
-            }
+            VerilogLowering::Composed => crate::v_composed::composed_body(nl, ports, &Spelled),
             VerilogLowering::Muxes => None,
         };
         if let Some(body) = composed {

@@ -5,9 +5,7 @@
 //! Verilog with `--verilog-lowering composed`, in `verilog-composed/`. Regenerate with
 //! `UPDATE_SNAPSHOTS=1 cargo test -p dcs-hdl-gen --test golden`.
 
-use hdl_gen::{
-    generate_opts, load, CLowering, GenOptions, Limits, Style, Target, VerilogLowering,
-};
+use hdl_gen::{generate_opts, load, CLowering, GenOptions, Limits, Style, Target, VerilogLowering};
 use std::path::Path;
 
 fn check(model: &str, only_aiger: bool) {

@@ -824,3 +824,104 @@ fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
     }
     eprintln!("{mutants} corrupted composed tables rejected");
 }
+
+/// The generated Verilog with `--verilog-lowering composed`.
+fn composed_v(d: &hdl_gen::Design, style: Style) -> hdl_gen::Output {
+    let opts = hdl_gen::GenOptions {
+        verilog_lowering: hdl_gen::VerilogLowering::Composed,
+        ..hdl_gen::GenOptions::default()
+    };
+    hdl_gen::generate_opts(d, Target::Verilog, style, true, &opts).expect("gen")
+}
+
+/// `text` with the hex digits of the first `from ... = <w>'h<digits>;` statement changed by
+/// `f` (None when there is no such statement).
+fn with_rom_entry(text: &str, from: &str, f: impl Fn(&str) -> String) -> Option<String> {
+    let at = text.find(from)? + from.len();
+    let h = at + text[at..].find('h')? + 1;
+    let end = h + text[h..].find(';')?;
+    Some(format!(
+        "{}{}{}",
+        &text[..h],
+        f(&text[h..end]),
+        &text[end..]
+    ))
+}
+
+/// `--verilog-lowering composed`: the small models' comb and seq designs are `verilator
+/// --lint-only -Wall` clean and pass their testbenches (the software controller's outputs)
+/// under iverilog, and for the counter and `uav_mutex` also under `verilator --binary`; the
+/// composed form is what they get (truth tables, block-table walks for `wide`). A flipped
+/// truth-table entry (exhaustive comb vectors) and a zeroed block-table row (every link of
+/// `wide`'s first root entry false) must fail the testbench.
+#[test]
+fn verilog_composed_lints_passes_testbenches_and_corrupted_roms_fail() {
+    if !have("verilator") || !have("iverilog") {
+        return;
+    }
+    let mut mutants = 0;
+    for (rel, stem) in [
+        (COUNTER, "counter"),
+        ("../models/uav_mutex.ctrln", "uav_mutex"),
+        (RESERVED, "reserved"),
+        ("tests/models/wide.ctrln", "wide"),
+        ("tests/models/multi_init.ctrln", "multi_init"),
+        ("tests/models/zero_width.ctrln", "zero_width"),
+    ] {
+        let d = model(rel);
+        for style in [Style::Comb, Style::Seq] {
+            let dir = tmp(&format!("vcomposed-{stem}-{}", style.as_str()));
+            let out = composed_v(&d, style);
+            write(&dir, &out.files);
+            write(&dir, &out.testbench);
+            let n = format!("dcs_{stem}_{}", style.as_str());
+            let file = dir.join(format!("{n}.v"));
+            let text = std::fs::read_to_string(&file).expect("read");
+            assert!(
+                text.contains("hdlgen --verilog-lowering composed"),
+                "{n}: not composed"
+            );
+            let (ok, log) = run(&dir, &format!("verilator --lint-only -Wall {n}.v"));
+            assert!(ok, "{n} verilator lint: {log}");
+            let sim = format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim");
+            let (ok, log) = run(&dir, &sim);
+            assert!(ok && log.contains("PASS"), "{n} iverilog: {log}");
+            if stem == "counter" || stem == "uav_mutex" {
+                let vl = format!(
+                    "verilator --binary -Wno-fatal -Wno-lint -Wno-style --top-module {n}_tb \
+                     -Mdir obj -CFLAGS -O0 -o sim {n}_tb.v {n}.v >vl.log 2>&1 && ./obj/sim"
+                );
+                let (ok, log) = run(&dir, &vl);
+                assert!(ok && log.contains("PASS"), "{n} verilator: {log}");
+            }
+            if style != Style::Comb {
+                continue;
+            }
+            let mut fails = |m: String, what: &str| {
+                std::fs::write(&file, &m).expect("write");
+                let (ok, log) = run(&dir, &sim);
+                assert!(!ok, "{n} composed: {what} passed:\n{log}");
+                mutants += 1;
+            };
+            if stem == "counter" || stem == "uav_mutex" {
+                assert!(text.contains("dcs_tt0[0] = "), "{n}: no truth table");
+                // Exhaustive vectors cover every entry: flip bit 0 of a few.
+                for e in [0, 5, 63] {
+                    let bad = with_rom_entry(&text, &format!("dcs_tt0[{e}] = "), |h| {
+                        let v = u64::from_str_radix(h, 16).expect("hex");
+                        format!("{:0w$x}", v ^ 1, w = h.len())
+                    })
+                    .expect("entry");
+                    fails(bad, &format!("entry {e} flipped"));
+                }
+            }
+            if stem == "wide" {
+                assert!(text.contains("dcs_tab0_rows[2] = "), "{n}: no block table");
+                let bad = with_rom_entry(&text, "dcs_tab0_rows[2] = ", |h| "0".repeat(h.len()))
+                    .expect("row");
+                fails(bad, "row 2 zeroed");
+            }
+        }
+    }
+    assert_eq!(mutants, 7, "corrupted ROMs tried");
+}

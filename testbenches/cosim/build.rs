@@ -36,7 +36,9 @@ fn main() {
 
 #[cfg(feature = "native")]
 mod native {
-    use super::rtl::{fingerprint, lower_all, lower_variants, Rtl, MUX_C, VARIANTS, WALK_C};
+    use super::rtl::{
+        fingerprint, lower_all, lower_variants, Rtl, COMPOSED_V, MUX_C, VARIANTS, WALK_C,
+    };
     use hdl_gen::{CLowering, OutFile, Style, Target};
     use serde_json::Value;
     use std::collections::HashSet;
@@ -276,6 +278,9 @@ mod native {
         let (_, rtls) = lower_variants("counter", syn, &walk);
         for r in rtls.map_err(|e| format!("models/counter.ctrln: {e}"))? {
             if r.target != Target::C {
+                if r.lowering == CLowering::Composed {
+                    composed_v_item("models/counter.ctrln", r, items);
+                }
                 continue;
             }
             if r.lowering == CLowering::Composed {
@@ -352,9 +357,26 @@ mod native {
         origin: &str,
         lowering: CLowering,
     ) {
+        push_mutant_of(items, files, corrupt, what, origin, lowering, Target::C);
+    }
+
+    /// [`push_mutant`] for either target (`.c` or `.v` files).
+    fn push_mutant_of(
+        items: &mut Vec<Item>,
+        files: &[OutFile],
+        corrupt: impl Fn(&str) -> Option<String>,
+        what: &str,
+        origin: &str,
+        lowering: CLowering,
+        target: Target,
+    ) {
+        let ext = match target {
+            Target::Verilog => ".v",
+            _ => ".c",
+        };
         let mut files = files.to_vec();
         let mut changed = false;
-        for f in files.iter_mut().filter(|f| f.name.ends_with(".c")) {
+        for f in files.iter_mut().filter(|f| f.name.ends_with(ext)) {
             if let Some(t) = corrupt(&f.text).filter(|t| *t != f.text) {
                 f.text = t;
                 changed = true;
@@ -363,7 +385,7 @@ mod native {
         if changed {
             items.push(Item {
                 origin: format!("mutant ({what}) of {origin}"),
-                target: Target::C,
+                target,
                 lowering,
                 fingerprint: fingerprint(&files),
                 files,
@@ -397,6 +419,61 @@ mod native {
             fingerprint: r.fingerprint,
             files: r.files,
         });
+    }
+
+    /// The composed Verilog (`hdlgen --verilog-lowering composed`) of a model, and for the
+    /// counter's comb design a corrupted copy: bit 0 of truth-table entry 0 flipped (as the
+    /// composed C's mutant).
+    fn composed_v_item(model: &str, r: Rtl, items: &mut Vec<Item>) {
+        let origin = format!("{model} ({}, composed Verilog)", r.style.as_str());
+        if model == "models/counter.ctrln" && r.style == Style::Comb {
+            let corrupt = |text: &str| -> Option<String> {
+                let at = text.find("dcs_tt0[0] = ")? + "dcs_tt0[0] = ".len();
+                let h = at + text[at..].find('h')? + 1;
+                let end = h + text[h..].find(';')?;
+                let v = u64::from_str_radix(&text[h..end], 16).ok()?;
+                let w = end - h;
+                Some(format!("{}{:0w$x}{}", &text[..h], v ^ 1, &text[end..]))
+            };
+            let what = "flipped ROM entry";
+            push_mutant_of(
+                items,
+                &r.files,
+                corrupt,
+                what,
+                &origin,
+                CLowering::Composed,
+                Target::Verilog,
+            );
+        }
+        items.push(Item {
+            origin,
+            target: Target::Verilog,
+            lowering: CLowering::Composed,
+            fingerprint: r.fingerprint,
+            files: r.files,
+        });
+    }
+
+    /// The composed Verilog of the models whose mux Verilog is in rtl/ (besides the counter,
+    /// see [`walk_items`]): `uav_mutex` always, the big block tables of `uav_altitude` and
+    /// `uav_attitude` (~1.2 M links) only with `DCS_COSIM_SWEEP` (`make bench-cosim`).
+    fn composed_models(items: &mut Vec<Item>) -> Res<()> {
+        let sweep = std::env::var_os("DCS_COSIM_SWEEP").is_some();
+        for m in ["uav_mutex", "uav_altitude", "uav_attitude"] {
+            if m != "uav_mutex" && !sweep {
+                continue;
+            }
+            let rel = format!("models/{m}.ctrln");
+            let p = root().join(&rel);
+            println!("cargo:rerun-if-changed={}", p.display());
+            let syn = sim::Synthesized::build(m, &read(&p)?).map_err(|e| format!("{e:?}"))?;
+            let (_, rtls) = lower_variants(m, syn, &COMPOSED_V);
+            for r in rtls.map_err(|e| format!("{rel}: {e}"))? {
+                composed_v_item(&rel, r, items);
+            }
+        }
+        Ok(())
     }
 
     fn ports(map: &Value) -> Res<Vec<Port>> {
@@ -567,6 +644,7 @@ mod native {
         rtl_items(&mut items)?;
         sweep_items(&mut items)?;
         walk_items(&mut items)?;
+        composed_models(&mut items)?;
         let mut seen = HashSet::new();
         items.retain(|i| seen.insert((i.fingerprint, i.target)));
         let cache = cache_root(out);
@@ -649,7 +727,12 @@ mod native {
                 continue;
             }
             let big = b.muxes > BIG;
-            let opt = if quick() && b.muxes > HUGE {
+            // The composed Verilog is small code over ROMs, whatever the mux count.
+            let composed =
+                b.item.target == Target::Verilog && b.item.lowering == CLowering::Composed;
+            let opt = if composed {
+                "3"
+            } else if quick() && b.muxes > HUGE {
                 "0"
             } else if big {
                 "1"
@@ -667,18 +750,36 @@ mod native {
                         owner: Some(k),
                         out_dir: b.dir.join("o"),
                     });
+                    // Verilator spreads big constants (the ROM rows of the composed
+                    // Verilog: ~90 files for a 1.2 M-link table) over `__ConstPool_<n>.cpp`
+                    // files; they are data, compiled as one unit at -O0 (one unit per file
+                    // cost a second each, mostly the Verilator headers).
+                    let mut pool = String::new();
                     for p in sorted_dir(&b.dir.join("obj")) {
                         if p.extension().and_then(|e| e.to_str()) != Some("cpp") {
                             continue;
                         }
-                        let slow = p
-                            .file_name()
-                            .and_then(|n| n.to_str())
-                            .is_some_and(|n| n.contains("__Slow"));
+                        let file = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                        if file.contains("__ConstPool_") {
+                            let _ = writeln!(pool, "#include \"{file}\"");
+                            continue;
+                        }
+                        let slow = file.contains("__Slow");
                         jobs.push(Job {
                             cpp: true,
                             file: p,
                             opt: if slow { "0" } else { opt },
+                            owner: Some(k),
+                            out_dir: b.dir.join("o"),
+                        });
+                    }
+                    if !pool.is_empty() {
+                        let all = b.dir.join("obj").join("constpool_all.cc");
+                        std::fs::write(&all, pool).map_err(|e| e.to_string())?;
+                        jobs.push(Job {
+                            cpp: true,
+                            file: all,
+                            opt: "0",
                             owner: Some(k),
                             out_dir: b.dir.join("o"),
                         });

@@ -31,11 +31,12 @@ pub use lockstep::{BitDiff, Lanes, Lockstep, Log, Mismatch, SharedLog, SoftwareM
 pub use native::{impl_name, NativeImpl};
 pub use registry::{by_design, entries, lookup, mutants, native_built, Entry, Native, PortInfo};
 pub use rtl::{
-    fingerprint, lower_all, lower_variants, sweep_model, Rtl, MUX_C, SWEEP, VARIANTS, WALK_C,
+    fingerprint, lower_all, lower_variants, sweep_model, Rtl, COMPOSED_V, MUX_C, SWEEP, VARIANTS,
+    WALK_C,
 };
 pub use vcd::{Recorder, SharedVcd, Vcd};
 
-use hdl_gen::{GenError, Style};
+use hdl_gen::{CLowering, GenError, Style};
 use sim::{Controllers, Evaluator, Scenario, SimError, SoftwareEvaluator};
 use std::sync::{Arc, Mutex};
 
@@ -225,10 +226,18 @@ pub fn controllers(
             .find(|(w, _)| w == which)
             .map(|(_, r)| r.as_slice())
             .unwrap_or(&[]);
-        let find = |backend: Native, style: Style| -> Result<Box<dyn Evaluator>, CosimError> {
+        // The C is the composed form; the Verilog the muxes unless `composed`.
+        let find_as = |backend: Native,
+                       style: Style,
+                       composed: bool|
+         -> Result<Box<dyn Evaluator>, CosimError> {
+            let lowering = |r: &Rtl| match backend {
+                Native::C => true,
+                Native::Verilator => (r.lowering == CLowering::Composed) == composed,
+            };
             let r = rtls
                 .iter()
-                .find(|r| r.target == backend.target() && r.style == style);
+                .find(|r| r.target == backend.target() && r.style == style && lowering(r));
             let fp = r.map(|r| r.fingerprint).unwrap_or(0);
             let entry = lookup(fp, backend).ok_or_else(|| CosimError::NotBuiltIn {
                 controller: which.to_string(),
@@ -239,6 +248,7 @@ pub fn controllers(
             })?;
             Ok(Box::new(NativeImpl::bind(entry, syn)?))
         };
+        let find = |backend: Native, style: Style| find_as(backend, style, false);
         // The loop's style: comb for the axis controller (its state is measured), seq for
         // the manager (its state is the model's).
         let loop_style = if which == "axis" {
@@ -275,6 +285,9 @@ pub fn controllers(
                     }
                 }
             }
+            // The composed Verilog (`hdlgen --verilog-lowering composed`).
+            comb.push(find_as(Native::Verilator, Style::Comb, true)?);
+            seq.push(find_as(Native::Verilator, Style::Seq, true)?);
             if which == "axis" {
                 implementations.push(primary.name().to_string());
                 implementations.extend(comb.iter().chain(&seq).map(|l| l.name().to_string()));

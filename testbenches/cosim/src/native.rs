@@ -82,12 +82,17 @@ impl NativeImpl {
 
 /// `c-comb`, `verilator-seq`, ...: the name of a native implementation in reports (`c-*` is
 /// the composed C the scenario controllers are built with; the binary node walk is
-/// `c-walk-comb`, `c-walk-seq`; the straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`).
+/// `c-walk-comb`, `c-walk-seq`; the straight-line C of rtl/ is `c-muxes-comb`, `c-muxes-seq`;
+/// `verilator-*` is the mux Verilog, `verilator-composed-*` the composed ROMs of
+/// `hdlgen --verilog-lowering composed`).
 pub fn impl_name(entry: &Entry) -> String {
     let style = entry.style.as_str();
     match (entry.backend, entry.lowering) {
         (crate::Native::C, hdl_gen::CLowering::Muxes) => format!("c-muxes-{style}"),
         (crate::Native::C, hdl_gen::CLowering::Walk) => format!("c-walk-{style}"),
+        (crate::Native::Verilator, hdl_gen::CLowering::Composed) => {
+            format!("verilator-composed-{style}")
+        }
         _ => format!("{}-{style}", entry.backend.as_str()),
     }
 }

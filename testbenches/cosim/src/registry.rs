@@ -58,7 +58,7 @@ pub struct Entry {
     /// Comb or seq.
     pub style: Style,
     /// C: straight-line muxes (rtl/), node-table walks or the composed form (scenario
-    /// controllers); `Muxes` for Verilator.
+    /// controllers); Verilator: `Muxes`, or `Composed` for `--verilog-lowering composed`.
     pub lowering: CLowering,
     /// 2:1 muxes (BDD nodes) of the design.
     pub muxes: u64,

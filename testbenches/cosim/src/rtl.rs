@@ -2,17 +2,30 @@
 //! file is compiled twice: into the library (run time) and into `build.rs` (build time), so
 //! both sides produce the texts with the same code.
 
-use hdl_gen::{generate_opts, CLowering, Design, GenError, GenOptions, OutFile, Style, Target};
+use hdl_gen::{
+    generate_opts, CLowering, Design, GenError, GenOptions, OutFile, Style, Target, VerilogLowering,
+};
 use sim::Synthesized;
 
-/// Every (target, style, C lowering) a controller is built for: the C is the composed form
+/// Every (target, style, lowering) a controller is built for: the C is the composed form
 /// (`hdlgen --c-lowering composed`: truth tables or block tables per component, what the
-/// software controller evaluates), the fastest in software (README "Cosimulation").
-pub const VARIANTS: [(Target, Style, CLowering); 4] = [
+/// software controller evaluates), the fastest in software (README "Cosimulation"); the
+/// Verilog is the mux network and the composed ROMs (`hdlgen --verilog-lowering composed`,
+/// `CLowering::Composed` here).
+pub const VARIANTS: [(Target, Style, CLowering); 6] = [
     (Target::Verilog, Style::Comb, CLowering::Muxes),
     (Target::Verilog, Style::Seq, CLowering::Muxes),
     (Target::C, Style::Comb, CLowering::Composed),
     (Target::C, Style::Seq, CLowering::Composed),
+    (Target::Verilog, Style::Comb, CLowering::Composed),
+    (Target::Verilog, Style::Seq, CLowering::Composed),
+];
+
+/// The composed Verilog alone (`hdlgen --verilog-lowering composed`), for the models whose
+/// mux Verilog is in rtl/.
+pub const COMPOSED_V: [(Target, Style, CLowering); 2] = [
+    (Target::Verilog, Style::Comb, CLowering::Composed),
+    (Target::Verilog, Style::Seq, CLowering::Composed),
 ];
 
 /// The binary node-table walk (`hdlgen --c-lowering walk`): the counter's lockstep tests and,
@@ -36,7 +49,8 @@ pub struct Rtl {
     pub target: Target,
     /// Comb or seq.
     pub style: Style,
-    /// How the C evaluates (`Muxes` for the HDL targets).
+    /// How the C evaluates; for Verilog `Composed` is `--verilog-lowering composed`, else
+    /// `Muxes`.
     pub lowering: CLowering,
     /// The generated files, sorted by name.
     pub files: Vec<OutFile>,
@@ -97,8 +111,13 @@ pub fn lower_variants(
     let out = variants
         .iter()
         .map(|&(target, style, lowering)| {
+            let verilog_lowering = match (target, lowering) {
+                (Target::Verilog, CLowering::Composed) => VerilogLowering::Composed,
+                _ => VerilogLowering::Muxes,
+            };
             let opts = GenOptions {
                 c_lowering: lowering,
+                verilog_lowering,
                 ..GenOptions::default()
             };
             let mut files = generate_opts(&design, target, style, false, &opts)?.files;

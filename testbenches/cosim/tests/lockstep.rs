@@ -249,7 +249,15 @@ mod native {
             assert_eq!(log.mismatches, 0, "{name}: {:?}", log.first);
             assert!(res.mission_complete, "{name}");
             assert_eq!(res.safety_violations, 0, "{name}");
-            for k in ["bdd", "c-comb", "c-seq", "verilator-comb", "verilator-seq"] {
+            for k in [
+                "bdd",
+                "c-comb",
+                "c-seq",
+                "verilator-comb",
+                "verilator-seq",
+                "verilator-composed-comb",
+                "verilator-composed-seq",
+            ] {
                 assert!(log.ns.contains_key(k), "{name}: no timing of {k}");
             }
         }
@@ -317,19 +325,38 @@ mod native {
     }
 
     #[test]
-    fn node_table_and_composed_c_of_the_counter_agree_with_the_software_controller() {
-        let syn = model("counter.ctrln");
-        for (lowering, name) in [
-            (hdl_gen::CLowering::Walk, "c-walk-comb"),
-            (hdl_gen::CLowering::Composed, "c-comb"),
+    fn node_table_and_composed_c_and_composed_verilog_agree_with_the_software_controller() {
+        for (m, backend, lowering, name) in [
+            (
+                "counter",
+                Native::C,
+                hdl_gen::CLowering::Walk,
+                "c-walk-comb",
+            ),
+            ("counter", Native::C, hdl_gen::CLowering::Composed, "c-comb"),
+            (
+                "counter",
+                Native::Verilator,
+                hdl_gen::CLowering::Composed,
+                "verilator-composed-comb",
+            ),
+            (
+                "uav_mutex",
+                Native::Verilator,
+                hdl_gen::CLowering::Composed,
+                "verilator-composed-comb",
+            ),
         ] {
+            let syn = model(&format!("{m}.ctrln"));
+            let origin = format!("models/{m}.ctrln");
             let find = |style: hdl_gen::Style| {
                 cosim::entries()
                     .find(|e| {
                         !e.is_mutant()
+                            && e.backend == backend
                             && e.lowering == lowering
                             && e.style == style
-                            && e.origin.starts_with("models/counter.ctrln")
+                            && e.origin.starts_with(&origin)
                     })
                     .unwrap()
             };
@@ -347,7 +374,7 @@ mod native {
             assert_eq!(
                 drive(&mut ls, &syn, 3000, 11),
                 3000,
-                "{lowering:?}: {:?}",
+                "{m} {backend:?} {lowering:?}: {:?}",
                 log.lock().unwrap().first
             );
         }
@@ -358,10 +385,10 @@ mod native {
         let syn = model("counter.ctrln");
         let list: Vec<_> = mutants().collect();
         // Four of rtl/ (straight-line C and Verilog), two of the node-table C, one of the
-        // composed C.
+        // composed C, one of the composed Verilog.
         assert_eq!(
             list.len(),
-            7,
+            8,
             "{:?}",
             list.iter().map(|e| e.origin).collect::<Vec<_>>()
         );
