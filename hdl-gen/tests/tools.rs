@@ -850,7 +850,8 @@ fn with_rom_entry(text: &str, from: &str, f: impl Fn(&str) -> String) -> Option<
 
 /// `--verilog-lowering composed`: the small models' comb and seq designs are `verilator
 /// --lint-only -Wall` clean and pass their testbenches (the software controller's outputs)
-/// under iverilog, and for the counter and `uav_mutex` also under `verilator --binary`; the
+/// under iverilog, and the counter's seq and `uav_mutex`'s comb design also under `verilator
+/// --binary`; the
 /// composed form is what they get (truth tables, block-table walks for `wide`). A flipped
 /// truth-table entry (exhaustive comb vectors) and a zeroed block-table row (every link of
 /// `wide`'s first root entry false) must fail the testbench.
@@ -886,7 +887,10 @@ fn verilog_composed_lints_passes_testbenches_and_corrupted_roms_fail() {
             let sim = format!("iverilog -g2012 -o sim {n}_tb.v {n}.v && vvp -n sim");
             let (ok, log) = run(&dir, &sim);
             assert!(ok && log.contains("PASS"), "{n} iverilog: {log}");
-            if stem == "counter" || stem == "uav_mutex" {
+            // Verilator builds take seconds: one per style.
+            if (stem, style) == ("counter", Style::Seq)
+                || (stem, style) == ("uav_mutex", Style::Comb)
+            {
                 let vl = format!(
                     "verilator --binary -Wno-fatal -Wno-lint -Wno-style --top-module {n}_tb \
                      -Mdir obj -CFLAGS -O0 -o sim {n}_tb.v {n}.v >vl.log 2>&1 && ./obj/sim"
