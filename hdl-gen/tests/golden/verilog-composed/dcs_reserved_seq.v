@@ -54,8 +54,8 @@ module dcs_reserved_seq (
     reg [1:0] dcs_tt0 [0:3];
     initial begin
         dcs_tt0[0] = 2'h0;
-        dcs_tt0[1] = 2'h1;
-        dcs_tt0[2] = 2'h0;
+        dcs_tt0[1] = 2'h0;
+        dcs_tt0[2] = 2'h1;
         dcs_tt0[3] = 2'h2;
     end
 
@@ -100,7 +100,7 @@ module dcs_reserved_seq (
     assign dcs_c10_0 = 1'b0;
     assign dcs_t3_0 = 1'b0;
     assign dcs_t4_0 = 1'b0;
-    assign dcs_w0 = {dcs_s0[0], dcs_s0[1]};
+    assign dcs_w0 = {dcs_s0[1], dcs_s0[0]};
     assign dcs_t0_0 = dcs_tt0[dcs_w0][0];
     assign dcs_t0_1 = dcs_tt0[dcs_w0][1];
     assign dcs_w1 = {INT_v[0]};
