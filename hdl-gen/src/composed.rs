@@ -117,33 +117,6 @@ fn reach(dag: &Dag, root: NodeRef, seen: &mut [bool]) {
     }
 }
 
-/// The longest path (in steps) from each entry of `t` to a terminal (0 for entries 0
-/// and 1); a fixpoint, as entries need not be ordered.
-fn entry_depths(t: &BlockTable) -> Vec<usize> {
-    let mut depth = vec![0usize; t.entries.len()];
-    for _ in 0..t.entries.len() {
-        let mut changed = false;
-        for (i, e) in t.entries.iter().enumerate().skip(2).rev() {
-            let d = 1 + e
-                .children
-                .iter()
-                .map(|c| depth.get(*c as usize).copied().unwrap_or(0))
-                .max()
-                .unwrap_or(0);
-            if let Some(slot) = depth.get_mut(i) {
-                if *slot != d {
-                    *slot = d;
-                    changed = true;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    depth
-}
-
 impl Plan {
     /// None when the netlist is not composed (some node tests a controller bit), lacks BDD
     /// variables for its ports, or a component does not fit (over 64 tested bits, or a
@@ -280,7 +253,7 @@ impl Plan {
                         .flat_map(|e| e.children.iter().map(|c| link(*c)))
                         .collect();
                     let roots = table.roots.iter().map(|r| link(*r)).collect();
-                    let depth = entry_depths(&table);
+                    let depth = table.entry_depths();
                     let depths = table
                         .roots
                         .iter()

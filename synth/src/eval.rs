@@ -424,8 +424,17 @@ impl BlockTable {
 
     /// Longest path in entries from each root.
     fn depths(&self) -> Vec<usize> {
-        // Children of an entry come later in breadth-first order only if the DAG is ordered,
-        // so iterate to a fixpoint (bounded by the number of entries).
+        let depth = self.entry_depths();
+        self.roots
+            .iter()
+            .map(|r| depth.get(*r as usize).copied().unwrap_or(0))
+            .collect()
+    }
+
+    /// The longest path (in steps) from each entry to a terminal (0 for the constant
+    /// entries 0 and 1). Children of an entry come later in breadth-first order only if
+    /// the DAG is ordered, so this iterates to a fixpoint (bounded by the number of entries).
+    pub fn entry_depths(&self) -> Vec<usize> {
         let mut depth = vec![0usize; self.entries.len()];
         for _ in 0..self.entries.len() {
             let mut changed = false;
@@ -447,10 +456,7 @@ impl BlockTable {
                 break;
             }
         }
-        self.roots
-            .iter()
-            .map(|r| depth.get(*r as usize).copied().unwrap_or(0))
-            .collect()
+        depth
     }
 
     /// Table size in child links (`entries × 2^k`).
