@@ -749,7 +749,7 @@ impl Flat {
             feedback: false,
         };
         flat.feedback = flat.outs.iter().any(|o| o.cmask != 0);
-        if composed && t.levels.len() <= 64 {
+        if composed {
             if let Some(truth) = t.truth_table() {
                 flat.truth = truth;
             }
@@ -1001,13 +1001,11 @@ impl CompiledController {
         // controller: `uav_altitude` 23,436 -> 9,413 nodes); the smaller DAG wins.
         // Only for tables gathered into one word (at most 64 tested variables): sifting
         // costs about vars × nodes per pass (110 variables: over a second a DAG).
-        let sifted = (path_order(tdag).len() <= 64)
+        let tested: std::collections::HashSet<u32> = tdag.nodes.iter().map(|n| n.var.0).collect();
+        let sifted = (tested.len() <= 64)
             .then(|| tdag.sifted(*engine.budget()).ok())
             .flatten();
-        let tdag = match &sifted {
-            Some(s) if s.nodes.len() < tdag.nodes.len() => s,
-            _ => tdag,
-        };
+        let tdag = sifted.as_ref().unwrap_or(tdag);
         out.table = match k {
             Some(k) => BlockTable::new(tdag, k),
             None => BlockTable::choose(tdag),
