@@ -19,11 +19,10 @@
 //! shared with `--verilog-lowering composed`; this file adds the byte-wise gather and the C.
 
 use crate::c::uint;
-use crate::c_walk::{preamble, store_ports};
+use crate::c_walk::{initializer, preamble, store_ports};
 use crate::composed::{Array, Form, Plan, START_BITS};
 use crate::netlist::{BitRef, Netlist, PortRole, Style};
 use std::collections::BTreeSet;
-use std::fmt::Write as _;
 
 /// One part of gathering a component's tested bits into its compact word.
 enum Gather {
@@ -189,34 +188,12 @@ impl<'a> Composed<'a> {
                 self.array_name(a),
                 values.len()
             ));
-            let mut line = String::from("   ");
-            for v in values {
-                let _ = write!(line, " {v}{suffix},");
-                if line.len() > 90 {
-                    l.push(std::mem::take(&mut line));
-                    line.push_str("   ");
-                }
-            }
-            if !line.trim().is_empty() {
-                l.push(line);
-            }
-            l.push("};".into());
+            initializer(&mut l, values.iter().map(|v| format!("{v}{suffix}")));
         }
         for (i, (ty, values)) in self.luts.iter().enumerate() {
             let suffix = if *ty == "uint64_t" { "ull" } else { "u" };
             l.push(format!("static const {ty} {n}_lut{i}[256] = {{"));
-            let mut line = String::from("   ");
-            for v in values {
-                let _ = write!(line, " {v}{suffix},");
-                if line.len() > 90 {
-                    l.push(std::mem::take(&mut line));
-                    line.push_str("   ");
-                }
-            }
-            if !line.trim().is_empty() {
-                l.push(line);
-            }
-            l.push("};".into());
+            initializer(&mut l, values.iter().map(|v| format!("{v}{suffix}")));
         }
         for k in ks {
             let shift = START_BITS + k;

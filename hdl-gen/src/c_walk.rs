@@ -154,18 +154,12 @@ impl<'a> Walk<'a> {
             ),
             format!("static const {n}_node {n}_nodes[{}] = {{", self.nodes.len()),
         ];
-        let mut line = String::from("   ");
-        for (lo, hi, v) in &self.nodes {
-            let _ = write!(line, " {{{lo}, {hi}, {v}, 0}},");
-            if line.len() > 90 {
-                l.push(std::mem::take(&mut line));
-                line.push_str("   ");
-            }
-        }
-        if !line.trim().is_empty() {
-            l.push(line);
-        }
-        l.push("};".into());
+        initializer(
+            &mut l,
+            self.nodes
+                .iter()
+                .map(|(lo, hi, v)| format!("{{{lo}, {hi}, {v}, 0}}")),
+        );
         let (arg, test) = if self.scalar() {
             ("const uint64_t w", "(unsigned)(w >> e->v) & 1u")
         } else {
@@ -276,6 +270,24 @@ impl<'a> Walk<'a> {
 }
 
 /// The start of every step function body: the unused-argument casts.
+/// The items of a C array initializer, `item,` each, wrapped into lines of about 90
+/// characters indented by four, then the closing `};` (after the `= {` line the caller
+/// pushed).
+pub(crate) fn initializer(l: &mut Vec<String>, items: impl IntoIterator<Item = String>) {
+    let mut line = String::from("   ");
+    for item in items {
+        let _ = write!(line, " {item},");
+        if line.len() > 90 {
+            l.push(std::mem::take(&mut line));
+            line.push_str("   ");
+        }
+    }
+    if !line.trim().is_empty() {
+        l.push(line);
+    }
+    l.push("};".into());
+}
+
 pub(crate) fn preamble(nl: &Netlist) -> Vec<String> {
     let mut lines = vec!["(void)in;".to_string()];
     if nl.style == Style::Seq {
@@ -426,20 +438,13 @@ impl<'a> Table<'a> {
         ];
         let link =
             |e: u32| (e << shift) | self.table.entries.get(e as usize).map_or(0, |x| x.start);
-        let mut line = String::from("   ");
-        for e in &self.table.entries {
-            for c in &e.children {
-                let _ = write!(line, " {}u,", link(*c));
-                if line.len() > 90 {
-                    l.push(std::mem::take(&mut line));
-                    line.push_str("   ");
-                }
-            }
-        }
-        if !line.trim().is_empty() {
-            l.push(line);
-        }
-        l.push("};".into());
+        initializer(
+            &mut l,
+            self.table
+                .entries
+                .iter()
+                .flat_map(|e| e.children.iter().map(|c| format!("{}u", link(*c)))),
+        );
         let mask = (1u32 << k) - 1;
         let (arg, window) = if self.single() {
             ("const uint64_t c", "c >> (at & 63u)")
