@@ -338,7 +338,15 @@ mod native {
                 Style::Comb => "swapped walk node",
                 Style::Seq => "swapped root node",
             };
-            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Walk);
+            push_mutant(
+                items,
+                &r.files,
+                corrupt,
+                what,
+                &origin,
+                CLowering::Walk,
+                Target::C,
+            );
             items.push(Item {
                 origin,
                 target: Target::C,
@@ -350,21 +358,9 @@ mod native {
         Ok(())
     }
 
-    /// A mutant of a C design: `corrupt` applied to its `.c` files, built as
-    /// "mutant (`what`) of `origin`"; a warning when the pattern is not found.
+    /// A mutant of a C or Verilog design: `corrupt` applied to its `.c` or `.v` files, built
+    /// as "mutant (`what`) of `origin`"; a warning when the pattern is not found.
     fn push_mutant(
-        items: &mut Vec<Item>,
-        files: &[OutFile],
-        corrupt: impl Fn(&str) -> Option<String>,
-        what: &str,
-        origin: &str,
-        lowering: CLowering,
-    ) {
-        push_mutant_of(items, files, corrupt, what, origin, lowering, Target::C);
-    }
-
-    /// [`push_mutant`] for either target (`.c` or `.v` files).
-    fn push_mutant_of(
         items: &mut Vec<Item>,
         files: &[OutFile],
         corrupt: impl Fn(&str) -> Option<String>,
@@ -413,7 +409,15 @@ mod native {
         };
         if r.style == Style::Comb {
             let what = "flipped truth-table entry";
-            push_mutant(items, &r.files, corrupt, what, &origin, CLowering::Composed);
+            push_mutant(
+                items,
+                &r.files,
+                corrupt,
+                what,
+                &origin,
+                CLowering::Composed,
+                Target::C,
+            );
         }
         items.push(Item {
             origin,
@@ -439,7 +443,7 @@ mod native {
                 Some(format!("{}{:0w$x}{}", &text[..h], v ^ 1, &text[end..]))
             };
             let what = "flipped ROM entry";
-            push_mutant_of(
+            push_mutant(
                 items,
                 &r.files,
                 corrupt,
