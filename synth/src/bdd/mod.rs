@@ -176,6 +176,14 @@ pub trait Engine: Sized {
         false
     }
 
+    /// Keep `vars` together when the engine reorders (group sifting): they sit at
+    /// consecutive levels in this order now and move as one block from then on. Returns
+    /// whether the engine made the group (the default: `false`, nothing reorders).
+    fn group(&self, vars: &[Var]) -> bool {
+        let _ = vars;
+        false
+    }
+
     /// The constant function.
     fn constant(&self, value: bool) -> Self::Bdd;
     /// The literal `v` (when `positive`) or `!v`.
@@ -208,6 +216,13 @@ pub trait Engine: Sized {
     ) -> Result<Self::Bdd, Exhausted>;
     /// Cofactor: fix the given variables to constants.
     fn restrict(&self, a: &Self::Bdd, assignment: &[(Var, bool)]) -> Self::Bdd;
+    /// Some function that agrees with `a` wherever `care` holds, as small as the engine
+    /// finds cheaply (Coudert and Madre's `restrict` on the sifting engine). The default
+    /// returns `a` itself.
+    fn simplify(&self, a: &Self::Bdd, care: &Self::Bdd) -> Result<Self::Bdd, Exhausted> {
+        let _ = care;
+        Ok(a.clone())
+    }
     /// Simultaneous substitution (vector compose): every `v` in `subst` is replaced by its
     /// function at once. Variables not listed stay as they are.
     fn compose(&self, a: &Self::Bdd, subst: &[(Var, Self::Bdd)]) -> Result<Self::Bdd, Exhausted>;

@@ -104,6 +104,7 @@ mod tag {
     pub const EXISTS: u32 = 9;
     pub const FORALL: u32 = 10;
     pub const AND_EXISTS: u32 = 11;
+    pub const SIMPLIFY: u32 = 12;
 }
 
 fn op_tag(op: Op) -> u32 {
@@ -175,6 +176,11 @@ struct Store {
     cubes: HashMap<Vec<u32>, u32>,
     cube_sets: Vec<Vec<bool>>,
     roots: Vec<Weak<Root>>,
+    /// Variable → its sifting block: a run of consecutive levels that sifting moves as one
+    /// (e.g. a latch's current and next bit). `blocks[b]` lists block `b`'s variables top
+    /// first; a variable alone is its own block, and merged blocks leave empty entries.
+    block: Vec<u32>,
+    blocks: Vec<Vec<u32>>,
     /// Reference counts, kept only while reordering.
     rc: Vec<u32>,
     /// The interaction matrix, kept only while reordering: row `v` (`words` bits per row)
@@ -233,6 +239,8 @@ impl Store {
             cubes: HashMap::new(),
             cube_sets: Vec::new(),
             roots: Vec::new(),
+            block: (0..num_vars).collect(),
+            blocks: (0..num_vars).map(|v| vec![v]).collect(),
             rc: Vec::new(),
             inter: Vec::new(),
             words: (num_vars as usize).div_ceil(64),
@@ -748,6 +756,44 @@ impl Store {
         Ok(r)
     }
 
+    /// Coudert and Madre's `restrict`: a function that agrees with `f` wherever `care`
+    /// holds, usually smaller (a variable of `care` that `f` does not test is quantified
+    /// from `care`; a branch where `care` is false takes its sibling).
+    fn simplify(&mut self, f: Id, care: Id) -> R {
+        if care == FALSE {
+            return Ok(FALSE);
+        }
+        if care == TRUE || Self::is_term(f) {
+            return Ok(f);
+        }
+        if f == care {
+            return Ok(TRUE);
+        }
+        if let Some(r) = self.lookup(tag::SIMPLIFY, f, care, 0) {
+            return Ok(r);
+        }
+        let (lf, lc) = (self.lvl(f), self.lvl(care));
+        let r = if lc < lf {
+            let n = self.node(care);
+            let c = self.apply(Op::Or, n.lo, n.hi)?;
+            self.simplify(f, c)?
+        } else {
+            let (f0, f1) = self.cof(f, lf);
+            let (c0, c1) = self.cof(care, lf);
+            if c0 == FALSE {
+                self.simplify(f1, c1)?
+            } else if c1 == FALSE {
+                self.simplify(f0, c0)?
+            } else {
+                let r0 = self.simplify(f0, c0)?;
+                let r1 = self.simplify(f1, c1)?;
+                self.mk(self.var_at[lf as usize], r0, r1)?
+            }
+        };
+        self.insert(tag::SIMPLIFY, f, care, 0, r);
+        Ok(r)
+    }
+
     /// Cofactor by a partial assignment (`fix[var]`), memoized per call.
     fn restrict(
         &mut self,
@@ -792,6 +838,23 @@ impl Store {
             None => self.literal(n.var, true)?,
         };
         let r = self.ite(g, r1, r0)?;
+        memo.insert(f, r);
+        Ok(r)
+    }
+
+    /// `f` with every variable `v` renamed to `to[v]`, which must keep the order of `f`'s
+    /// support (so each node maps to one node), memoized per call.
+    fn relabel(&mut self, f: Id, to: &[u32], memo: &mut HashMap<Id, Id>) -> R {
+        if Self::is_term(f) {
+            return Ok(f);
+        }
+        if let Some(&r) = memo.get(&f) {
+            return Ok(r);
+        }
+        let n = self.node(f);
+        let r0 = self.relabel(n.lo, to, memo)?;
+        let r1 = self.relabel(n.hi, to, memo)?;
+        let r = self.mk(to[n.var as usize], r0, r1)?;
         memo.insert(f, r);
         Ok(r)
     }
@@ -1041,7 +1104,9 @@ impl Store {
     /// reference, so only the non-interacting nodes count. (CUDD's bound for the upward
     /// direction also counts the interacting nodes below; measured here, that cuts sifting
     /// short and leaves worse orders.) `partners` are the variables interacting with `v`
-    /// (`v` included), `l` is `v`'s level.
+    /// (`v` included), `l` is `v`'s level. For a block, `v` is its top variable and the
+    /// partners those of every member: moving down, the other members are below `l`, so
+    /// they count as movable.
     fn sift_bound(&self, partners: &[u32], l: usize, down: bool) -> usize {
         let movable: usize = partners
             .iter()
@@ -1049,6 +1114,55 @@ impl Store {
             .map(|&y| self.tables[y as usize].len)
             .sum();
         self.live.saturating_sub(movable)
+    }
+
+    /// Make `vars` (each alone in its block, at consecutive levels in this order) one
+    /// sifting block. Returns `false`, changing nothing, otherwise.
+    fn group(&mut self, vars: &[u32]) -> bool {
+        let n = self.num_vars;
+        let alone = |s: &Store, v: u32| v < n && s.blocks[s.block[v as usize] as usize].len() == 1;
+        if vars.len() < 2 || !vars.iter().all(|&v| alone(self, v)) {
+            return false;
+        }
+        let top = self.level[vars[0] as usize];
+        let consecutive = vars
+            .iter()
+            .enumerate()
+            .all(|(i, &v)| self.level[v as usize] == top + i as u32);
+        if !consecutive {
+            return false;
+        }
+        let b = self.block[vars[0] as usize];
+        for &v in &vars[1..] {
+            self.blocks[self.block[v as usize] as usize].clear();
+            self.block[v as usize] = b;
+        }
+        self.blocks[b as usize] = vars.to_vec();
+        true
+    }
+
+    /// Move the block at levels `top..top + len` past the whole neighbouring block below
+    /// (`down`) or above, by adjacent swaps; both blocks keep their inner order.
+    fn move_block(&mut self, top: usize, len: usize, down: bool) {
+        if down {
+            let below = self.var_at[top + len];
+            let m = self.blocks[self.block[below as usize] as usize].len();
+            // Each variable of the block below climbs over the moved block, top one first.
+            for j in 0..m {
+                for l in (top + j..top + len + j).rev() {
+                    self.swap(l);
+                }
+            }
+        } else {
+            let above = self.var_at[top - 1];
+            let m = self.blocks[self.block[above as usize] as usize].len();
+            // Each variable of the block above sinks below the moved block, bottom one first.
+            for j in 0..m {
+                for l in top - 1 - j..top + len - 1 - j {
+                    self.swap(l);
+                }
+            }
+        }
     }
 
     fn ycof(&self, f: Id, y: u32) -> (Id, Id) {
@@ -1078,40 +1192,51 @@ impl Store {
         roots
     }
 
-    /// Rudell's sifting over all variables with nodes, largest tables first.
+    /// Rudell's sifting over all blocks with nodes, largest first. A block (one variable,
+    /// or a group such as a latch's current and next bit: CUDD's group sifting) moves past
+    /// whole neighbouring blocks, so a group never comes apart.
     fn sift(&mut self) {
         let began = std::time::Instant::now();
         let roots = self.count_refs();
         let before = self.live;
         self.build_interactions(&roots);
-        let mut vars: Vec<u32> = (0..self.num_vars)
-            .filter(|&v| self.tables[v as usize].len > 0)
+        let size = |s: &Store, b: u32| -> usize {
+            s.blocks[b as usize]
+                .iter()
+                .map(|&v| s.tables[v as usize].len)
+                .sum()
+        };
+        let mut units: Vec<u32> = (0..self.num_vars)
+            .filter(|&b| size(self, b) > 0)
             .collect();
-        vars.sort_by_key(|&v| std::cmp::Reverse(self.tables[v as usize].len));
-        let bottom = (self.num_vars as usize).saturating_sub(1);
-        for v in vars {
+        units.sort_by_key(|&b| std::cmp::Reverse(size(self, b)));
+        let levels = self.num_vars as usize;
+        for b in units {
             if self.budget.check_time().is_err() {
                 break;
             }
-            let start = self.level[v as usize] as usize;
+            let members = self.blocks[b as usize].clone();
+            let len = members.len();
+            let first = members[0] as usize;
+            let start = self.level[first] as usize;
             let mut best = self.live;
             let mut best_at = start;
             let limit = |best: usize| (best as f64 * MAX_GROWTH) as usize + 1;
-            // The variables interacting with `v` (for the bound of `sift_bound`).
+            // The variables interacting with a member (for the bound of `sift_bound`).
             let partners: Vec<u32> = (0..self.num_vars)
-                .filter(|&y| self.interact(v, y))
+                .filter(|&y| members.iter().any(|&m| self.interact(m, y)))
                 .collect();
             let sweep = |s: &mut Store, down: bool, best: &mut usize, best_at: &mut usize| loop {
-                let l = s.level[v as usize] as usize;
-                if (down && l == bottom) || (!down && l == 0) {
+                let l = s.level[first] as usize;
+                if (down && l + len == levels) || (!down && l == 0) {
                     break;
                 }
                 // Nothing further this way can beat the best size.
                 if s.sift_bound(&partners, l, down) >= *best {
                     break;
                 }
-                s.swap(if down { l } else { l - 1 });
-                let nl = s.level[v as usize] as usize;
+                s.move_block(l, len, down);
+                let nl = s.level[first] as usize;
                 if s.live < *best {
                     *best = s.live;
                     *best_at = nl;
@@ -1120,16 +1245,16 @@ impl Store {
                     break;
                 }
             };
-            let down_first = start > bottom / 2;
+            let down_first = start > levels.saturating_sub(len) / 2;
             sweep(self, down_first, &mut best, &mut best_at);
             sweep(self, !down_first, &mut best, &mut best_at);
-            while (self.level[v as usize] as usize) < best_at {
-                let l = self.level[v as usize] as usize;
-                self.swap(l);
+            while (self.level[first] as usize) < best_at {
+                let l = self.level[first] as usize;
+                self.move_block(l, len, true);
             }
-            while (self.level[v as usize] as usize) > best_at {
-                let l = self.level[v as usize] as usize;
-                self.swap(l - 1);
+            while (self.level[first] as usize) > best_at {
+                let l = self.level[first] as usize;
+                self.move_block(l, len, false);
             }
         }
         self.rc = Vec::new();
@@ -1215,6 +1340,13 @@ impl<const FIRST: usize> Sifting<FIRST> {
         let mut s = self.store.borrow_mut();
         s.sift();
         s.set_gc_at();
+    }
+
+    /// Keep `vars` together while sifting (group sifting): they must sit at consecutive
+    /// levels in this order, each not yet in a group. Returns whether the group was made.
+    pub fn group_vars(&self, vars: &[Var]) -> bool {
+        let vars: Vec<u32> = vars.iter().map(|v| v.0).collect();
+        self.store.borrow_mut().group(&vars)
     }
 
     /// The current order: the variable at each level, top first.
@@ -1387,6 +1519,10 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
         self.store.borrow().peak
     }
 
+    fn group(&self, vars: &[Var]) -> bool {
+        self.group_vars(vars)
+    }
+
     fn constant(&self, value: bool) -> SiftingBdd {
         SiftingBdd(Rc::new(Root(if value { TRUE } else { FALSE })))
     }
@@ -1465,6 +1601,11 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
         }
     }
 
+    fn simplify(&self, a: &SiftingBdd, care: &SiftingBdd) -> Result<SiftingBdd, Exhausted> {
+        let (a, c) = (a.id(), care.id());
+        self.run(|s| s.simplify(a, c))
+    }
+
     fn restrict(&self, a: &SiftingBdd, assignment: &[(Var, bool)]) -> SiftingBdd {
         let a = a.id();
         self.run_total(|s| {
@@ -1497,6 +1638,47 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
                 if let Some(slot) = sub.get_mut(v as usize) {
                     *slot = Some(g);
                     bottom = bottom.max(Some(s.level[v as usize]));
+                }
+            }
+            match bottom {
+                Some(bot) => s.compose(a, &sub, bot, &mut HashMap::new()),
+                None => Ok(a),
+            }
+        })
+    }
+
+    /// A structural relabelling when the map keeps the relative order of `a`'s support in
+    /// the current order (e.g. each next-state bit grouped with its current bit); a
+    /// simultaneous compose otherwise.
+    fn rename(&self, a: &SiftingBdd, map: &[(Var, Var)]) -> Result<SiftingBdd, Exhausted> {
+        let a = a.id();
+        self.run(|s| {
+            let mut to: Vec<u32> = (0..s.num_vars).collect();
+            for &(f, t) in map {
+                if let Some(slot) = to.get_mut(f.index()) {
+                    if t.0 < s.num_vars {
+                        *slot = t.0;
+                    }
+                }
+            }
+            let mut support: Vec<u32> = Self::reachable(s, &[a])
+                .into_iter()
+                .map(|id| s.node(id).var)
+                .collect();
+            support.sort_by_key(|&v| s.level[v as usize]);
+            support.dedup();
+            let keeps_order = support.windows(2).all(|w| {
+                s.level[to[w[0] as usize] as usize] < s.level[to[w[1] as usize] as usize]
+            });
+            if keeps_order {
+                return s.relabel(a, &to, &mut HashMap::new());
+            }
+            let mut sub = vec![None; s.num_vars as usize];
+            let mut bottom = None;
+            for &(f, t) in map {
+                if f.0 < s.num_vars && t.0 < s.num_vars {
+                    sub[f.index()] = Some(s.literal(t.0, true)?);
+                    bottom = bottom.max(Some(s.level[f.index()]));
                 }
             }
             match bottom {

@@ -43,6 +43,11 @@ pub(crate) struct Ctx<'a, E: Engine> {
     pub(crate) valid: E::Bdd,
     /// The partitioned transition relation.
     relation: preimage::Relation<E>,
+    /// A care set of the safety iterates (closed under the moves of `K`): they are
+    /// simplified against it and exact only inside it.
+    care: Option<E::Bdd>,
+    /// The next-state functions simplified against `care` (next-state variable → function).
+    care_funcs: Option<Vec<(Var, E::Bdd)>>,
     opts: &'a SynthOptions,
     stats: Stats,
 }
@@ -70,6 +75,8 @@ impl<'a, E: Engine> Ctx<'a, E> {
             adm,
             valid,
             relation,
+            care: None,
+            care_funcs: None,
             opts,
             stats: Stats::default(),
         })
@@ -110,7 +117,10 @@ impl<'a, E: Engine> Ctx<'a, E> {
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
         if self.opts.preimage == Preimage::Substituted {
-            let pulled = self.g.pull_back(y)?;
+            let pulled = match &self.care_funcs {
+                Some(map) => e.compose(&self.g.to_next(y)?, map)?,
+                None => self.g.pull_back(y)?,
+            };
             return self.cpre_pulled(k, &pulled);
         }
         let m = self.relation.exists_moves(self.g, k, y, &self.controls)?;
@@ -166,10 +176,19 @@ impl<'a, E: Engine> Ctx<'a, E> {
         loop {
             e.budget().check_time()?;
             let z = iterates.last().expect("nonempty");
-            let next = e.and(z, &self.cpre(k, z)?)?;
+            let mut next = e.and(z, &self.cpre(k, z)?)?;
+            if let Some(care) = &self.care {
+                next = e.simplify(&next, care)?;
+            }
             self.progress("safety", iterates.len(), &next);
             if &next == z {
                 break;
+            }
+            if let Some(care) = &self.care {
+                // The iterates shrink inside the care set.
+                if e.implies(&e.and(z, care)?, &next)? {
+                    break;
+                }
             }
             // Every later iterate is a subset of this one: once an initial state has left,
             // the winning region cannot contain it.
@@ -231,6 +250,30 @@ impl<'a, E: Engine> Ctx<'a, E> {
             acc = e.or(&acc, &term)?;
         }
         Ok(acc)
+    }
+
+    /// The states reachable from the initial states (and valid) by moves that `k` allows,
+    /// breadth-first from the frontier.
+    fn reachable(&mut self, k: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let t = Instant::now();
+        let e = self.e();
+        let mut reach = e.and(&self.g.init, &self.valid)?;
+        let mut frontier = reach.clone();
+        let mut steps = 0;
+        loop {
+            e.budget().check_time()?;
+            steps += 1;
+            let img = self.relation.image(self.g, &frontier, k)?;
+            let fresh = e.apply(Op::AndNot, &img, &reach)?;
+            if e.is_const(&fresh, false) {
+                break;
+            }
+            reach = e.or(&reach, &fresh)?;
+            frontier = fresh;
+            self.progress("reachable", steps, &reach);
+        }
+        self.record("reachable", steps, t);
+        Ok(reach)
     }
 
     /// `W ∩ K ∩ W(f)`: restrict a move relation to a region.
@@ -304,7 +347,35 @@ pub fn synthesize<E: Engine>(
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
 
     // 1. Safety.
-    let (safety, stopped) = cx.safety_from(&k0, &cx.valid.clone(), opts.early_stop)?;
+    let mode = std::env::var("DCS_REACH").unwrap_or_default();
+    let start = if !mode.is_empty() {
+        let r = cx.reachable(&k0)?;
+        if mode != "1" {
+            cx.care = Some(r.clone());
+        }
+        if mode == "3" {
+            let mut m = Vec::new();
+            for l in &game.latches {
+                m.push((l.next, e.simplify(&l.func, &r)?));
+            }
+            cx.care_funcs = Some(m);
+        }
+        e.and(&cx.valid, &r)?
+    } else {
+        cx.valid.clone()
+    };
+    let k_care = match (&cx.care, mode.as_str()) {
+        (Some(r), "3") => e.simplify(&k0, r)?,
+        _ => k0.clone(),
+    };
+    let (safety, stopped) = cx.safety_from(&k_care, &start, opts.early_stop)?;
+    let safety = match &cx.care {
+        Some(r) => safety
+            .iter()
+            .map(|z| e.and(z, r))
+            .collect::<Result<Vec<_>, _>>()?,
+        None => safety,
+    };
     let w_s = safety.last().expect("nonempty").clone();
     if stopped {
         // An initial state is losing: no later phase can change the verdict.
