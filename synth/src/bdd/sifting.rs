@@ -1210,10 +1210,24 @@ impl Store {
             .filter(|&b| size(self, b) > 0)
             .collect();
         units.sort_by_key(|&b| std::cmp::Reverse(size(self, b)));
+        if let Some(f) = std::env::var("DCS_SIFTMIN")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+        {
+            let min = (f * self.live as f64 / units.len().max(1) as f64) as usize;
+            units.retain(|&b| size(self, b) >= min);
+        }
         let levels = self.num_vars as usize;
+        let cap: Option<f64> = std::env::var("DCS_SIFTCAP").ok().and_then(|v| v.parse().ok());
+        let work = self.created.elapsed();
         for b in units {
             if self.budget.check_time().is_err() {
                 break;
+            }
+            if let Some(c) = cap {
+                if began.elapsed().as_secs_f64() > (c * work.as_secs_f64()).max(1.0) {
+                    break;
+                }
             }
             let members = self.blocks[b as usize].clone();
             let len = members.len();
@@ -1262,6 +1276,18 @@ impl Store {
         self.clear_cache();
         self.stats.reorders += 1;
         self.sift_time += began.elapsed();
+        if std::env::var_os("DCS_SIFTLOG").is_some() {
+            eprintln!(
+                "sift {}: {} -> {} live nodes in {:.3} s (total sifting {:.2} of {:.2} s), {} swaps so far",
+                self.stats.reorders,
+                before,
+                self.live,
+                began.elapsed().as_secs_f64(),
+                self.sift_time.as_secs_f64(),
+                self.created.elapsed().as_secs_f64(),
+                self.stats.swaps
+            );
+        }
         // The next reordering: when the store has doubled; later when this one gained
         // little, or when sifting has taken more time than everything else.
         let mut factor = 2;

@@ -280,7 +280,11 @@ impl<'a, E: Engine> Ctx<'a, E> {
     fn confine(&self, k: &E::Bdd, w: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
         if self.opts.preimage == Preimage::Substituted {
-            let pulled = self.g.pull_back(w)?;
+            // Inside `w` (within the care set) the simplified functions are exact.
+            let pulled = match &self.care_funcs {
+                Some(map) => e.compose(&self.g.to_next(w)?, map)?,
+                None => self.g.pull_back(w)?,
+            };
             return e.and(&e.and(k, w)?, &pulled);
         }
         // K ∧ W(f), through the partitioned relation (no controllable is quantified).
