@@ -112,6 +112,17 @@ pub enum PreimageChoice {
     Substituted,
 }
 
+/// Whether the safety fixpoint works inside the reachable states (`synth::ReachCare`).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReachCareChoice {
+    /// The whole state space (exact winning regions).
+    Off,
+    /// Compute the reachable states first.
+    On,
+    /// Try the reachable states once the safety fixpoint has run for a second.
+    Auto,
+}
+
 /// Default node limit of biodivine (largest result). Its fused quantifying operations keep
 /// every intermediate node, so memory is bounded by `--max-memory`, not by this limit
 /// (docs/engines.md: 750 MB with no result above 1 M nodes on `genbuf8b14y`).
@@ -157,6 +168,15 @@ impl Limits {
         })
     }
 
+    /// `--reach-care`, or the engine's default: `auto` for sifting, `off` for the others
+    /// (docs/engines.md, "Reachable care set").
+    pub fn reach_care_choice(&self) -> ReachCareChoice {
+        self.reach_care.unwrap_or(match self.engine {
+            EngineChoice::Sifting => ReachCareChoice::Auto,
+            EngineChoice::Biodivine | EngineChoice::Oxidd => ReachCareChoice::Off,
+        })
+    }
+
     /// Synthesis options for these command-line settings.
     pub fn synth_options(&self) -> synth::SynthOptions {
         synth::SynthOptions {
@@ -165,6 +185,11 @@ impl Limits {
                 PreimageChoice::Substituted => synth::Preimage::Substituted,
             },
             decompose: !self.no_decompose,
+            reach_care: match self.reach_care_choice() {
+                ReachCareChoice::Off => synth::ReachCare::Off,
+                ReachCareChoice::On => synth::ReachCare::On,
+                ReachCareChoice::Auto => synth::ReachCare::AUTO,
+            },
             ..synth::SynthOptions::default()
         }
     }
@@ -206,6 +231,11 @@ pub struct Limits {
     /// each is solved and triangulated on its own; docs/semantics.md, "Decomposition").
     #[arg(long)]
     pub no_decompose: bool,
+    /// Solve the safety part inside the states reachable from the initial ones (same
+    /// verdicts; the winning region is then its reachable part). Default: auto for
+    /// `--engine sifting`, off for the others.
+    #[arg(long, value_enum)]
+    pub reach_care: Option<ReachCareChoice>,
 }
 
 #[derive(Subcommand, Debug)]

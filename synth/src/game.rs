@@ -202,14 +202,6 @@ impl<E: Engine> Game<E> {
     /// `S(f(X, U, C))`: a set over current-state variables pulled back through the
     /// next-state functions (the substituted pre-image).
     pub fn pull_back(&self, s: &E::Bdd) -> Result<E::Bdd, Exhausted> {
-        if std::env::var_os("DCS_DIRECT").is_some() {
-            let map: Vec<(Var, E::Bdd)> = self
-                .latches
-                .iter()
-                .map(|l| (l.cur, l.func.clone()))
-                .collect();
-            return self.engine.compose(s, &map);
-        }
         let n = self.to_next(s)?;
         let map: Vec<(Var, E::Bdd)> = self
             .latches

@@ -78,7 +78,7 @@ pub use model::{
 pub use solve::{
     components, optimize, resolve_horizon, synthesize, transfer, triangulate, triangulate_with,
     verify, Bound, BoundUse, Check, Component, Controller, CostValue, CounterTrace, Extraction,
-    Horizon, IterationReport, Optimal, OptimalOptions, OptimalStats, Preimage, Progress,
+    Horizon, IterationReport, Optimal, OptimalOptions, OptimalStats, Preimage, Progress, ReachCare,
     ReachLowerEval, ReachLowerFn, Representation, Solution, Stats, SynthOptions, Trace, TraceStep,
     ValueFunction, Verdict, VerifyReport,
 };

@@ -7,27 +7,60 @@ mod gen;
 mod oracle;
 
 use oracle::{Layout, Oracle};
+use std::time::Duration;
 use synth::{
-    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, Sifting,
-    SynthOptions, Verdict,
+    encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, ReachCare,
+    Sifting, SynthOptions, Verdict,
 };
+
+/// The states reachable from the initial ones by moves of `K₀` (all states when there is
+/// no initial state: synthesis then keeps the exact region).
+fn reachable(o: &Oracle) -> Vec<bool> {
+    let k0 = o.k0();
+    let mut seen = o.init.clone();
+    if !seen.iter().any(|&b| b) {
+        return vec![true; o.ns()];
+    }
+    let mut stack: Vec<usize> = (0..o.ns()).filter(|&s| seen[s]).collect();
+    while let Some(s) = stack.pop() {
+        for u in 0..o.nu() {
+            for c in 0..o.nc() {
+                let i = o.idx(s, u, c);
+                if let (true, Some(n)) = (k0[i], o.next[i]) {
+                    if !seen[n] {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+    }
+    seen
+}
 
 /// Compare one model; `Ok((realizable, counter-trace checked, stopped early))`, or `Err` with the first
 /// disagreements. With `early` (`SynthOptions::early_stop`) an unrealizable verdict may come
 /// from a partial safety fixpoint: its region must then contain the oracle's (it is a safety
-/// iterate), its `stopped_early` flag must be honest, and K is not compared.
+/// iterate), its `stopped_early` flag must be honest, and K is not compared. With a
+/// reachable care set (`care` not `Off`), the region must lie within the oracle's and hold
+/// every reachable winning state (a decomposed game works inside the product of its
+/// components' reachable states, a superset), and K must be the oracle's inside the region
+/// and empty outside.
 fn compare<E: Engine>(
     m: &Model,
     preimage: Preimage,
     early: bool,
+    care: ReachCare,
 ) -> Result<(bool, bool, bool), String> {
     let o = Oracle::new(m);
     let want = o.solve();
+    let reach = (care != ReachCare::Off).then(|| reachable(&o));
     let game: Game<E> =
         encode::<E>(m, Budget::unlimited()).map_err(|e| format!("encode failed: {e}"))?;
     let opts = SynthOptions {
         preimage,
         early_stop: early,
+        reach_care: care,
         ..SynthOptions::default()
     };
     let sol = synthesize(&game, &opts).map_err(|e| format!("synthesize failed: {e}"))?;
@@ -63,13 +96,31 @@ fn compare<E: Engine>(
     }
     // A partial fixpoint: its region is a superset of the winning region, K is not confined.
     let partial = sol.stats.stopped_early;
+    let mut region = vec![false; o.ns()];
     for s in 0..o.ns() {
         let a = lay.assignment(&game, &o, s, None, None);
         let got = eng.eval(&sol.winning, &a);
+        region[s] = got;
+        let in_reach = reach.as_ref().is_none_or(|r| r[s]);
         if partial {
-            if want.region[s] && !got {
+            if want.region[s] && in_reach && !got {
                 note(format!(
                     "region (stopped early): winning state {} is outside the iterate",
+                    o.show_state(s)
+                ));
+            }
+            continue;
+        }
+        if reach.is_some() {
+            if got && !want.region[s] {
+                note(format!(
+                    "region (reachable care): state {} is winning by synthesis only",
+                    o.show_state(s)
+                ));
+            }
+            if !got && want.region[s] && in_reach {
+                note(format!(
+                    "region (reachable care): reachable winning state {} is missing",
                     o.show_state(s)
                 ));
             }
@@ -91,7 +142,7 @@ fn compare<E: Engine>(
             for c in 0..o.nc() {
                 let a = lay.assignment(&game, &o, s, Some(u), Some(c));
                 let got = eng.eval(&sol.permissive, &a);
-                let exp = want.k[o.idx(s, u, c)];
+                let exp = want.k[o.idx(s, u, c)] && (reach.is_none() || region[s]);
                 if got != exp {
                     let adm = o.assume[s * o.nu() + u];
                     note(format!(
@@ -251,6 +302,7 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models_sifting() {
 
 fn run<E: Engine>() {
     let (mut real, mut unreal, mut traces, mut early) = (0, 0, 0, 0);
+    let mut reach_checked = 0;
     let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
     let mut failures: Vec<(u64, String)> = vec![];
     for seed in 0..1000u64 {
@@ -261,7 +313,7 @@ fn run<E: Engine>() {
             .count();
         kinds[sections] += 1;
         // Both pre-image computations must agree with the oracle.
-        match compare::<E>(&m, Preimage::Partitioned, false) {
+        match compare::<E>(&m, Preimage::Partitioned, false, ReachCare::Off) {
             Ok((r, t, _)) => {
                 real += usize::from(r);
                 unreal += usize::from(!r);
@@ -269,17 +321,33 @@ fn run<E: Engine>() {
             }
             Err(e) => failures.push((seed, e)),
         }
-        if let Err(e) = compare::<E>(&m, Preimage::Substituted, false) {
+        if let Err(e) = compare::<E>(&m, Preimage::Substituted, false, ReachCare::Off) {
             failures.push((seed, format!("(substituted pre-image) {e}")));
         }
-        match compare::<E>(&m, Preimage::Partitioned, true) {
+        match compare::<E>(&m, Preimage::Partitioned, true, ReachCare::Off) {
             Ok((_, _, stopped)) => early += usize::from(stopped),
             Err(e) => failures.push((seed, format!("(early stop) {e}"))),
+        }
+        // Inside the reachable states, computed first or inside the fixpoint loop
+        // (`After(0)`), alternating pre-images and early stop by seed.
+        let (pre, early_stop, care) = if seed % 2 == 0 {
+            (Preimage::Substituted, false, ReachCare::On)
+        } else {
+            (
+                Preimage::Partitioned,
+                true,
+                ReachCare::After(Duration::ZERO),
+            )
+        };
+        match compare::<E>(&m, pre, early_stop, care) {
+            Ok(_) => reach_checked += 1,
+            Err(e) => failures.push((seed, format!("(reachable care, {care:?}, {pre:?}) {e}"))),
         }
     }
     println!(
         "differential ({}): {real} realizable, {unreal} unrealizable, {} mismatches; \
-         {traces} safety counter-traces checked, {early} early stops; \
+         {traces} safety counter-traces checked, {early} early stops, \
+         {reach_checked} within the reachable states; \
          sections: {} safety only, {} one liveness, {} two",
         E::NAME,
         failures.len(),

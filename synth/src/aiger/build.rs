@@ -381,12 +381,6 @@ fn build<E: Engine>(aig: &Aig, leaves: &[Leaf], budget: Budget) -> Result<Game<E
         ));
     }
 
-    if std::env::var_os("DCS_GROUP").is_some() {
-        for &(cur, next) in &latch_var {
-            engine.group(&[cur, next]);
-        }
-    }
-
     // AND-gate diagrams in topological order, freed after their last use.
     let mut roots: Vec<Literal> = vec![error];
     roots.extend(aig.constraints.iter().map(|c| c.lit));

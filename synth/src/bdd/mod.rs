@@ -176,14 +176,6 @@ pub trait Engine: Sized {
         false
     }
 
-    /// Keep `vars` together when the engine reorders (group sifting): they sit at
-    /// consecutive levels in this order now and move as one block from then on. Returns
-    /// whether the engine made the group (the default: `false`, nothing reorders).
-    fn group(&self, vars: &[Var]) -> bool {
-        let _ = vars;
-        false
-    }
-
     /// The constant function.
     fn constant(&self, value: bool) -> Self::Bdd;
     /// The literal `v` (when `positive`) or `!v`.

@@ -176,11 +176,6 @@ struct Store {
     cubes: HashMap<Vec<u32>, u32>,
     cube_sets: Vec<Vec<bool>>,
     roots: Vec<Weak<Root>>,
-    /// Variable → its sifting block: a run of consecutive levels that sifting moves as one
-    /// (e.g. a latch's current and next bit). `blocks[b]` lists block `b`'s variables top
-    /// first; a variable alone is its own block, and merged blocks leave empty entries.
-    block: Vec<u32>,
-    blocks: Vec<Vec<u32>>,
     /// Reference counts, kept only while reordering.
     rc: Vec<u32>,
     /// The interaction matrix, kept only while reordering: row `v` (`words` bits per row)
@@ -239,8 +234,6 @@ impl Store {
             cubes: HashMap::new(),
             cube_sets: Vec::new(),
             roots: Vec::new(),
-            block: (0..num_vars).collect(),
-            blocks: (0..num_vars).map(|v| vec![v]).collect(),
             rc: Vec::new(),
             inter: Vec::new(),
             words: (num_vars as usize).div_ceil(64),
@@ -757,8 +750,9 @@ impl Store {
     }
 
     /// Coudert and Madre's `restrict`: a function that agrees with `f` wherever `care`
-    /// holds, usually smaller (a variable of `care` that `f` does not test is quantified
-    /// from `care`; a branch where `care` is false takes its sibling).
+    /// holds, usually smaller. Where `care` tests a variable that `f` does not, the
+    /// variable is quantified out of `care`; where one branch of `care` is false, the
+    /// result is the other branch's.
     fn simplify(&mut self, f: Id, care: Id) -> R {
         if care == FALSE {
             return Ok(FALSE);
@@ -1104,9 +1098,7 @@ impl Store {
     /// reference, so only the non-interacting nodes count. (CUDD's bound for the upward
     /// direction also counts the interacting nodes below; measured here, that cuts sifting
     /// short and leaves worse orders.) `partners` are the variables interacting with `v`
-    /// (`v` included), `l` is `v`'s level. For a block, `v` is its top variable and the
-    /// partners those of every member: moving down, the other members are below `l`, so
-    /// they count as movable.
+    /// (`v` included), `l` is `v`'s level.
     fn sift_bound(&self, partners: &[u32], l: usize, down: bool) -> usize {
         let movable: usize = partners
             .iter()
@@ -1114,55 +1106,6 @@ impl Store {
             .map(|&y| self.tables[y as usize].len)
             .sum();
         self.live.saturating_sub(movable)
-    }
-
-    /// Make `vars` (each alone in its block, at consecutive levels in this order) one
-    /// sifting block. Returns `false`, changing nothing, otherwise.
-    fn group(&mut self, vars: &[u32]) -> bool {
-        let n = self.num_vars;
-        let alone = |s: &Store, v: u32| v < n && s.blocks[s.block[v as usize] as usize].len() == 1;
-        if vars.len() < 2 || !vars.iter().all(|&v| alone(self, v)) {
-            return false;
-        }
-        let top = self.level[vars[0] as usize];
-        let consecutive = vars
-            .iter()
-            .enumerate()
-            .all(|(i, &v)| self.level[v as usize] == top + i as u32);
-        if !consecutive {
-            return false;
-        }
-        let b = self.block[vars[0] as usize];
-        for &v in &vars[1..] {
-            self.blocks[self.block[v as usize] as usize].clear();
-            self.block[v as usize] = b;
-        }
-        self.blocks[b as usize] = vars.to_vec();
-        true
-    }
-
-    /// Move the block at levels `top..top + len` past the whole neighbouring block below
-    /// (`down`) or above, by adjacent swaps; both blocks keep their inner order.
-    fn move_block(&mut self, top: usize, len: usize, down: bool) {
-        if down {
-            let below = self.var_at[top + len];
-            let m = self.blocks[self.block[below as usize] as usize].len();
-            // Each variable of the block below climbs over the moved block, top one first.
-            for j in 0..m {
-                for l in (top + j..top + len + j).rev() {
-                    self.swap(l);
-                }
-            }
-        } else {
-            let above = self.var_at[top - 1];
-            let m = self.blocks[self.block[above as usize] as usize].len();
-            // Each variable of the block above sinks below the moved block, bottom one first.
-            for j in 0..m {
-                for l in top - 1 - j..top + len - 1 - j {
-                    self.swap(l);
-                }
-            }
-        }
     }
 
     fn ycof(&self, f: Id, y: u32) -> (Id, Id) {
@@ -1192,65 +1135,40 @@ impl Store {
         roots
     }
 
-    /// Rudell's sifting over all blocks with nodes, largest first. A block (one variable,
-    /// or a group such as a latch's current and next bit: CUDD's group sifting) moves past
-    /// whole neighbouring blocks, so a group never comes apart.
+    /// Rudell's sifting over all variables with nodes, largest tables first.
     fn sift(&mut self) {
         let began = std::time::Instant::now();
         let roots = self.count_refs();
         let before = self.live;
         self.build_interactions(&roots);
-        let size = |s: &Store, b: u32| -> usize {
-            s.blocks[b as usize]
-                .iter()
-                .map(|&v| s.tables[v as usize].len)
-                .sum()
-        };
-        let mut units: Vec<u32> = (0..self.num_vars)
-            .filter(|&b| size(self, b) > 0)
+        let mut vars: Vec<u32> = (0..self.num_vars)
+            .filter(|&v| self.tables[v as usize].len > 0)
             .collect();
-        units.sort_by_key(|&b| std::cmp::Reverse(size(self, b)));
-        if let Some(f) = std::env::var("DCS_SIFTMIN")
-            .ok()
-            .and_then(|v| v.parse::<f64>().ok())
-        {
-            let min = (f * self.live as f64 / units.len().max(1) as f64) as usize;
-            units.retain(|&b| size(self, b) >= min);
-        }
-        let levels = self.num_vars as usize;
-        let cap: Option<f64> = std::env::var("DCS_SIFTCAP").ok().and_then(|v| v.parse().ok());
-        let work = self.created.elapsed();
-        for b in units {
+        vars.sort_by_key(|&v| std::cmp::Reverse(self.tables[v as usize].len));
+        let bottom = (self.num_vars as usize).saturating_sub(1);
+        for v in vars {
             if self.budget.check_time().is_err() {
                 break;
             }
-            if let Some(c) = cap {
-                if began.elapsed().as_secs_f64() > (c * work.as_secs_f64()).max(1.0) {
-                    break;
-                }
-            }
-            let members = self.blocks[b as usize].clone();
-            let len = members.len();
-            let first = members[0] as usize;
-            let start = self.level[first] as usize;
+            let start = self.level[v as usize] as usize;
             let mut best = self.live;
             let mut best_at = start;
             let limit = |best: usize| (best as f64 * MAX_GROWTH) as usize + 1;
-            // The variables interacting with a member (for the bound of `sift_bound`).
+            // The variables interacting with `v` (for the bound of `sift_bound`).
             let partners: Vec<u32> = (0..self.num_vars)
-                .filter(|&y| members.iter().any(|&m| self.interact(m, y)))
+                .filter(|&y| self.interact(v, y))
                 .collect();
             let sweep = |s: &mut Store, down: bool, best: &mut usize, best_at: &mut usize| loop {
-                let l = s.level[first] as usize;
-                if (down && l + len == levels) || (!down && l == 0) {
+                let l = s.level[v as usize] as usize;
+                if (down && l == bottom) || (!down && l == 0) {
                     break;
                 }
                 // Nothing further this way can beat the best size.
                 if s.sift_bound(&partners, l, down) >= *best {
                     break;
                 }
-                s.move_block(l, len, down);
-                let nl = s.level[first] as usize;
+                s.swap(if down { l } else { l - 1 });
+                let nl = s.level[v as usize] as usize;
                 if s.live < *best {
                     *best = s.live;
                     *best_at = nl;
@@ -1259,16 +1177,16 @@ impl Store {
                     break;
                 }
             };
-            let down_first = start > levels.saturating_sub(len) / 2;
+            let down_first = start > bottom / 2;
             sweep(self, down_first, &mut best, &mut best_at);
             sweep(self, !down_first, &mut best, &mut best_at);
-            while (self.level[first] as usize) < best_at {
-                let l = self.level[first] as usize;
-                self.move_block(l, len, true);
+            while (self.level[v as usize] as usize) < best_at {
+                let l = self.level[v as usize] as usize;
+                self.swap(l);
             }
-            while (self.level[first] as usize) > best_at {
-                let l = self.level[first] as usize;
-                self.move_block(l, len, false);
+            while (self.level[v as usize] as usize) > best_at {
+                let l = self.level[v as usize] as usize;
+                self.swap(l - 1);
             }
         }
         self.rc = Vec::new();
@@ -1276,18 +1194,6 @@ impl Store {
         self.clear_cache();
         self.stats.reorders += 1;
         self.sift_time += began.elapsed();
-        if std::env::var_os("DCS_SIFTLOG").is_some() {
-            eprintln!(
-                "sift {}: {} -> {} live nodes in {:.3} s (total sifting {:.2} of {:.2} s), {} swaps so far",
-                self.stats.reorders,
-                before,
-                self.live,
-                began.elapsed().as_secs_f64(),
-                self.sift_time.as_secs_f64(),
-                self.created.elapsed().as_secs_f64(),
-                self.stats.swaps
-            );
-        }
         // The next reordering: when the store has doubled; later when this one gained
         // little, or when sifting has taken more time than everything else.
         let mut factor = 2;
@@ -1366,13 +1272,6 @@ impl<const FIRST: usize> Sifting<FIRST> {
         let mut s = self.store.borrow_mut();
         s.sift();
         s.set_gc_at();
-    }
-
-    /// Keep `vars` together while sifting (group sifting): they must sit at consecutive
-    /// levels in this order, each not yet in a group. Returns whether the group was made.
-    pub fn group_vars(&self, vars: &[Var]) -> bool {
-        let vars: Vec<u32> = vars.iter().map(|v| v.0).collect();
-        self.store.borrow_mut().group(&vars)
     }
 
     /// The current order: the variable at each level, top first.
@@ -1545,10 +1444,6 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
         self.store.borrow().peak
     }
 
-    fn group(&self, vars: &[Var]) -> bool {
-        self.group_vars(vars)
-    }
-
     fn constant(&self, value: bool) -> SiftingBdd {
         SiftingBdd(Rc::new(Root(if value { TRUE } else { FALSE })))
     }
@@ -1674,8 +1569,9 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
     }
 
     /// A structural relabelling when the map keeps the relative order of `a`'s support in
-    /// the current order (e.g. each next-state bit grouped with its current bit); a
-    /// simultaneous compose otherwise.
+    /// the current order (as `Y(X) → Y(X')` does while every next-state bit sits next to
+    /// its current bit); a simultaneous compose otherwise. Checked on every attempt, since
+    /// a reordering inside the operation can change the answer.
     fn rename(&self, a: &SiftingBdd, map: &[(Var, Var)]) -> Result<SiftingBdd, Exhausted> {
         let a = a.id();
         self.run(|s| {
@@ -1693,9 +1589,9 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
                 .collect();
             support.sort_by_key(|&v| s.level[v as usize]);
             support.dedup();
-            let keeps_order = support.windows(2).all(|w| {
-                s.level[to[w[0] as usize] as usize] < s.level[to[w[1] as usize] as usize]
-            });
+            let keeps_order = support
+                .windows(2)
+                .all(|w| s.level[to[w[0] as usize] as usize] < s.level[to[w[1] as usize] as usize]);
             if keeps_order {
                 return s.relabel(a, &to, &mut HashMap::new());
             }
@@ -1879,7 +1775,7 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
 #[cfg(test)]
 mod tests {
     use super::super::{Biodivine, Budget, Engine, Op, Var};
-    use super::Sifting;
+    use super::{Sifting, SiftingBdd};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -2129,6 +2025,61 @@ mod tests {
         }
         assert_eq!(table(&e, &f, 4), before);
         assert_eq!(e.node_count(&f), nodes);
+    }
+
+    /// `simplify` is Coudert and Madre's `restrict`: it drops the tests that the care set
+    /// decides (mutant: a `simplify` that returns `f` unchanged fails both checks).
+    #[test]
+    fn simplify_drops_what_the_care_set_decides() {
+        let e: Sifting = Sifting::new(3, Budget::unlimited());
+        e.set_reordering(false);
+        let (x0, x1, x2) = (e.var(Var(0)), e.var(Var(1)), e.var(Var(2)));
+        let f = e.and(&x0, &x1).unwrap();
+        // On x0, x0 ∧ x1 is x1; on x1 it is x0.
+        assert_eq!(e.simplify(&f, &x0).unwrap(), x1);
+        assert_eq!(e.simplify(&f, &x1).unwrap(), x0);
+        // A care variable that f does not test is quantified away: on x0 ∧ x2, still x1.
+        let care = e.and(&x0, &x2).unwrap();
+        assert_eq!(e.simplify(&f, &care).unwrap(), x1);
+        // Where f is the care set, it is true.
+        assert!(e.is_const(&e.simplify(&f, &f).unwrap(), true));
+    }
+
+    /// A rename that keeps the order of the support relabels the nodes (same node count,
+    /// no new variable between), one that does not goes through compose; both against
+    /// compose by truth table, under reordering too.
+    #[test]
+    fn rename_relabels_when_the_order_allows() {
+        let n = 8u32;
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        for round in 0..30 {
+            let e: Eager = Eager::new(n, Budget::unlimited());
+            if round % 2 == 0 {
+                e.set_reordering(false);
+            }
+            // A function over x0, x2, x4, x6, renamed to the odd neighbours.
+            let mut f = e.ff();
+            for _ in 0..6 {
+                let a = e.var(Var(2 * rng.gen_range(0..4)));
+                let b = e.var(Var(2 * rng.gen_range(0..4)));
+                let t = e
+                    .apply([Op::And, Op::Xor][rng.gen_range(0..2)], &a, &b)
+                    .unwrap();
+                f = e
+                    .apply([Op::Or, Op::Xor][rng.gen_range(0..2)], &f, &t)
+                    .unwrap();
+            }
+            let map: Vec<(Var, Var)> = (0..4).map(|i| (Var(2 * i), Var(2 * i + 1))).collect();
+            let subst: Vec<(Var, SiftingBdd)> = map.iter().map(|(a, b)| (*a, e.var(*b))).collect();
+            let renamed = e.rename(&f, &map).unwrap();
+            assert_eq!(renamed, e.compose(&f, &subst).unwrap());
+            if round % 2 == 0 {
+                // Identity order: each odd variable sits right below its even one.
+                assert_eq!(e.node_count(&renamed), e.node_count(&f));
+            }
+            let back: Vec<(Var, Var)> = map.iter().map(|(a, b)| (*b, *a)).collect();
+            assert_eq!(e.rename(&renamed, &back).unwrap(), f);
+        }
     }
 
     /// Seeded random operations under constant reordering against biodivine, by truth table.

@@ -217,6 +217,26 @@ pub(super) fn rename_matches_compose<E: Engine>() {
     }
 }
 
+/// `simplify(f, care)` agrees with `f` wherever `care` holds (any function does that on an
+/// empty care set; the default `simplify` returns `f` itself).
+pub(super) fn simplify_agrees_on_the_care_set<E: Engine>() {
+    let n = 6;
+    let e = E::new(n, Budget::unlimited());
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for _ in 0..200 {
+        let (f, tf) = random_formula(&e, &mut rng, n, 4);
+        let (c, tc) = random_formula(&e, &mut rng, n, 3);
+        let r = e.simplify(&f, &c).unwrap();
+        let tr = table(&e, &r, n);
+        for row in 0..(1usize << n) {
+            if tc[row] {
+                assert_eq!(tr[row], tf[row], "row {row}");
+            }
+        }
+        assert_eq!(e.simplify(&f, &e.tt()).unwrap(), f);
+    }
+}
+
 /// A function whose diagram needs many nodes under the identity order:
 /// `(x0 & x8) | (x1 & x9) | ...` (exponential in the number of pairs).
 fn grow<E: Engine>(e: &E) -> Result<E::Bdd, Exhausted> {
@@ -297,6 +317,10 @@ macro_rules! engine_tests {
             #[test]
             fn rename_matches_compose() {
                 super::rename_matches_compose::<$engine>();
+            }
+            #[test]
+            fn simplify_agrees_on_the_care_set() {
+                super::simplify_agrees_on_the_care_set::<$engine>();
             }
             #[test]
             fn node_limit_is_reported() {

@@ -23,14 +23,14 @@ pub use optimal::{
 pub use transfer::transfer;
 pub use triangulate::{triangulate, triangulate_with, Extraction};
 pub use types::{
-    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, Solution,
-    Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
+    Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, ReachCare,
+    Solution, Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 pub use verify::verify;
 
 use crate::bdd::{Engine, Exhausted, Op, Var};
 use crate::game::{Game, Goal};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Shared pieces of one synthesis run.
 pub(crate) struct Ctx<'a, E: Engine> {
@@ -43,11 +43,9 @@ pub(crate) struct Ctx<'a, E: Engine> {
     pub(crate) valid: E::Bdd,
     /// The partitioned transition relation.
     relation: preimage::Relation<E>,
-    /// A care set of the safety iterates (closed under the moves of `K`): they are
-    /// simplified against it and exact only inside it.
-    care: Option<E::Bdd>,
-    /// The next-state functions simplified against `care` (next-state variable → function).
-    care_funcs: Option<Vec<(Var, E::Bdd)>>,
+    /// The reachable states once computed ([`ReachCare`]): the safety iterates are
+    /// simplified against them and exact only inside them.
+    care: Option<Care<E>>,
     opts: &'a SynthOptions,
     stats: Stats,
 }
@@ -76,7 +74,6 @@ impl<'a, E: Engine> Ctx<'a, E> {
             valid,
             relation,
             care: None,
-            care_funcs: None,
             opts,
             stats: Stats::default(),
         })
@@ -117,10 +114,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
         if self.opts.preimage == Preimage::Substituted {
-            let pulled = match &self.care_funcs {
-                Some(map) => e.compose(&self.g.to_next(y)?, map)?,
-                None => self.g.pull_back(y)?,
-            };
+            let pulled = self.pull_back_in_care(y)?;
             return self.cpre_pulled(k, &pulled);
         }
         let m = self.relation.exists_moves(self.g, k, y, &self.controls)?;
@@ -161,32 +155,56 @@ impl<'a, E: Engine> Ctx<'a, E> {
             .push((phase.to_string(), started.elapsed().as_secs_f64()));
     }
 
+    /// `Y(f(X,U,C))`, exact at the states of the care set (with the next-state functions
+    /// simplified against it, when there is one).
+    fn pull_back_in_care(&self, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        match &self.care {
+            Some(c) => self.e().compose(&self.g.to_next(y)?, &c.funcs),
+            None => self.g.pull_back(y),
+        }
+    }
+
     /// `νZ. Z ∩ CPre_K(Z)` from `start`; returns the iterates (first = start) and whether
     /// it stopped early because an initial state left the iterate (only when `early` is set).
+    /// With a care set (the reachable states, closed under the moves of `k`), the iterates
+    /// are simplified against it while they run and returned within it: exactly the plain
+    /// iterates there. With `after` ([`ReachCare::After`]), the reachable states are tried
+    /// once the fixpoint has run that long, and used from the next iterate on when they
+    /// come within the effort of [`Ctx::reachable`].
     fn safety_from(
         &mut self,
         k: &E::Bdd,
         start: &E::Bdd,
         early: bool,
+        after: Option<Duration>,
     ) -> Result<(Vec<E::Bdd>, bool), Exhausted> {
         let t = Instant::now();
         let e = self.e();
+        let mut k = k.clone();
         let mut iterates = vec![start.clone()];
         let mut stopped = false;
+        let mut after = after.filter(|_| self.care.is_none());
         loop {
             e.budget().check_time()?;
+            if after.is_some_and(|a| t.elapsed() >= a) {
+                after = None;
+                let effort = t.elapsed().max(ReachCare::MIN_EFFORT);
+                if let Some(r) = self.reachable(&k, Some(effort))? {
+                    k = self.use_care(&k, r)?;
+                }
+            }
             let z = iterates.last().expect("nonempty");
-            let mut next = e.and(z, &self.cpre(k, z)?)?;
-            if let Some(care) = &self.care {
-                next = e.simplify(&next, care)?;
+            let mut next = e.and(z, &self.cpre(&k, z)?)?;
+            if let Some(c) = &self.care {
+                next = e.simplify(&next, &c.set)?;
             }
             self.progress("safety", iterates.len(), &next);
             if &next == z {
                 break;
             }
-            if let Some(care) = &self.care {
-                // The iterates shrink inside the care set.
-                if e.implies(&e.and(z, care)?, &next)? {
+            if let Some(c) = &self.care {
+                // Inside the care set the iterates only shrink.
+                if e.implies(&e.and(z, &c.set)?, &next)? {
                     break;
                 }
             }
@@ -199,13 +217,40 @@ impl<'a, E: Engine> Ctx<'a, E> {
                 break;
             }
         }
+        if let Some(c) = &self.care {
+            iterates = iterates
+                .iter()
+                .map(|z| e.and(z, &c.set))
+                .collect::<Result<_, _>>()?;
+        }
         self.record("safety", iterates.len(), t);
         Ok((iterates, stopped))
     }
 
+    /// Work inside the reachable states `r` from now on: keep them with the next-state
+    /// functions simplified against them, and return `k` simplified against them.
+    fn use_care(&mut self, k: &E::Bdd, r: E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let e = self.e();
+        let funcs = self
+            .g
+            .latches
+            .iter()
+            .map(|l| Ok((l.next, e.simplify(&l.func, &r)?)))
+            .collect::<Result<Vec<_>, Exhausted>>()?;
+        let k = e.simplify(k, &r)?;
+        if self.opts.trace.is_some() {
+            let roots: Vec<E::Bdd> = funcs.iter().map(|(_, f)| f.clone()).collect();
+            let shared = e.to_dag(&roots).len();
+            self.report("care-functions", funcs.len(), shared);
+            self.report("care-moves", 1, e.node_count(&k));
+        }
+        self.care = Some(Care { set: r, funcs });
+        Ok(k)
+    }
+
     /// `νZ. Z ∩ CPre_K(Z)` from `start`, to the fixpoint; returns the iterates.
     fn safety(&mut self, k: &E::Bdd, start: &E::Bdd) -> Result<Vec<E::Bdd>, Exhausted> {
-        Ok(self.safety_from(k, start, false)?.0)
+        Ok(self.safety_from(k, start, false, None)?.0)
     }
 
     /// Attractor layers `A_0 = base`, `A_{k+1} = A_k ∪ (within ∩ CPre_K(A_k))`, with the
@@ -252,18 +297,31 @@ impl<'a, E: Engine> Ctx<'a, E> {
         Ok(acc)
     }
 
-    /// The states reachable from the initial states (and valid) by moves that `k` allows,
-    /// breadth-first from the frontier.
-    fn reachable(&mut self, k: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+    /// The valid states reachable from the initial ones by moves that `k` allows,
+    /// breadth-first from the frontier; `None` when `budget` ran out first (checked between
+    /// image steps), and when there is no initial state (the region then stays exact).
+    /// Moves to invalid codes are dropped: the iterates never hold those.
+    fn reachable(
+        &mut self,
+        k: &E::Bdd,
+        budget: Option<Duration>,
+    ) -> Result<Option<E::Bdd>, Exhausted> {
         let t = Instant::now();
         let e = self.e();
         let mut reach = e.and(&self.g.init, &self.valid)?;
+        if e.is_const(&reach, false) {
+            return Ok(None);
+        }
         let mut frontier = reach.clone();
         let mut steps = 0;
         loop {
             e.budget().check_time()?;
+            if budget.is_some_and(|b| t.elapsed() > b) {
+                self.record("reachable (given up)", steps, t);
+                return Ok(None);
+            }
             steps += 1;
-            let img = self.relation.image(self.g, &frontier, k)?;
+            let img = e.and(&self.relation.image(self.g, &frontier, k)?, &self.valid)?;
             let fresh = e.apply(Op::AndNot, &img, &reach)?;
             if e.is_const(&fresh, false) {
                 break;
@@ -273,24 +331,28 @@ impl<'a, E: Engine> Ctx<'a, E> {
             self.progress("reachable", steps, &reach);
         }
         self.record("reachable", steps, t);
-        Ok(reach)
+        Ok(Some(reach))
     }
 
     /// `W ∩ K ∩ W(f)`: restrict a move relation to a region.
     fn confine(&self, k: &E::Bdd, w: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
         if self.opts.preimage == Preimage::Substituted {
-            // Inside `w` (within the care set) the simplified functions are exact.
-            let pulled = match &self.care_funcs {
-                Some(map) => e.compose(&self.g.to_next(w)?, map)?,
-                None => self.g.pull_back(w)?,
-            };
+            // `w` lies within the care set, where the simplified functions are exact.
+            let pulled = self.pull_back_in_care(w)?;
             return e.and(&e.and(k, w)?, &pulled);
         }
         // K ∧ W(f), through the partitioned relation (no controllable is quantified).
         let kw = e.and(k, w)?;
         self.relation.exists_moves(self.g, &kw, w, &[])
     }
+}
+
+/// The reachable states with the next-state functions simplified against them.
+struct Care<E: Engine> {
+    set: E::Bdd,
+    /// Next-state variable → simplified next-state function (for the pull-back).
+    funcs: Vec<(Var, E::Bdd)>,
 }
 
 /// Attractor layers with their pull-backs.
@@ -350,36 +412,23 @@ pub fn synthesize<E: Engine>(
     let e = &game.engine;
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
 
-    // 1. Safety.
-    let mode = std::env::var("DCS_REACH").unwrap_or_default();
-    let start = if !mode.is_empty() {
-        let r = cx.reachable(&k0)?;
-        if mode != "1" {
-            cx.care = Some(r.clone());
+    // 1. Safety, within the reachable states when asked (docs/semantics.md, "Reachable
+    // care set": the verdict and the counter-trace are the same, the region is the winning
+    // region's reachable part).
+    let mut k_safe = k0.clone();
+    let mut start = cx.valid.clone();
+    if opts.reach_care == ReachCare::On {
+        if let Some(r) = cx.reachable(&k0, None)? {
+            start = e.and(&start, &r)?;
+            k_safe = cx.use_care(&k0, r)?;
         }
-        if mode == "3" {
-            let mut m = Vec::new();
-            for l in &game.latches {
-                m.push((l.next, e.simplify(&l.func, &r)?));
-            }
-            cx.care_funcs = Some(m);
-        }
-        e.and(&cx.valid, &r)?
-    } else {
-        cx.valid.clone()
+    }
+    let after = match opts.reach_care {
+        ReachCare::After(d) => Some(d),
+        ReachCare::Off | ReachCare::On => None,
     };
-    let k_care = match (&cx.care, mode.as_str()) {
-        (Some(r), "3") => e.simplify(&k0, r)?,
-        _ => k0.clone(),
-    };
-    let (safety, stopped) = cx.safety_from(&k_care, &start, opts.early_stop)?;
-    let safety = match &cx.care {
-        Some(r) => safety
-            .iter()
-            .map(|z| e.and(z, r))
-            .collect::<Result<Vec<_>, _>>()?,
-        None => safety,
-    };
+    let (safety, stopped) = cx.safety_from(&k_safe, &start, opts.early_stop, after)?;
+    drop(k_safe);
     let w_s = safety.last().expect("nonempty").clone();
     if stopped {
         // An initial state is losing: no later phase can change the verdict.

@@ -29,9 +29,6 @@ impl<E: Engine> Relation<E> {
     /// 0.13 M: docs/engines.md, "The sifting engine").
     pub(crate) fn new(g: &Game<E>) -> Result<Self, Exhausted> {
         let e = &g.engine;
-        if std::env::var_os("DCS_NOPARTS").is_some() {
-            return Ok(Relation { parts: Vec::new() });
-        }
         let parts = g
             .latches
             .iter()

@@ -137,3 +137,70 @@ fn liveness_objectives() {
         );
     }
 }
+
+/// Two latches reset to 0: `l0' = l0` (so `l0 = 1` is never reached) and `l1' = next`;
+/// the error is `err`. AIGER variables: 1 = u, 2 = controllable_c, 3 = l0, 4 = l1,
+/// 5 = l1 ∧ u.
+fn two_latches<E: Engine>(next: u32, err: u32) -> Game<E> {
+    let src =
+        format!("aag 5 2 2 1 1\n2\n4\n6 6\n8 {next}\n{err}\n10 8 2\ni0 u\ni1 controllable_c\n");
+    let aig = crate::aiger::parse_aiger("two.aag", src.as_bytes()).unwrap();
+    crate::aiger::aiger_game_with(&aig, crate::aiger::AigOrder::File, Budget::unlimited()).unwrap()
+}
+
+/// Inside the reachable states the verdict is the same and the region is the reachable
+/// part of the winning region, whether the care set is computed first or inside the
+/// fixpoint loop (`After(0)`); a counter-trace still comes. Mutant: a care set that kept
+/// the unreachable states fails the region counts.
+#[test]
+fn reachable_care_keeps_verdicts_and_restricts_regions() {
+    fn on<E: Engine>() {
+        let cares = [ReachCare::On, ReachCare::After(std::time::Duration::ZERO)];
+        // l1' = c, error = l1 ∧ u: the controller keeps l1 low. Winning: l1 = 0 (two
+        // states, one of them with the unreachable l0 = 1).
+        let g = two_latches::<E>(4, 10);
+        for pre in [Preimage::Substituted, Preimage::Partitioned] {
+            let plain = SynthOptions {
+                preimage: pre,
+                ..SynthOptions::default()
+            };
+            let sol = synthesize(&g, &plain).unwrap();
+            assert!(sol.realizable);
+            assert_eq!(sol.stats.winning_states, 2.0);
+            for care in cares {
+                let opts = SynthOptions {
+                    reach_care: care,
+                    ..plain.clone()
+                };
+                let sol = synthesize(&g, &opts).unwrap();
+                assert!(sol.realizable, "{care:?}");
+                assert_eq!(sol.stats.winning_states, 1.0, "{care:?}");
+                let ctl = triangulate(&g, &sol).unwrap();
+                assert!(verify(&g, &ctl).unwrap().ok(), "{care:?}");
+                let phases = &sol.stats.iterations;
+                assert!(
+                    phases.iter().any(|p| p.0.ends_with("reachable")),
+                    "{phases:?}"
+                );
+            }
+        }
+        // l1' = u, error = l1: the environment raises l1.
+        let g = two_latches::<E>(2, 8);
+        for care in cares {
+            for early_stop in [false, true] {
+                let opts = SynthOptions {
+                    reach_care: care,
+                    early_stop,
+                    ..SynthOptions::default()
+                };
+                let sol = synthesize(&g, &opts).unwrap();
+                assert!(!sol.realizable, "{care:?}");
+                let t = sol.counter.expect("a counter-trace");
+                assert!(t.steps.len() >= 2, "{t:?}");
+            }
+        }
+    }
+    on::<Biodivine>();
+    on::<crate::bdd::Sifting>();
+    on::<crate::bdd::Sifting<8>>();
+}

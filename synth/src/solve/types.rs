@@ -56,6 +56,38 @@ pub struct SynthOptions {
     /// (docs/semantics.md, "Decomposition"); on by default. Turn it off when the permissive
     /// controller is restricted further by a cost (`!minimize`, [`crate::optimize`]).
     pub decompose: bool,
+    /// Whether the safety fixpoint works inside the states reachable from the initial
+    /// ones (off by default: exact regions).
+    pub reach_care: ReachCare,
+}
+
+/// Whether the safety fixpoint works inside the reachable states: the states reachable
+/// from the initial ones by moves that the assumptions and the safety condition allow.
+/// Every move of those states stays inside, so the iterates there are exact, and they can
+/// be simplified against that care set (Coudert–Madre `restrict`) while the fixpoint runs,
+/// as can the next-state functions and the move relation. The verdict and any
+/// counter-trace are unchanged; the winning region (and the permissive controller) is
+/// then the reachable part of the winning region (docs/semantics.md, "Reachable care set").
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum ReachCare {
+    /// The whole state space (the default).
+    #[default]
+    Off,
+    /// Compute the reachable states first, to the end.
+    On,
+    /// Start without; once the safety fixpoint has run this long, compute the reachable
+    /// states within about as long again (at least [`ReachCare::MIN_EFFORT`]), and use
+    /// them from the next iterate on if they are done in time. [`ReachCare::AUTO`] is
+    /// `dcs`'s default for the sifting engine.
+    After(std::time::Duration),
+}
+
+impl ReachCare {
+    /// One second: on the SYNTCOMP games the small and medium ones are solved by then
+    /// (docs/engines.md, "Reachable care set").
+    pub const AUTO: ReachCare = ReachCare::After(std::time::Duration::from_secs(1));
+    /// The least time [`ReachCare::After`] grants the reachable states.
+    pub const MIN_EFFORT: std::time::Duration = std::time::Duration::from_secs(2);
 }
 
 impl Default for SynthOptions {
@@ -67,6 +99,7 @@ impl Default for SynthOptions {
             trace: None,
             early_stop: false,
             decompose: true,
+            reach_care: ReachCare::Off,
         }
     }
 }
@@ -80,6 +113,7 @@ impl std::fmt::Debug for SynthOptions {
             .field("trace", &self.trace.is_some())
             .field("early_stop", &self.early_stop)
             .field("decompose", &self.decompose)
+            .field("reach_care", &self.reach_care)
             .finish()
     }
 }
