@@ -105,6 +105,7 @@ mod tag {
     pub const FORALL: u32 = 10;
     pub const AND_EXISTS: u32 = 11;
     pub const SIMPLIFY: u32 = 12;
+    pub const IMP_FORALL: u32 = 13;
 }
 
 fn op_tag(op: Op) -> u32 {
@@ -785,6 +786,42 @@ impl Store {
             }
         };
         self.insert(tag::SIMPLIFY, f, care, 0, r);
+        Ok(r)
+    }
+
+    /// `forall cube. f -> g`, fused: no complement edges, so going through
+    /// `not exists cube. f and not g` would copy `g` and the result.
+    fn imp_forall(&mut self, f: Id, g: Id, cube: u32, bottom: u32) -> R {
+        if f == FALSE || g == TRUE || f == g {
+            return Ok(TRUE);
+        }
+        if f == TRUE {
+            return self.quant(g, cube, bottom, false);
+        }
+        let l = self.lvl(f).min(self.lvl(g));
+        if l > bottom {
+            return self.apply(Op::Imp, f, g);
+        }
+        if let Some(r) = self.lookup(tag::IMP_FORALL, f, g, cube) {
+            return Ok(r);
+        }
+        let v = self.var_at[l as usize];
+        let (f0, f1) = self.cof(f, l);
+        let (g0, g1) = self.cof(g, l);
+        let r = if self.quantified(cube, v) {
+            let r0 = self.imp_forall(f0, g0, cube, bottom)?;
+            if r0 == FALSE {
+                FALSE
+            } else {
+                let r1 = self.imp_forall(f1, g1, cube, bottom)?;
+                self.apply(Op::And, r0, r1)?
+            }
+        } else {
+            let r0 = self.imp_forall(f0, g0, cube, bottom)?;
+            let r1 = self.imp_forall(f1, g1, cube, bottom)?;
+            self.mk(v, r0, r1)?
+        };
+        self.insert(tag::IMP_FORALL, f, g, cube, r);
         Ok(r)
     }
 
@@ -1503,23 +1540,23 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
         b: &SiftingBdd,
         vars: &[Var],
     ) -> Result<SiftingBdd, Exhausted> {
-        // forall v. (a op b) = not exists v. not (a op b); fused when not(a op b) is a
-        // conjunction of (possibly negated) operands.
-        let fused = match op {
-            Op::Or => Some((self.not(a), self.not(b))),
-            Op::Imp => Some((a.clone(), self.not(b))),
-            _ => None,
-        };
-        match fused {
-            Some((x, y)) => {
-                let e = self.apply_exists(Op::And, &x, &y, vars)?;
-                Ok(self.not(&e))
-            }
-            None => {
-                let t = self.apply(op, a, b)?;
-                self.forall(&t, vars)
-            }
+        if op == Op::Imp {
+            let (a, b) = (a.id(), b.id());
+            return self.run(|s| {
+                let c = s.cube(vars);
+                match s.cube_bottom(c) {
+                    Some(bot) => s.imp_forall(a, b, c, bot),
+                    None => s.apply(Op::Imp, a, b),
+                }
+            });
         }
+        // forall v. (a or b) = not exists v. (not a and not b).
+        if op == Op::Or {
+            let e = self.apply_exists(Op::And, &self.not(a), &self.not(b), vars)?;
+            return Ok(self.not(&e));
+        }
+        let t = self.apply(op, a, b)?;
+        self.forall(&t, vars)
     }
 
     fn simplify(&self, a: &SiftingBdd, care: &SiftingBdd) -> Result<SiftingBdd, Exhausted> {

@@ -170,7 +170,8 @@ impl<'a, E: Engine> Ctx<'a, E> {
     /// are simplified against it while they run and returned within it: exactly the plain
     /// iterates there. With `after` ([`ReachCare::After`]), the reachable states are tried
     /// once the fixpoint has run that long, and used from the next iterate on when they
-    /// come within the effort of [`Ctx::reachable`].
+    /// come within the effort of [`Ctx::reachable`] and the last iterate simplified against
+    /// them has at most half its nodes.
     fn safety_from(
         &mut self,
         k: &E::Bdd,
@@ -190,7 +191,15 @@ impl<'a, E: Engine> Ctx<'a, E> {
                 after = None;
                 let effort = t.elapsed().max(ReachCare::MIN_EFFORT);
                 if let Some(r) = self.reachable(&k, Some(effort))? {
-                    k = self.use_care(&k, r)?;
+                    // Worth it only when the iterate shrinks inside the reachable states
+                    // (on `moving_obstacle_64x64_28glitches` it grows: docs/engines.md).
+                    let z = iterates.last().expect("nonempty");
+                    let inside = e.simplify(z, &r)?;
+                    if 2 * e.node_count(&inside) <= e.node_count(z) {
+                        k = self.use_care(&k, r)?;
+                    } else {
+                        self.report("reachable (not used)", 0, e.node_count(&inside));
+                    }
                 }
             }
             let z = iterates.last().expect("nonempty");
@@ -243,6 +252,9 @@ impl<'a, E: Engine> Ctx<'a, E> {
             let shared = e.to_dag(&roots).len();
             self.report("care-functions", funcs.len(), shared);
             self.report("care-moves", 1, e.node_count(&k));
+        }
+        if std::env::var_os("DCS_CAREPARTS").is_some() {
+            self.relation = preimage::Relation::from_funcs(e, &funcs)?;
         }
         self.care = Some(Care { set: r, funcs });
         Ok(k)
@@ -317,6 +329,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
         loop {
             e.budget().check_time()?;
             if budget.is_some_and(|b| t.elapsed() > b) {
+                self.report("reachable (given up)", steps, e.node_count(&reach));
                 self.record("reachable (given up)", steps, t);
                 return Ok(None);
             }

@@ -77,7 +77,8 @@ pub enum ReachCare {
     On,
     /// Start without; once the safety fixpoint has run this long, compute the reachable
     /// states within about as long again (at least [`ReachCare::MIN_EFFORT`]), and use
-    /// them from the next iterate on if they are done in time. [`ReachCare::AUTO`] is
+    /// them from the next iterate on if they are done in time and the last iterate,
+    /// simplified against them, has at most half its nodes. [`ReachCare::AUTO`] is
     /// `dcs`'s default for the sifting engine.
     After(std::time::Duration),
 }
