@@ -168,13 +168,10 @@ impl Limits {
         })
     }
 
-    /// `--reach-care`, or the engine's default: `auto` for sifting, `off` for the others
-    /// (docs/engines.md, "Reachable care set").
+    /// `--reach-care`, off by default: on the SYNTCOMP games it pays only on
+    /// `factory_assembly_5x5_2_1errors`, and not within 20 s (docs/engines.md, "Round 6").
     pub fn reach_care_choice(&self) -> ReachCareChoice {
-        self.reach_care.unwrap_or(match self.engine {
-            EngineChoice::Sifting => ReachCareChoice::Auto,
-            EngineChoice::Biodivine | EngineChoice::Oxidd => ReachCareChoice::Off,
-        })
+        self.reach_care.unwrap_or(ReachCareChoice::Off)
     }
 
     /// Synthesis options for these command-line settings.
@@ -232,8 +229,7 @@ pub struct Limits {
     #[arg(long)]
     pub no_decompose: bool,
     /// Solve the safety part inside the states reachable from the initial ones (same
-    /// verdicts; the winning region is then its reachable part). Default: auto for
-    /// `--engine sifting`, off for the others.
+    /// verdicts; the winning region is then its reachable part). Default: off.
     #[arg(long, value_enum)]
     pub reach_care: Option<ReachCareChoice>,
 }

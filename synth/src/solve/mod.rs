@@ -253,9 +253,6 @@ impl<'a, E: Engine> Ctx<'a, E> {
             self.report("care-functions", funcs.len(), shared);
             self.report("care-moves", 1, e.node_count(&k));
         }
-        if std::env::var_os("DCS_CAREPARTS").is_some() {
-            self.relation = preimage::Relation::from_funcs(e, &funcs)?;
-        }
         self.care = Some(Care { set: r, funcs });
         Ok(k)
     }

@@ -41,21 +41,6 @@ impl<E: Engine> Relation<E> {
         Ok(Relation { parts })
     }
 
-    /// The parts `x'ᵢ ↔ gᵢ` for other next-state functions (`funcs`, indexed like
-    /// `Game::latches`: next-state variable and function), e.g. the functions simplified
-    /// against a care set.
-    pub(crate) fn from_funcs(e: &E, funcs: &[(Var, E::Bdd)]) -> Result<Self, Exhausted> {
-        let parts = funcs
-            .iter()
-            .map(|(next, f)| {
-                let bdd = e.iff(&e.var(*next), f)?;
-                let support = e.support(&bdd).into_iter().collect();
-                Ok(Part { bdd, support })
-            })
-            .collect::<Result<Vec<_>, Exhausted>>()?;
-        Ok(Relation { parts })
-    }
-
     /// Number of parts.
     pub(crate) fn len(&self) -> usize {
         self.parts.len()

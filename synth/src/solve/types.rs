@@ -78,14 +78,14 @@ pub enum ReachCare {
     /// Start without; once the safety fixpoint has run this long, compute the reachable
     /// states within about as long again (at least [`ReachCare::MIN_EFFORT`]), and use
     /// them from the next iterate on if they are done in time and the last iterate,
-    /// simplified against them, has at most half its nodes. [`ReachCare::AUTO`] is
-    /// `dcs`'s default for the sifting engine.
+    /// simplified against them, has at most half its nodes (`dcs --reach-care auto` is
+    /// [`ReachCare::AUTO`]).
     After(std::time::Duration),
 }
 
 impl ReachCare {
-    /// One second: on the SYNTCOMP games the small and medium ones are solved by then
-    /// (docs/engines.md, "Reachable care set").
+    /// After one second: most SYNTCOMP games are solved by then (docs/engines.md,
+    /// "Round 6").
     pub const AUTO: ReachCare = ReachCare::After(std::time::Duration::from_secs(1));
     /// The least time [`ReachCare::After`] grants the reachable states.
     pub const MIN_EFFORT: std::time::Duration = std::time::Duration::from_secs(2);
