@@ -105,7 +105,6 @@ mod tag {
     pub const FORALL: u32 = 10;
     pub const AND_EXISTS: u32 = 11;
     pub const SIMPLIFY: u32 = 12;
-    pub const IMP_FORALL: u32 = 13;
 }
 
 fn op_tag(op: Op) -> u32 {
@@ -789,42 +788,6 @@ impl Store {
         Ok(r)
     }
 
-    /// `forall cube. f -> g`, fused: no complement edges, so going through
-    /// `not exists cube. f and not g` would copy `g` and the result.
-    fn imp_forall(&mut self, f: Id, g: Id, cube: u32, bottom: u32) -> R {
-        if f == FALSE || g == TRUE || f == g {
-            return Ok(TRUE);
-        }
-        if f == TRUE {
-            return self.quant(g, cube, bottom, false);
-        }
-        let l = self.lvl(f).min(self.lvl(g));
-        if l > bottom {
-            return self.apply(Op::Imp, f, g);
-        }
-        if let Some(r) = self.lookup(tag::IMP_FORALL, f, g, cube) {
-            return Ok(r);
-        }
-        let v = self.var_at[l as usize];
-        let (f0, f1) = self.cof(f, l);
-        let (g0, g1) = self.cof(g, l);
-        let r = if self.quantified(cube, v) {
-            let r0 = self.imp_forall(f0, g0, cube, bottom)?;
-            if r0 == FALSE {
-                FALSE
-            } else {
-                let r1 = self.imp_forall(f1, g1, cube, bottom)?;
-                self.apply(Op::And, r0, r1)?
-            }
-        } else {
-            let r0 = self.imp_forall(f0, g0, cube, bottom)?;
-            let r1 = self.imp_forall(f1, g1, cube, bottom)?;
-            self.mk(v, r0, r1)?
-        };
-        self.insert(tag::IMP_FORALL, f, g, cube, r);
-        Ok(r)
-    }
-
     /// Cofactor by a partial assignment (`fix[var]`), memoized per call.
     fn restrict(
         &mut self,
@@ -869,23 +832,6 @@ impl Store {
             None => self.literal(n.var, true)?,
         };
         let r = self.ite(g, r1, r0)?;
-        memo.insert(f, r);
-        Ok(r)
-    }
-
-    /// `f` with every variable `v` renamed to `to[v]`, which must keep the order of `f`'s
-    /// support (so each node maps to one node), memoized per call.
-    fn relabel(&mut self, f: Id, to: &[u32], memo: &mut HashMap<Id, Id>) -> R {
-        if Self::is_term(f) {
-            return Ok(f);
-        }
-        if let Some(&r) = memo.get(&f) {
-            return Ok(r);
-        }
-        let n = self.node(f);
-        let r0 = self.relabel(n.lo, to, memo)?;
-        let r1 = self.relabel(n.hi, to, memo)?;
-        let r = self.mk(to[n.var as usize], r0, r1)?;
         memo.insert(f, r);
         Ok(r)
     }
@@ -1540,23 +1486,23 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
         b: &SiftingBdd,
         vars: &[Var],
     ) -> Result<SiftingBdd, Exhausted> {
-        if op == Op::Imp {
-            let (a, b) = (a.id(), b.id());
-            return self.run(|s| {
-                let c = s.cube(vars);
-                match s.cube_bottom(c) {
-                    Some(bot) => s.imp_forall(a, b, c, bot),
-                    None => s.apply(Op::Imp, a, b),
-                }
-            });
+        // forall v. (a op b) = not exists v. not (a op b); fused when not(a op b) is a
+        // conjunction of (possibly negated) operands.
+        let fused = match op {
+            Op::Or => Some((self.not(a), self.not(b))),
+            Op::Imp => Some((a.clone(), self.not(b))),
+            _ => None,
+        };
+        match fused {
+            Some((x, y)) => {
+                let e = self.apply_exists(Op::And, &x, &y, vars)?;
+                Ok(self.not(&e))
+            }
+            None => {
+                let t = self.apply(op, a, b)?;
+                self.forall(&t, vars)
+            }
         }
-        // forall v. (a or b) = not exists v. (not a and not b).
-        if op == Op::Or {
-            let e = self.apply_exists(Op::And, &self.not(a), &self.not(b), vars)?;
-            return Ok(self.not(&e));
-        }
-        let t = self.apply(op, a, b)?;
-        self.forall(&t, vars)
     }
 
     fn simplify(&self, a: &SiftingBdd, care: &SiftingBdd) -> Result<SiftingBdd, Exhausted> {
@@ -1596,48 +1542,6 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
                 if let Some(slot) = sub.get_mut(v as usize) {
                     *slot = Some(g);
                     bottom = bottom.max(Some(s.level[v as usize]));
-                }
-            }
-            match bottom {
-                Some(bot) => s.compose(a, &sub, bot, &mut HashMap::new()),
-                None => Ok(a),
-            }
-        })
-    }
-
-    /// A structural relabelling when the map keeps the relative order of `a`'s support in
-    /// the current order (as `Y(X) → Y(X')` does while every next-state bit sits next to
-    /// its current bit); a simultaneous compose otherwise. Checked on every attempt, since
-    /// a reordering inside the operation can change the answer.
-    fn rename(&self, a: &SiftingBdd, map: &[(Var, Var)]) -> Result<SiftingBdd, Exhausted> {
-        let a = a.id();
-        self.run(|s| {
-            let mut to: Vec<u32> = (0..s.num_vars).collect();
-            for &(f, t) in map {
-                if let Some(slot) = to.get_mut(f.index()) {
-                    if t.0 < s.num_vars {
-                        *slot = t.0;
-                    }
-                }
-            }
-            let mut support: Vec<u32> = Self::reachable(s, &[a])
-                .into_iter()
-                .map(|id| s.node(id).var)
-                .collect();
-            support.sort_by_key(|&v| s.level[v as usize]);
-            support.dedup();
-            let keeps_order = support
-                .windows(2)
-                .all(|w| s.level[to[w[0] as usize] as usize] < s.level[to[w[1] as usize] as usize]);
-            if keeps_order {
-                return s.relabel(a, &to, &mut HashMap::new());
-            }
-            let mut sub = vec![None; s.num_vars as usize];
-            let mut bottom = None;
-            for &(f, t) in map {
-                if f.0 < s.num_vars && t.0 < s.num_vars {
-                    sub[f.index()] = Some(s.literal(t.0, true)?);
-                    bottom = bottom.max(Some(s.level[f.index()]));
                 }
             }
             match bottom {
@@ -1812,7 +1716,7 @@ impl<const FIRST: usize> Engine for Sifting<FIRST> {
 #[cfg(test)]
 mod tests {
     use super::super::{Biodivine, Budget, Engine, Op, Var};
-    use super::{Sifting, SiftingBdd};
+    use super::Sifting;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -2080,43 +1984,6 @@ mod tests {
         assert_eq!(e.simplify(&f, &care).unwrap(), x1);
         // Where f is the care set, it is true.
         assert!(e.is_const(&e.simplify(&f, &f).unwrap(), true));
-    }
-
-    /// A rename that keeps the order of the support relabels the nodes (same node count,
-    /// no new variable between), one that does not goes through compose; both against
-    /// compose by truth table, under reordering too.
-    #[test]
-    fn rename_relabels_when_the_order_allows() {
-        let n = 8u32;
-        let mut rng = ChaCha8Rng::seed_from_u64(17);
-        for round in 0..30 {
-            let e: Eager = Eager::new(n, Budget::unlimited());
-            if round % 2 == 0 {
-                e.set_reordering(false);
-            }
-            // A function over x0, x2, x4, x6, renamed to the odd neighbours.
-            let mut f = e.ff();
-            for _ in 0..6 {
-                let a = e.var(Var(2 * rng.gen_range(0..4)));
-                let b = e.var(Var(2 * rng.gen_range(0..4)));
-                let t = e
-                    .apply([Op::And, Op::Xor][rng.gen_range(0..2)], &a, &b)
-                    .unwrap();
-                f = e
-                    .apply([Op::Or, Op::Xor][rng.gen_range(0..2)], &f, &t)
-                    .unwrap();
-            }
-            let map: Vec<(Var, Var)> = (0..4).map(|i| (Var(2 * i), Var(2 * i + 1))).collect();
-            let subst: Vec<(Var, SiftingBdd)> = map.iter().map(|(a, b)| (*a, e.var(*b))).collect();
-            let renamed = e.rename(&f, &map).unwrap();
-            assert_eq!(renamed, e.compose(&f, &subst).unwrap());
-            if round % 2 == 0 {
-                // Identity order: each odd variable sits right below its even one.
-                assert_eq!(e.node_count(&renamed), e.node_count(&f));
-            }
-            let back: Vec<(Var, Var)> = map.iter().map(|(a, b)| (*b, *a)).collect();
-            assert_eq!(e.rename(&renamed, &back).unwrap(), f);
-        }
     }
 
     /// Seeded random operations under constant reordering against biodivine, by truth table.
