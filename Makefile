@@ -59,10 +59,23 @@ cosim: deps
 	DCS_COSIM_QUICK=1 DCS_REQUIRE_TOOLS=1 $(CARGO) test --release --workspace --features dcs/cosim \
 	  --test lockstep --test cosim_cli
 
-## bench-cosim: per-tick latency of every controller implementation (README "Cosimulation").
+## bench-cosim: per-tick latency of every controller implementation, then the generated C
+## called directly (bench_c.py), written into README.md's "Cosimulation" latency block
+## (BENCH_README=out/x.md writes a copy instead). BENCH_PIN: a prefix for the measuring
+## processes, e.g. `chrt -f 50 taskset -c 1` on a loaded machine (as root).
+BENCH_README ?= README.md
+BENCH_PIN ?=
 bench-cosim: deps
-	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native
-	python3 scripts/cosim_table.py target/criterion
+	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native --no-run
+	$(CARGO) build --release -p dcs-hdl-gen --bin hdlgen
+	@mkdir -p out
+	uptime > out/bench-cosim.load
+	DCS_COSIM_SWEEP=1 $(BENCH_PIN) $(CARGO) bench -p dcs-cosim --features native
+	$(BENCH_PIN) python3 scripts/bench_c.py --json out/bench-c.json
+	uptime >> out/bench-cosim.load
+	@[ "$(BENCH_README)" = README.md ] || cp README.md $(BENCH_README)
+	python3 scripts/cosim_table.py --criterion target/criterion --c out/bench-c.json \
+	  --load out/bench-cosim.load --readme $(BENCH_README)
 
 ## bench-c: per-tick latency of the generated C (hdlgen --c-lowering composed, table, walk, muxes; gcc -O3;
 ## README "Cosimulation").

@@ -11,7 +11,7 @@ lowering). Prints one markdown row per model: ns per tick = the minimum over rou
 `composed`, the form of each component (truth table or block table).
 
 Usage: scripts/bench_c.py [--hdlgen target/release/hdlgen] [--lowerings composed,table,walk,muxes]
-                          [--max-mux-bytes 200000] [MODEL.ctrln ...]
+                          [--max-mux-bytes 200000] [--json out/bench-c.json] [MODEL.ctrln ...]
 """
 import argparse
 import json
@@ -151,6 +151,7 @@ def main():
     ap.add_argument("--max-mux-bytes", type=int, default=200_000,
                     help="skip straight-line C larger than this (gcc -O3 takes minutes)")
     ap.add_argument("--out", default=str(ROOT / "out/bench-c"))
+    ap.add_argument("--json", help="also write the figures as JSON (scripts/cosim_table.py --c)")
     ap.add_argument("models", nargs="*")
     a = ap.parse_args()
     models = [pathlib.Path(m) for m in a.models] or sorted(
@@ -164,9 +165,11 @@ def main():
     print("| design | comb muxes | " + " | ".join(f"c {l} (ns)" for l in lowerings) + " |"
           + (" composed form |" if composed else ""))
     print("|---|---|" + "---|" * len(lowerings) + ("---|" if composed else ""))
+    results = {}
     for m in models:
         cells = []
         muxes = None
+        res = results.setdefault(m.stem, {})
         for l in lowerings:
             try:
                 ns, mx = measure(a.hdlgen, m, l, out, a.max_mux_bytes if l == "muxes" else 1 << 62)
@@ -174,10 +177,18 @@ def main():
                 print(f"{m}: {l}: {e.stderr}", file=sys.stderr)
                 sys.exit(1)
             muxes = muxes or mx
+            res[l] = ns
             cells.append("-" if ns is None else f"{ns:.1f}")
+        res["muxes"] = muxes
+        if composed:
+            res["form"] = FORMS.get(m.stem, "-")
         print(f"| {m.stem} | {muxes if muxes is not None else '-'} | " + " | ".join(cells) + " |"
               + (f" {FORMS.get(m.stem, '-')} |" if composed else ""))
         sys.stdout.flush()
+    if a.json:
+        pathlib.Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(a.json).write_text(json.dumps(
+            {"load": round(load, 1), "lowerings": lowerings, "models": results}, indent=1))
 
 
 if __name__ == "__main__":
