@@ -14,8 +14,12 @@ all: build
 deps:
 	@scripts/install-deps.sh
 
+## build: the tools (target/release/dcs, hdlgen) and the examples. `--bins --examples` resolves
+## features as the tests do (dev-dependencies on), so these are the very binaries `make unit`
+## builds: `make test` and CI build them once (a plain `--workspace` build resolved other
+## features for serde, syn, rustix, ... and rebuilt half the dependencies: 6.7 cold minutes).
 build: deps
-	$(CARGO) build --release --workspace
+	$(CARGO) build --release --workspace --bins --examples
 
 ## demo: synthesize and verify every UAV model, then fly the collab3 mission.
 demo: build
@@ -65,9 +69,8 @@ cosim: deps
 ## processes, e.g. `chrt -f 50 taskset -c 1` on a loaded machine (as root).
 BENCH_README ?= README.md
 BENCH_PIN ?=
-bench-cosim: deps
+bench-cosim: build
 	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native --no-run
-	$(CARGO) build --release -p dcs-hdl-gen --bin hdlgen
 	@mkdir -p out
 	uptime > out/bench-cosim.load
 	DCS_COSIM_SWEEP=1 $(BENCH_PIN) $(CARGO) bench -p dcs-cosim --features native
@@ -79,8 +82,7 @@ bench-cosim: deps
 
 ## bench-c: per-tick latency of the generated C (hdlgen --c-lowering composed, table, walk, muxes; gcc -O3;
 ## README "Cosimulation").
-bench-c: deps
-	$(CARGO) build --release -p dcs-hdl-gen --bin hdlgen
+bench-c: build
 	python3 scripts/bench_c.py
 
 ## snapshots: regenerate the error-message snapshots after a deliberate change.
@@ -134,11 +136,12 @@ TABLES_README ?= README.md
 TABLES_DCS_TIMEOUT ?= 30
 tables: build
 	@[ "$(TABLES_README)" = README.md ] || cp README.md $(TABLES_README)
-	$(CARGO) run --release -p dcs-sim --example route_tables -- --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout $(TABLES_DCS_TIMEOUT)
+	target/release/examples/route_tables --readme $(TABLES_README) --root . --shared $(SHARED) --dcs-timeout $(TABLES_DCS_TIMEOUT)
 
 ## route-check: exact optima of the symbolic routing method on the shared E-n13-k4 and
 ## P-n16-k8 (about 7 and 36 s of CPU with bound pruning; the test binary runs two at a time;
 ## burma14, gr17 and gr24 run in `make test`, skipped without ../shared).
+## (`--workspace`, not `-p dcs-sim`: the features, hence the build, stay those of `make unit`.)
 route-check:
-	$(CARGO) test --release -p dcs-sim --lib -- --ignored route::dcs::tests::e_n13_k4_optimum route::dcs::tests::p_n16_k8_optimum
+	$(CARGO) test --release --workspace --lib -- --ignored route::dcs::tests::e_n13_k4_optimum route::dcs::tests::p_n16_k8_optimum
 
