@@ -74,7 +74,12 @@ bench-cosim: build
 	@mkdir -p out
 	uptime > out/bench-cosim.load
 	DCS_COSIM_SWEEP=1 $(BENCH_PIN) $(CARGO) bench -p dcs-cosim --features native
-	$(BENCH_PIN) python3 scripts/bench_c.py --json out/bench-c.json
+	@mkdir -p out/bench-c-models
+	for s in delivery5 collab3 vrp10; do \
+	  $(DCS) model scenarios/$$s.toml -o out/bench-c-models/$${s}_mission.ctrln || exit 1; done
+	$(DCS) model --axis scenarios/delivery5.toml -o out/bench-c-models/axis.ctrln
+	$(BENCH_PIN) python3 scripts/bench_c.py --json out/bench-c.json \
+	  $(patsubst rtl/%/,models/%.ctrln,$(wildcard rtl/*/)) out/bench-c-models/*.ctrln
 	uptime >> out/bench-cosim.load
 	@[ "$(BENCH_README)" = README.md ] || cp README.md $(BENCH_README)
 	python3 scripts/cosim_table.py --criterion target/criterion --c out/bench-c.json \

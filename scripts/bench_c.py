@@ -179,7 +179,7 @@ def main():
             muxes = muxes or mx
             res[l] = ns
             cells.append("-" if ns is None else f"{ns:.1f}")
-        res["muxes"] = muxes
+        res["comb_muxes"] = muxes
         if composed:
             res["form"] = FORMS.get(m.stem, "-")
         print(f"| {m.stem} | {muxes if muxes is not None else '-'} | " + " | ".join(cells) + " |"

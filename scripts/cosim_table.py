@@ -162,7 +162,7 @@ def tables(rows, loop, cjson, fpga, load):
                    + " | composed form |")
         out.append("|---|---|" + "---|" * len(lows) + "---|")
         for name, r in cdirect.items():
-            out.append(f"| {name} | {r.get('muxes') or '-'} | "
+            out.append(f"| {name} | {r.get('comb_muxes') or '-'} | "
                        + " | ".join(fmt(r.get(l)) for l in lows) + f" | {r.get('form', '-')} |")
     if loop:
         out.append("")
