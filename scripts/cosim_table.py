@@ -179,9 +179,8 @@ def main():
     ap.add_argument("--c", help="JSON of scripts/bench_c.py --json")
     ap.add_argument("--load", help="file with the `uptime` lines of the run")
     ap.add_argument("--readme", help="replace the latency block of this file")
-    ap.add_argument("legacy_dir", nargs="?", help=argparse.SUPPRESS)
     a = ap.parse_args()
-    root = pathlib.Path(a.legacy_dir or a.criterion)
+    root = pathlib.Path(a.criterion)
     readme = pathlib.Path(a.readme or "README.md")
     text = readme.read_text() if readme.exists() else ""
     cjson = json.loads(pathlib.Path(a.c).read_text()) if a.c and pathlib.Path(a.c).exists() else None
