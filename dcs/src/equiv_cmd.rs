@@ -16,6 +16,7 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
             max_nodes: limits.max_nodes.unwrap_or(20_000_000),
             timeout: limits.timeout,
             decompose: !limits.no_decompose,
+            care: limits.controller_care(),
         },
     )?;
     let t_model = t.elapsed().as_secs_f64();

@@ -174,6 +174,28 @@ impl Limits {
         self.reach_care.unwrap_or(ReachCareChoice::Off)
     }
 
+    /// `--controller-care`.
+    pub fn controller_care(&self) -> synth::ControllerCare {
+        self.controller_care.into()
+    }
+
+    /// Triangulate `sol` as `extraction` says, then confine the controller to its closed
+    /// loop's reachable states when `--controller-care reachable` asks.
+    pub fn controller<E: synth::Engine>(
+        &self,
+        game: &synth::Game<E>,
+        sol: &synth::Solution<E>,
+        extraction: synth::Extraction,
+    ) -> Result<synth::Controller<E>, synth::Exhausted> {
+        let ctl = synth::triangulate_with(game, sol, extraction)?;
+        match self.controller_care() {
+            synth::ControllerCare::Total => Ok(ctl),
+            synth::ControllerCare::Reachable => {
+                Ok(synth::confine_to_reachable(game, &ctl, &sol.winning)?.0)
+            }
+        }
+    }
+
     /// Synthesis options for these command-line settings.
     pub fn synth_options(&self) -> synth::SynthOptions {
         synth::SynthOptions {
@@ -232,6 +254,12 @@ pub struct Limits {
     /// verdicts; the winning region is then its reachable part). Default: off.
     #[arg(long, value_enum)]
     pub reach_care: Option<ReachCareChoice>,
+    /// Where the triangulated controller must follow its rule. total (default): every state
+    /// and input; reachable: only the states its closed loop reaches from the initial
+    /// states, a don't-care elsewhere (smaller functions, the same runs; `hdlgen` takes the
+    /// same option; docs/semantics.md, "Controller care set").
+    #[arg(long, value_enum, default_value = "total")]
+    pub controller_care: hdl_gen::CareChoice,
 }
 
 #[derive(Subcommand, Debug)]

@@ -3,9 +3,7 @@
 use crate::input::{self, Loaded};
 use crate::{Limits, EXIT_UNREALIZABLE};
 use std::path::Path;
-use synth::{
-    synthesize, triangulate_with, BitRole, CompiledController, Engine, Signal, Source, Span, View,
-};
+use synth::{synthesize, BitRole, CompiledController, Engine, Signal, Source, Span, View};
 
 /// Run `dcs run`.
 pub fn run(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u8> {
@@ -64,7 +62,7 @@ fn go<E: Engine>(file: &Path, inputs: &Path, limits: &Limits) -> synth::Result<u
                 return Ok(EXIT_UNREALIZABLE);
             }
             let start = e.and(&game.init, &sol.winning)?;
-            (triangulate_with(&game, &sol, extraction)?, start)
+            (limits.controller(&game, &sol, extraction)?, start)
         }
     };
     let bytes = input::read(inputs)?;

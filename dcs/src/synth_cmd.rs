@@ -9,9 +9,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use synth::{
-    optimize, parse_model_bytes, synthesize, triangulate_with, BitRole, ControllerFile,
-    CounterTrace, Engine, Error, Horizon, IterationReport, Model, Optimal, OptimalOptions,
-    Progress, SynthOptions, Trace,
+    optimize, parse_model_bytes, synthesize, BitRole, ControllerFile, CounterTrace, Engine, Error,
+    Horizon, IterationReport, Model, Optimal, OptimalOptions, Progress, SynthOptions, Trace,
 };
 
 /// A spinner on stderr when stderr is a terminal.
@@ -196,7 +195,7 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
     };
     let t = Instant::now();
     let ctl = if sol.realizable {
-        Some(triangulate_with(&game, &sol, extraction)?)
+        Some(limits.controller(&game, &sol, extraction)?)
     } else {
         None
     };

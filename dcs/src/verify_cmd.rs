@@ -5,7 +5,7 @@ use crate::Limits;
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
-use synth::{synthesize, triangulate_with, verify, Controller, Engine, Game, Source, Span};
+use synth::{synthesize, verify, Controller, Engine, Game, Source, Span};
 
 /// Run `dcs verify`.
 pub fn run(
@@ -66,7 +66,7 @@ fn go<E: Engine>(
                 say!("violated: no controller exists, so no objective can be guaranteed");
                 return Ok(1);
             }
-            triangulate_with(&game, &sol, extraction)?
+            limits.controller(&game, &sol, extraction)?
         }
     };
     let report = verify(&game, &ctl)?;

@@ -6,9 +6,9 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::time::Duration;
 use synth::{
-    load_input, synthesize, transfer, triangulate_with, Aig, Biodivine, BitRole, Budget,
-    Controller, Dag, Engine, Exhausted, Game, NodeRef, Origin, Preimage, Sifting, SynthOptions,
-    Var,
+    confine_to_reachable, load_input, synthesize, transfer, triangulate_with, Aig, Biodivine,
+    BitRole, Budget, Controller, ControllerCare, Dag, Engine, Exhausted, Game, NodeRef, Origin,
+    Preimage, Sifting, SynthOptions, Var,
 };
 
 /// Resource limits for synthesis.
@@ -20,6 +20,10 @@ pub struct Limits {
     pub timeout: Option<f64>,
     /// Solve independent sub-games separately ([`SynthOptions::decompose`], on by default).
     pub decompose: bool,
+    /// Where the controller follows the triangulation rule (`--controller-care`):
+    /// everywhere, or only on the closed loop's reachable states
+    /// ([`synth::confine_to_reachable`]).
+    pub care: ControllerCare,
 }
 
 impl Default for Limits {
@@ -28,6 +32,26 @@ impl Default for Limits {
             max_nodes: 20_000_000,
             timeout: None,
             decompose: true,
+            care: ControllerCare::Total,
+        }
+    }
+}
+
+/// `--controller-care` on `hdlgen` and `dcs`: [`ControllerCare`].
+#[derive(clap::ValueEnum, Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum CareChoice {
+    /// Every state and input (the documented total controller).
+    #[default]
+    Total,
+    /// Only the states the closed loop reaches from the initial states.
+    Reachable,
+}
+
+impl From<CareChoice> for ControllerCare {
+    fn from(c: CareChoice) -> Self {
+        match c {
+            CareChoice::Total => ControllerCare::Total,
+            CareChoice::Reachable => ControllerCare::Reachable,
         }
     }
 }
@@ -96,7 +120,12 @@ pub fn load_sifted(path: &Path, limits: &Limits) -> Result<Option<SiftedControll
     if !sol.realizable {
         return Err(GenError::Unrealizable(name));
     }
-    let ctl = triangulate_with(&game, &sol, extraction)?;
+    let ctl = confine(
+        &game,
+        triangulate_with(&game, &sol, extraction)?,
+        &sol.winning,
+        limits,
+    )?;
     // AIGER literal of each symbol; a repeated symbol makes the mapping ambiguous.
     let mut by_name: HashMap<String, u32> = HashMap::new();
     let mut unique = true;
@@ -174,6 +203,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
     let game = input.game;
     if let (Some(controller), Some(winning)) = (input.controller, input.winning) {
         return Ok(Design {
+            // Taken as written (`dcs synth -o --controller-care` confined it, or not).
             game,
             controller,
             winning,
@@ -202,7 +232,12 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         // The controller is triangulated in the sifted order too (the permissive
         // controller can be far larger in biodivine's static order: amba4c20y), and only
         // its functions move.
-        let fast_ctl = triangulate_with(&fast.game, &sol, extraction)?;
+        let fast_ctl = confine(
+            &fast.game,
+            triangulate_with(&fast.game, &sol, extraction)?,
+            &sol.winning,
+            limits,
+        )?;
         if let (Some(controller), Some(winning)) = (
             move_controller(&fast.game, &fast_ctl, &game)?,
             move_bdd(&fast.game, &sol.winning, &game)?,
@@ -217,6 +252,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         }
         if let Some(sol) = transfer(&fast.game, &sol, &game)? {
             let controller = triangulate_with(&game, &sol, extraction)?;
+            let controller = confine(&game, controller, &sol.winning, limits)?;
             return Ok(Design {
                 winning: sol.winning.clone(),
                 game,
@@ -231,6 +267,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         return Err(GenError::Unrealizable(name));
     }
     let controller = triangulate_with(&game, &sol, extraction)?;
+    let controller = confine(&game, controller, &sol.winning, limits)?;
     Ok(Design {
         winning: sol.winning.clone(),
         game,
@@ -238,6 +275,20 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         aig,
         path: name,
     })
+}
+
+/// The controller as `limits.care` asks: as triangulated, or confined to its closed loop's
+/// reachable states.
+fn confine<E: Engine>(
+    game: &Game<E>,
+    ctl: Controller<E>,
+    winning: &E::Bdd,
+    limits: &Limits,
+) -> Result<Controller<E>, Exhausted> {
+    match limits.care {
+        ControllerCare::Total => Ok(ctl),
+        ControllerCare::Reachable => Ok(confine_to_reachable(game, &ctl, winning)?.0),
+    }
 }
 
 /// The variable of `to` named like each variable of `from` (bits matched by name), or `None`

@@ -7,9 +7,9 @@
 
 use clap::Parser;
 use hdl_gen::{
-    generate_opts, load, load_sifted, minimize, syntcomp_sifted, AigerForm, CLowering, GenError,
-    GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target, VerilogLowering,
-    ABC_SCRIPT,
+    generate_opts, load, load_sifted, minimize, syntcomp_sifted, AigerForm, CLowering, CareChoice,
+    GenError, GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target,
+    VerilogLowering, ABC_SCRIPT,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -101,6 +101,14 @@ struct Cli {
     /// only its own sub-game's bits).
     #[arg(long)]
     no_decompose: bool,
+    /// Where the controller must follow the triangulation rule. total (default): on every
+    /// state and input; reachable: only on the states its closed loop reaches from the
+    /// initial states (admissible inputs), a don't-care elsewhere, which makes the flight
+    /// controllers about a third smaller. Every run from an initial state is the same tick
+    /// by tick; `dcs` takes the same option, so `dcs equiv` and `dcs sim` see the same
+    /// functions (docs/semantics.md, "Controller care set").
+    #[arg(long, value_enum, default_value = "total")]
+    controller_care: CareChoice,
 }
 
 fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
@@ -123,6 +131,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         max_nodes: cli.max_nodes,
         timeout: cli.timeout,
         decompose: !cli.no_decompose,
+        care: cli.controller_care.into(),
     };
     // An AIGER game in the SYNTCOMP form: lowered straight from the sifted order.
     if cli.target == Target::Aiger && cli.aiger_form == AigerForm::Syntcomp {

@@ -76,10 +76,11 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    components, optimize, resolve_horizon, synthesize, transfer, triangulate, triangulate_with,
-    verify, Bound, BoundUse, Check, Component, Controller, CostValue, CounterTrace, Extraction,
-    Horizon, IterationReport, Optimal, OptimalOptions, OptimalStats, Preimage, Progress, ReachCare,
-    ReachLowerEval, ReachLowerFn, Representation, Solution, Stats, SynthOptions, Trace, TraceStep,
-    ValueFunction, Verdict, VerifyReport,
+    components, confine_to_reachable, optimize, resolve_horizon, synthesize, transfer, triangulate,
+    triangulate_with, verify, Bound, BoundUse, Check, Component, Confinement, Controller,
+    ControllerCare, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
+    OptimalOptions, OptimalStats, Preimage, Progress, ReachCare, ReachLowerEval, ReachLowerFn,
+    Representation, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict,
+    VerifyReport,
 };
 pub use watchdog::{resident_mb, watch_memory, watch_time};

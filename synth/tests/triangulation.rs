@@ -15,8 +15,9 @@ mod oracle;
 
 use oracle::{Layout, Oracle, OracleSolution};
 use synth::{
-    encode, synthesize, triangulate, triangulate_with, verify, Biodivine, BitRole, Budget,
-    Controller, Engine, Extraction, Game, Model, Oxidd, Role, Sifting, SynthOptions, Var,
+    confine_to_reachable, encode, synthesize, triangulate, triangulate_with, verify, Biodivine,
+    BitRole, Budget, Controller, Engine, Extraction, Game, Model, Oxidd, Role, Sifting,
+    SynthOptions, Var,
 };
 
 /// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
@@ -349,4 +350,157 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
     );
     assert!(models >= 300);
     assert!(minimal_nodes < preferred_nodes);
+}
+
+/// The states the explicit closed loop of `ch` reaches from the initial winning states
+/// (admissible inputs only).
+fn closed_loop_reach(
+    o: &Oracle,
+    want: &OracleSolution,
+    ch: &[(Option<usize>, Vec<bool>)],
+) -> Vec<bool> {
+    let mut seen: Vec<bool> = (0..o.ns()).map(|s| o.init[s] && want.region[s]).collect();
+    let mut stack: Vec<usize> = (0..o.ns()).filter(|&s| seen[s]).collect();
+    while let Some(s) = stack.pop() {
+        for u in 0..o.nu() {
+            if !o.assume[s * o.nu() + u] {
+                continue;
+            }
+            let next = ch[s * o.nu() + u].0.and_then(|c| o.next[o.idx(s, u, c)]);
+            if let Some(n) = next.filter(|&n| !seen[n]) {
+                seen[n] = true;
+                stack.push(n);
+            }
+        }
+    }
+    seen
+}
+
+/// The first reachable tick `(s, u)` on which `a` and `b` choose different control bits.
+fn first_difference(
+    o: &Oracle,
+    reach: &[bool],
+    a: &[(Option<usize>, Vec<bool>)],
+    b: &[(Option<usize>, Vec<bool>)],
+) -> Option<(usize, usize)> {
+    (0..o.ns())
+        .filter(|&s| reach[s])
+        .flat_map(|s| (0..o.nu()).map(move |u| (s, u)))
+        .find(|&(s, u)| o.assume[s * o.nu() + u] && a[s * o.nu() + u].1 != b[s * o.nu() + u].1)
+}
+
+/// Controllers confined to their reachable states (`confine_to_reachable`,
+/// `--controller-care reachable`) against the explicit oracle on 300 realizable models:
+/// on every tick of the explicit closed loop (reachable state, admissible input) they choose
+/// exactly the bits of the total controller, so the oracle's closed-loop check and `verify`
+/// accept them; they are never larger, and smaller over all models. The comparison is
+/// mutation-tested: one function flipped on a single reachable tick (a cube) must be
+/// caught, and flipped on a single unreachable state must not be.
+fn confined_controllers<E: Engine>() {
+    let (mut models, mut seed) = (0usize, 0u64);
+    let (mut total_nodes, mut confined_nodes) = (0usize, 0usize);
+    let (mut tried, mut caught, mut spared) = (0usize, 0usize, 0usize);
+    while models < 300 && seed < 5000 {
+        let m = gen::model(seed);
+        seed += 1;
+        let o = Oracle::new(&m);
+        let want = o.solve();
+        if !want.realizable {
+            continue;
+        }
+        let game: Game<E> = encode::<E>(&m, Budget::unlimited()).unwrap();
+        let sol = synthesize(&game, &SynthOptions::default()).unwrap();
+        let lay = Layout::new(&m, &game).unwrap();
+        let total = triangulate(&game, &sol).unwrap();
+        let (small, how) = confine_to_reachable(&game, &total, &sol.winning).unwrap();
+        let e = &game.engine;
+        assert_eq!(how.nodes_before, total.node_count(e));
+        assert_eq!(how.nodes_after, small.node_count(e));
+        assert!(
+            how.nodes_after <= how.nodes_before,
+            "seed {}: confinement grew the controller",
+            seed - 1
+        );
+        total_nodes += how.nodes_before;
+        confined_nodes += how.nodes_after;
+        let ch = choices(&game, &lay, &o, &total);
+        let reach = closed_loop_reach(&o, &want, &ch);
+        let n_reach = reach.iter().filter(|&&r| r).count();
+        assert_eq!(
+            how.reachable_states,
+            n_reach as f64,
+            "seed {}: reachable states",
+            seed - 1
+        );
+        let cs = choices(&game, &lay, &o, &small);
+        if let Some((s, u)) = first_difference(&o, &reach, &ch, &cs) {
+            panic!(
+                "seed {}: the confined controller differs in {} / {}",
+                seed - 1,
+                o.show_state(s),
+                o.show_input(u)
+            );
+        }
+        let f = o.closed_loop(&|s, u| cs[s * o.nu() + u].0);
+        assert!(f.is_empty(), "seed {}: oracle rejects: {f:?}", seed - 1);
+        assert!(
+            verify(&game, &small).unwrap().ok(),
+            "seed {}: verify rejects",
+            seed - 1
+        );
+        // Mutants of the first function: flipped on one tick (state and input cube).
+        let flip_on = |s: usize, u: Option<usize>| {
+            let a = lay.assignment(&game, &o, s, u, None);
+            let mut vars = game.state_vars();
+            if u.is_some() {
+                vars.extend(game.inputs.iter().copied());
+            }
+            let lits: Vec<(Var, bool)> = vars.iter().map(|v| (*v, a[v.index()])).collect();
+            let cube = e.cube(&lits).unwrap();
+            let mut mutant = small.clone();
+            mutant.funcs[0].1 = e.xor(&mutant.funcs[0].1, &cube).unwrap();
+            choices(&game, &lay, &o, &mutant)
+        };
+        let tick = (0..o.ns())
+            .filter(|&s| reach[s])
+            .flat_map(|s| (0..o.nu()).map(move |u| (s, u)))
+            .find(|&(s, u)| o.assume[s * o.nu() + u]);
+        if let Some((s, u)) = tick {
+            tried += 1;
+            if first_difference(&o, &reach, &ch, &flip_on(s, Some(u))).is_some() {
+                caught += 1;
+            }
+        }
+        // Flipped on a state no run reaches: invisible, and the closed loop stays correct.
+        if let Some(s) = (0..o.ns()).find(|&s| !reach[s]) {
+            let mutant = flip_on(s, None);
+            if first_difference(&o, &reach, &ch, &mutant).is_none()
+                && o.closed_loop(&|s, u| mutant[s * o.nu() + u].0).is_empty()
+            {
+                spared += 1;
+            }
+        }
+        models += 1;
+    }
+    println!(
+        "confined controllers ({}): {models} models, {confined_nodes} controller nodes \
+         (total: {total_nodes}); reachable-tick mutants caught {caught} of {tried}, \
+         unreachable-state mutants spared {spared}",
+        E::NAME
+    );
+    assert!(models >= 300);
+    assert!(confined_nodes < total_nodes);
+    assert!(tried >= 250, "only {tried} reachable-tick mutants");
+    assert_eq!(caught, tried, "a flip on a reachable tick went unnoticed");
+    assert!(spared >= 50, "too few unreachable-state mutants ({spared})");
+}
+
+#[test]
+fn confined_controllers_agree_on_the_reachable_ticks_of_300_models_biodivine() {
+    confined_controllers::<Biodivine>();
+}
+
+#[test]
+fn confined_controllers_agree_on_the_reachable_ticks_of_300_models_sifting() {
+    confined_controllers::<Sifting<16>>();
 }

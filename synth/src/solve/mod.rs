@@ -4,6 +4,7 @@
 //! independent forward checker. The exact formulas are in `docs/semantics.md`.
 
 mod care;
+mod confine;
 mod decompose;
 mod explain;
 mod optimal;
@@ -15,6 +16,7 @@ mod triangulate;
 mod types;
 mod verify;
 
+pub use confine::{confine_to_reachable, Confinement, ControllerCare};
 pub use decompose::components;
 pub use optimal::{
     optimize, resolve_horizon, Bound, BoundUse, CostValue, Horizon, Optimal, OptimalOptions,

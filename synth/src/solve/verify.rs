@@ -11,43 +11,13 @@ use crate::game::{BitRole, Game, Goal};
 /// and every liveness objective, over the states reachable from the initial states.
 pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyReport, Exhausted> {
     let e = &game.engine;
-    let xs = game.state_vars();
-    let xn = game.next_vars();
     let us = game.inputs.clone();
     let cs: Vec<Var> = ctl.funcs.iter().map(|(v, _)| *v).collect();
-
-    // Closed loop over X, U, C: admissible inputs and the controller's choices.
-    let mut cl = game.assume.clone();
-    for (v, f) in &ctl.funcs {
-        cl = e.and(&cl, &e.iff(&e.var(*v), f)?)?;
-    }
-    let rel = game.relation(&cl)?;
-    let mut xuc = xs.clone();
-    xuc.extend(&us);
-    xuc.extend(&cs);
-    let mut ucn = us.clone();
-    ucn.extend(&cs);
-    ucn.extend(&xn);
-    let image = |s: &E::Bdd| -> Result<E::Bdd, Exhausted> {
-        let n = e.apply_exists(Op::And, s, &rel, &xuc)?;
-        game.to_cur(&n)
-    };
-    let pre = |s: &E::Bdd| -> Result<E::Bdd, Exhausted> {
-        let n = game.to_next(s)?;
-        e.apply_exists(Op::And, &rel, &n, &ucn)
-    };
-
-    // Forward reachability.
-    let mut reach = game.init.clone();
-    let mut frontier = reach.clone();
-    let mut iterations = 0;
-    while !e.is_const(&frontier, false) {
-        e.budget().check_time()?;
-        iterations += 1;
-        let img = image(&frontier)?;
-        frontier = e.apply(Op::AndNot, &img, &reach)?;
-        reach = e.or(&reach, &frontier)?;
-    }
+    let lp = ClosedLoop::new(game, ctl)?;
+    let cl = &lp.cl;
+    let image = |s: &E::Bdd| lp.image(s);
+    let pre = |s: &E::Bdd| lp.pre(s);
+    let (reach, iterations) = lp.reachable(&game.init)?;
 
     let witness = |set: &E::Bdd| -> Option<String> {
         let cube = e.pick_cube(set)?;
@@ -88,7 +58,7 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
         &e.apply(Op::AndNot, &reach, &adm)?,
     );
     // Safety: every conjunct holds on every reachable closed-loop tick.
-    let live = e.and(&reach, &cl)?;
+    let live = e.and(&reach, cl)?;
     for g in &game.safe {
         check(
             format!("invariant {}", g.label),
@@ -154,4 +124,76 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
         reachable_states: game.count_states(&reach),
         iterations,
     })
+}
+
+/// The closed loop of a game and a controller over `X, U, C`: admissible inputs and the
+/// controller's choices, with its transition relation, images and pre-images.
+pub(crate) struct ClosedLoop<'a, E: Engine> {
+    game: &'a Game<E>,
+    /// `assume ∧ ⋀ (c_i ↔ f_i)`.
+    pub(crate) cl: E::Bdd,
+    rel: E::Bdd,
+    /// Current-state, input and control variables (quantified by the image).
+    xuc: Vec<Var>,
+    /// Input, control and next-state variables (quantified by the pre-image).
+    ucn: Vec<Var>,
+}
+
+impl<'a, E: Engine> ClosedLoop<'a, E> {
+    pub(crate) fn new(game: &'a Game<E>, ctl: &Controller<E>) -> Result<Self, Exhausted> {
+        let e = &game.engine;
+        let us = game.inputs.clone();
+        let cs: Vec<Var> = ctl.funcs.iter().map(|(v, _)| *v).collect();
+        let mut cl = game.assume.clone();
+        for (v, f) in &ctl.funcs {
+            cl = e.and(&cl, &e.iff(&e.var(*v), f)?)?;
+        }
+        let rel = game.relation(&cl)?;
+        let mut xuc = game.state_vars();
+        xuc.extend(&us);
+        xuc.extend(&cs);
+        let mut ucn = us;
+        ucn.extend(&cs);
+        ucn.extend(game.next_vars());
+        Ok(ClosedLoop {
+            game,
+            cl,
+            rel,
+            xuc,
+            ucn,
+        })
+    }
+
+    /// The successors of the states `s`.
+    pub(crate) fn image(&self, s: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let n = self
+            .game
+            .engine
+            .apply_exists(Op::And, s, &self.rel, &self.xuc)?;
+        self.game.to_cur(&n)
+    }
+
+    /// The states with some successor in `s`.
+    fn pre(&self, s: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let n = self.game.to_next(s)?;
+        self.game
+            .engine
+            .apply_exists(Op::And, &self.rel, &n, &self.ucn)
+    }
+
+    /// The states reachable from `from`, and the number of image steps.
+    pub(crate) fn reachable(&self, from: &E::Bdd) -> Result<(E::Bdd, usize), Exhausted> {
+        let e = &self.game.engine;
+        let mut reach = from.clone();
+        let mut frontier = reach.clone();
+        let mut iterations = 0;
+        while !e.is_const(&frontier, false) {
+            e.budget().check_time()?;
+            iterations += 1;
+            let img = self.image(&frontier)?;
+            frontier = e.apply(Op::AndNot, &img, &reach)?;
+            reach = e.or(&reach, &frontier)?;
+        }
+        Ok((reach, iterations))
+    }
 }
