@@ -346,3 +346,77 @@ fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
         }
     }
 }
+
+/// `--controller-care reachable` (the controller confined to its closed loop's reachable
+/// states): `uav_mutex`'s Verilog comb and VHDL seq designs generated with it are smaller
+/// and proved equivalent by `dcs equiv --controller-care reachable`; against the total
+/// controller (no option) the same files are not equivalent, with a distinguishing input
+/// (a tick no run from an initial state sees). `dcs synth -o` with the option writes the
+/// same functions, and `dcs verify` accepts them.
+#[test]
+fn reachable_care_designs_are_equivalent_under_the_same_option_only() {
+    if !tools() {
+        return;
+    }
+    let model = root().join("models/uav_mutex.ctrln");
+    let total = hdl_gen::load(&model, &hdl_gen::Limits::default()).expect("loads");
+    let limits = hdl_gen::Limits {
+        care: synth::ControllerCare::Reachable,
+        ..hdl_gen::Limits::default()
+    };
+    let small = hdl_gen::load(&model, &limits).expect("loads");
+    let nodes = |d: &hdl_gen::Design| d.controller.node_count(&d.game.engine);
+    assert!(nodes(&small) < nodes(&total), "not smaller");
+    let care = ["--controller-care", "reachable"];
+    for (target, style, ext) in [
+        (hdl_gen::Target::Verilog, hdl_gen::Style::Comb, "v"),
+        (hdl_gen::Target::Vhdl, hdl_gen::Style::Seq, "vhd"),
+    ] {
+        let dir = tmp(&format!("care-{}-{}", ext, style.as_str()));
+        let out = hdl_gen::generate_opts(
+            &small,
+            target,
+            style,
+            false,
+            &hdl_gen::GenOptions::default(),
+        )
+        .expect("generates");
+        for f in &out.files {
+            std::fs::write(dir.join(&f.name), &f.text).expect("write");
+        }
+        let file = dir.join(format!("dcs_uav_mutex_{}.{ext}", style.as_str()));
+        let (code, out) = equiv(&model, &file, &care, None);
+        assert_eq!(code, 0, "{}: {out}", file.display());
+        assert_eq!(out.lines().next(), Some("EQUIVALENT"), "{out}");
+        let (code, out) = equiv(&model, &file, &[], None);
+        assert_eq!(
+            code,
+            1,
+            "{} against the total controller: {out}",
+            file.display()
+        );
+        assert!(out.contains("distinguishing input: "), "{out}");
+    }
+    // The controller file of `dcs synth -o --controller-care reachable` holds the same
+    // functions: hdlgen takes it as written, and dcs verify accepts it.
+    let dir = tmp("care-json");
+    let json = dir.join("mutex.json");
+    let o = common::run(&[
+        "synth",
+        model.to_str().unwrap(),
+        "--controller-care",
+        "reachable",
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let from_file = hdl_gen::load(&json, &hdl_gen::Limits::default()).expect("loads");
+    assert_eq!(nodes(&from_file), nodes(&small));
+    let o = common::run(&[
+        "verify",
+        model.to_str().unwrap(),
+        "--controller",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stdout(&o));
+}
