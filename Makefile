@@ -130,9 +130,16 @@ testbenches: build
 abc-check: build
 	scripts/abc-check.sh $(HDLGEN) $(SHARED)/syntcomp out/abc-check
 
-## fpga: yosys synth_ice40 + nextpnr-ice40 (HX8K) of every rtl/ Verilog design.
+## fpga: yosys synth_ice40 + nextpnr-ice40 (HX8K) of every rtl/ Verilog design, then of every
+## model's Verilog generated with --controller-care reachable (out/fpga-reach/rtl).
 fpga: build
 	scripts/fpga.sh rtl out/fpga
+	rm -rf out/fpga-reach/rtl
+	for m in models/*.ctrln; do n=$$(basename $$m .ctrln); for s in comb seq; do \
+	  target/release/hdlgen --target verilog --style $$s --controller-care reachable $$m \
+	    -o out/fpga-reach/rtl/$$n/verilog >/dev/null || exit 1; done; done
+	@printf '\nThe same models with --controller-care reachable:\n\n'
+	scripts/fpga.sh out/fpga-reach/rtl out/fpga-reach
 
 ## tables: the routing tables of the paper's Section 5 (make tables writes them into README.md;
 ## CI writes them into out/README.tables.md with TABLES_README=out/README.tables.md).
