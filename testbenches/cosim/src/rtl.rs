@@ -143,14 +143,16 @@ pub fn lower_variants(
     (syn, out)
 }
 
-/// The sizes of the latency size sweep ([`sweep_model`]): 1 to 5 counters.
-pub const SWEEP: [usize; 5] = [1, 2, 3, 4, 5];
+/// The sizes of the latency size sweep ([`sweep_model`]): 1 to 4 coupled counters (5 takes
+/// 71 s and 1 GB to synthesize, for 37,728 muxes).
+pub const SWEEP: [usize; 4] = [1, 2, 3, 4];
 
 /// A parametrised family of growing controllers for the latency size sweep: `k` copies of
-/// the two-mode counter of `models/counter.ctrln` (widened to `0..63`, bound 60) in one
-/// model. The copies are independent, but the static variable order interleaves their bits,
-/// so the controller grows faster than `k` (9, 44, 140, 376 and 928 comb muxes for k = 1..5).
-/// Built in only when `DCS_COSIM_SWEEP` is set at build time (`make bench-cosim`).
+/// the two-mode counter of `models/counter.ctrln` (range `0..15`, bound 14) in one model,
+/// coupled by a shared budget `x0 + … + x(k-1) <= 8k`. Every controller bit has to watch the
+/// sum of all counters, so the controller grows by an order of magnitude per counter: 8,
+/// 206, 2,621 and 12,670 comb muxes for k = 1..4. Built in only when `DCS_COSIM_SWEEP` is
+/// set at build time (`make bench-cosim`).
 pub fn sweep_model(k: usize) -> String {
     use std::fmt::Write as _;
     let mut s = String::from("!typedef\n  Mode = {up, down};\n!state\n");
@@ -160,7 +162,7 @@ pub fn sweep_model(k: usize) -> String {
         }
     };
     each(&mut s, &|i| {
-        format!("  x{i} : int[0..63];\n  m{i} : Mode;\n")
+        format!("  x{i} : int[0..15];\n  m{i} : Mode;\n")
     });
     s.push_str("!input\n");
     each(&mut s, &|i| format!("  t{i} : bool;\n  d{i} : bool;\n"));
@@ -169,15 +171,37 @@ pub fn sweep_model(k: usize) -> String {
     s.push_str("!transition\n");
     each(&mut s, &|i| {
         format!(
-            "  m{i} := if f{i} then (if m{i} = up then down else up) else m{i};\n  x{i} := if not t{i} then x{i} else if m{i} = up then min(x{i} + (if d{i} then 2 else 1), 63) else max(x{i} - 1, 0);\n"
+            "  m{i} := if f{i} then (if m{i} = up then down else up) else m{i};\n  x{i} := if not t{i} then x{i} else if m{i} = up then min(x{i} + (if d{i} then 2 else 1), 15) else max(x{i} - 1, 0);\n"
         )
     });
     s.push_str("!initial\n");
     each(&mut s, &|i| format!("  x{i} = 0;\n  m{i} = up;\n"));
     s.push_str("!assertion\n");
-    each(&mut s, &|i| format!("  d{i} -> x{i} < 40;\n"));
+    each(&mut s, &|i| format!("  d{i} -> x{i} < 10;\n"));
     s.push_str("!invariant\n");
-    each(&mut s, &|i| format!("  x{i} <= 60;\n"));
-    let _ = writeln!(s);
+    each(&mut s, &|i| format!("  x{i} <= 14;\n"));
+    let sum: Vec<String> = (0..k).map(|i| format!("x{i}")).collect();
+    let _ = writeln!(s, "  {} <= {};", sum.join(" + "), 8 * k);
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sweep_model;
+
+    /// The sweep family is realizable, its controllers pass `verify`, and they grow by
+    /// at least 5× per counter (k = 1..3; k = 4 takes seconds, the bench builds it).
+    #[test]
+    fn sweep_models_are_realizable_and_grow() {
+        let mut last = 0usize;
+        for k in 1..=3 {
+            let syn = sim::Synthesized::build(&format!("sweep{k}"), &sweep_model(k))
+                .unwrap_or_else(|e| panic!("sweep{k}: {e:?}"));
+            let report = synth::verify(&syn.game, &syn.ctl).expect("verifies");
+            assert!(report.ok(), "sweep{k}: {report:?}");
+            let nodes = syn.ctl.node_count(&syn.game.engine);
+            assert!(nodes >= 5 * last, "sweep{k}: {nodes} nodes after {last}");
+            last = nodes;
+        }
+    }
 }
