@@ -66,12 +66,14 @@ cosim: deps
 ## bench-cosim: per-tick latency of every controller implementation, then the generated C
 ## called directly (bench_c.py), written into README.md's "Cosimulation" latency block
 ## (BENCH_README=out/x.md writes a copy instead). BENCH_PIN: a prefix for the measuring
-## processes, e.g. `chrt -f 50 taskset -c 1` on a loaded machine (as root).
+## processes, e.g. `chrt -f 50 taskset -c 1` on a loaded machine (as root). The tick and
+## closed-loop results of earlier runs are removed first (designs that no longer exist).
 BENCH_README ?= README.md
 BENCH_PIN ?=
 bench-cosim: build
 	DCS_COSIM_SWEEP=1 $(CARGO) bench -p dcs-cosim --features native --no-run
 	@mkdir -p out
+	rm -rf target/criterion/tick target/criterion/closed_loop
 	uptime > out/bench-cosim.load
 	DCS_COSIM_SWEEP=1 $(BENCH_PIN) $(CARGO) bench -p dcs-cosim --features native
 	@mkdir -p out/bench-c-models
