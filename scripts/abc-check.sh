@@ -7,10 +7,12 @@
 # Prints one row per game with the AND-gate count beside INDEX.tsv's ref_size; exits 1 when
 # any output is not proved safe or breaks the syntactic rule.
 # Usage: scripts/abc-check.sh HDLGEN SYNTCOMP_DIR OUT_DIR  (ABC_CHECK_TIMEOUT: hdlgen's
-# --timeout, default 10)
+# --timeout, default 10; ABC_CHECK_ARGS: more hdlgen options, e.g. `--controller-care
+# reachable`)
 set -euo pipefail
 hdlgen=$1 dir=$2 out=$3
 budget=${ABC_CHECK_TIMEOUT:-10}
+read -r -a extra <<<"${ABC_CHECK_ARGS:-}"
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$out"
 fail=0
@@ -18,7 +20,7 @@ printf '%-40s %8s %8s %s\n' game ands ref_size abc
 while IFS=$'\t' read -r file latches ands status solved ref; do
   [ "$status" = realizable ] || continue
   stem=${file%.*}
-  if ! timeout $((budget + 20)) "$hdlgen" --target aiger --minimize --max-memory 450 "$dir/$file" -o "$out/$stem.aag" --timeout "$budget" >"$out/$stem.log" 2>&1; then
+  if ! timeout $((budget + 20)) "$hdlgen" --target aiger --minimize --max-memory 450 ${extra[@]+"${extra[@]}"} "$dir/$file" -o "$out/$stem.aag" --timeout "$budget" >"$out/$stem.log" 2>&1; then
     printf '%-40s %8s %8s %s\n' "$stem" - "${ref:--}" "skipped (hdlgen: $(tail -n1 "$out/$stem.log" | cut -c1-40))"
     continue
   fi

@@ -297,6 +297,23 @@ fn run<E: Engine>() {
     );
 }
 
+/// The oracle's explicit closed-loop check (on the choices `ch`) and `verify` (on `ctl`)
+/// both accept the controller of model `seed`.
+fn assert_accepted<E: Engine>(
+    o: &Oracle,
+    game: &Game<E>,
+    ch: &[(Option<usize>, Vec<bool>)],
+    ctl: &Controller<E>,
+    seed: u64,
+) {
+    let f = o.closed_loop(&|s, u| ch[s * o.nu() + u].0);
+    assert!(f.is_empty(), "seed {seed}: oracle rejects: {f:?}");
+    assert!(
+        verify(game, ctl).unwrap().ok(),
+        "seed {seed}: verify rejects"
+    );
+}
+
 /// Care-set minimized controllers ([`Extraction::Minimal`]) on the same models: inside the
 /// winning region and for admissible inputs they only pick controls that the oracle's `K`
 /// allows, the oracle's closed-loop check and `verify` accept them, and over all models they
@@ -335,13 +352,7 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
                 }
             }
         }
-        let f = o.closed_loop(&|s, u| ch[s * o.nu() + u].0);
-        assert!(f.is_empty(), "seed {}: oracle rejects: {f:?}", seed - 1);
-        assert!(
-            verify(&game, &ctl).unwrap().ok(),
-            "seed {}: verify rejects",
-            seed - 1
-        );
+        assert_accepted(&o, &game, &ch, &ctl, seed - 1);
         models += 1;
     }
     println!(
@@ -441,13 +452,7 @@ fn confined_controllers<E: Engine>() {
                 o.show_input(u)
             );
         }
-        let f = o.closed_loop(&|s, u| cs[s * o.nu() + u].0);
-        assert!(f.is_empty(), "seed {}: oracle rejects: {f:?}", seed - 1);
-        assert!(
-            verify(&game, &small).unwrap().ok(),
-            "seed {}: verify rejects",
-            seed - 1
-        );
+        assert_accepted(&o, &game, &cs, &small, seed - 1);
         // Mutants of the first function: flipped on one tick (state and input cube).
         let flip_on = |s: usize, u: Option<usize>| {
             let a = lay.assignment(&game, &o, s, u, None);

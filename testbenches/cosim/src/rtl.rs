@@ -150,9 +150,11 @@ pub const SWEEP: [usize; 4] = [1, 2, 3, 4];
 /// A parametrised family of growing controllers for the latency size sweep: `k` copies of
 /// the two-mode counter of `models/counter.ctrln` (range `0..15`, bound 14) in one model,
 /// coupled by a shared budget `x0 + … + x(k-1) <= 8k`. Every controller bit has to watch the
-/// sum of all counters, so the controller grows by an order of magnitude per counter: 8,
-/// 206, 2,621 and 12,670 comb muxes for k = 1..4. Built in only when `DCS_COSIM_SWEEP` is
-/// set at build time (`make bench-cosim`).
+/// sum of all counters, so the preferred-value controller grows by an order of magnitude per
+/// counter (hdlgen: 8, 206, 2,621 and 12,670 comb muxes for k = 1..4; through
+/// `sim::Synthesized`, which switches to the care-set-minimized controller above
+/// `MINIMIZE_ABOVE` nodes, k = 4 has 2,884). Built in only when `DCS_COSIM_SWEEP` is set at
+/// build time (`make bench-cosim`).
 pub fn sweep_model(k: usize) -> String {
     use std::fmt::Write as _;
     let mut s = String::from("!typedef\n  Mode = {up, down};\n!state\n");
