@@ -16,7 +16,7 @@ mod oracle;
 use oracle::{Layout, Oracle, OracleSolution};
 use synth::{
     confine_to_reachable, encode, synthesize, triangulate, triangulate_with, verify, Biodivine,
-    BitRole, Budget, Controller, Engine, Extraction, Game, Model, Oxidd, Role, Sifting,
+    BitRole, Budget, Controller, Engine, Extraction, Game, Model, Oxidd, Role, Sifting, Solution,
     SynthOptions, Var,
 };
 
@@ -297,6 +297,30 @@ fn run<E: Engine>() {
     );
 }
 
+/// Run `f(seed, oracle, its solution, game, synthesized solution, layout)` on the first `n`
+/// realizable random models (seeds from 0, at most 5,000 tried), synthesized on engine `E`
+/// with the default options; returns how many models ran.
+fn each_realizable<E: Engine>(
+    n: usize,
+    mut f: impl FnMut(u64, &Oracle, &OracleSolution, &Game<E>, &Solution<E>, &Layout),
+) -> usize {
+    let (mut models, mut seed) = (0usize, 0u64);
+    while models < n && seed < 5000 {
+        let m = gen::model(seed);
+        let o = Oracle::new(&m);
+        let want = o.solve();
+        if want.realizable {
+            let game: Game<E> = encode::<E>(&m, Budget::unlimited()).unwrap();
+            let sol = synthesize(&game, &SynthOptions::default()).unwrap();
+            let lay = Layout::new(&m, &game).unwrap();
+            f(seed, &o, &want, &game, &sol, &lay);
+            models += 1;
+        }
+        seed += 1;
+    }
+    models
+}
+
 /// The oracle's explicit closed-loop check (on the choices `ch`) and `verify` (on `ctl`)
 /// both accept the controller of model `seed`.
 fn assert_accepted<E: Engine>(
@@ -320,24 +344,13 @@ fn assert_accepted<E: Engine>(
 /// are smaller than the preferred-value controllers.
 #[test]
 fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
-    let (mut models, mut seed) = (0usize, 0u64);
     let (mut preferred_nodes, mut minimal_nodes) = (0usize, 0usize);
-    while models < 300 && seed < 5000 {
-        let m = gen::model(seed);
-        seed += 1;
-        let o = Oracle::new(&m);
-        let want = o.solve();
-        if !want.realizable {
-            continue;
-        }
-        let game: Game<Biodivine> = encode::<Biodivine>(&m, Budget::unlimited()).unwrap();
-        let sol = synthesize(&game, &SynthOptions::default()).unwrap();
-        let lay = Layout::new(&m, &game).unwrap();
-        let ctl = triangulate_with(&game, &sol, Extraction::Minimal).unwrap();
-        let exact = triangulate(&game, &sol).unwrap();
+    let models = each_realizable::<Biodivine>(300, |seed, o, want, game, sol, lay| {
+        let ctl = triangulate_with(game, sol, Extraction::Minimal).unwrap();
+        let exact = triangulate(game, sol).unwrap();
         preferred_nodes += exact.node_count(&game.engine);
         minimal_nodes += ctl.node_count(&game.engine);
-        let ch = choices(&game, &lay, &o, &ctl);
+        let ch = choices(game, lay, o, &ctl);
         for s in 0..o.ns() {
             for u in 0..o.nu() {
                 if want.region[s] && o.assume[s * o.nu() + u] {
@@ -345,16 +358,15 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
                     assert!(
                         c.is_some_and(|c| want.k[o.idx(s, u, c)]),
                         "seed {}: minimal controller leaves K in {} / {}",
-                        seed - 1,
+                        seed,
                         o.show_state(s),
                         o.show_input(u)
                     );
                 }
             }
         }
-        assert_accepted(&o, &game, &ch, &ctl, seed - 1);
-        models += 1;
-    }
+        assert_accepted(o, game, &ch, &ctl, seed);
+    });
     println!(
         "minimal extraction: {models} models, {minimal_nodes} controller nodes \
          (preferred-value rule: {preferred_nodes})"
@@ -408,54 +420,42 @@ fn first_difference(
 /// mutation-tested: one function flipped on a single reachable tick (a cube) must be
 /// caught, and flipped on a single unreachable state must not be.
 fn confined_controllers<E: Engine>() {
-    let (mut models, mut seed) = (0usize, 0u64);
     let (mut total_nodes, mut confined_nodes) = (0usize, 0usize);
     let (mut tried, mut caught, mut spared) = (0usize, 0usize, 0usize);
-    while models < 300 && seed < 5000 {
-        let m = gen::model(seed);
-        seed += 1;
-        let o = Oracle::new(&m);
-        let want = o.solve();
-        if !want.realizable {
-            continue;
-        }
-        let game: Game<E> = encode::<E>(&m, Budget::unlimited()).unwrap();
-        let sol = synthesize(&game, &SynthOptions::default()).unwrap();
-        let lay = Layout::new(&m, &game).unwrap();
-        let total = triangulate(&game, &sol).unwrap();
-        let (small, how) = confine_to_reachable(&game, &total, &sol.winning).unwrap();
+    let models = each_realizable::<E>(300, |seed, o, want, game, sol, lay| {
+        let total = triangulate(game, sol).unwrap();
+        let (small, how) = confine_to_reachable(game, &total, &sol.winning).unwrap();
         let e = &game.engine;
         assert_eq!(how.nodes_before, total.node_count(e));
         assert_eq!(how.nodes_after, small.node_count(e));
         assert!(
             how.nodes_after <= how.nodes_before,
             "seed {}: confinement grew the controller",
-            seed - 1
+            seed
         );
         total_nodes += how.nodes_before;
         confined_nodes += how.nodes_after;
-        let ch = choices(&game, &lay, &o, &total);
-        let reach = closed_loop_reach(&o, &want, &ch);
+        let ch = choices(game, lay, o, &total);
+        let reach = closed_loop_reach(o, want, &ch);
         let n_reach = reach.iter().filter(|&&r| r).count();
         assert_eq!(
-            how.reachable_states,
-            n_reach as f64,
+            how.reachable_states, n_reach as f64,
             "seed {}: reachable states",
-            seed - 1
+            seed
         );
-        let cs = choices(&game, &lay, &o, &small);
-        if let Some((s, u)) = first_difference(&o, &reach, &ch, &cs) {
+        let cs = choices(game, lay, o, &small);
+        if let Some((s, u)) = first_difference(o, &reach, &ch, &cs) {
             panic!(
                 "seed {}: the confined controller differs in {} / {}",
-                seed - 1,
+                seed,
                 o.show_state(s),
                 o.show_input(u)
             );
         }
-        assert_accepted(&o, &game, &cs, &small, seed - 1);
+        assert_accepted(o, game, &cs, &small, seed);
         // Mutants of the first function: flipped on one tick (state and input cube).
         let flip_on = |s: usize, u: Option<usize>| {
-            let a = lay.assignment(&game, &o, s, u, None);
+            let a = lay.assignment(game, o, s, u, None);
             let mut vars = game.state_vars();
             if u.is_some() {
                 vars.extend(game.inputs.iter().copied());
@@ -464,7 +464,7 @@ fn confined_controllers<E: Engine>() {
             let cube = e.cube(&lits).unwrap();
             let mut mutant = small.clone();
             mutant.funcs[0].1 = e.xor(&mutant.funcs[0].1, &cube).unwrap();
-            choices(&game, &lay, &o, &mutant)
+            choices(game, lay, o, &mutant)
         };
         let tick = (0..o.ns())
             .filter(|&s| reach[s])
@@ -472,21 +472,20 @@ fn confined_controllers<E: Engine>() {
             .find(|&(s, u)| o.assume[s * o.nu() + u]);
         if let Some((s, u)) = tick {
             tried += 1;
-            if first_difference(&o, &reach, &ch, &flip_on(s, Some(u))).is_some() {
+            if first_difference(o, &reach, &ch, &flip_on(s, Some(u))).is_some() {
                 caught += 1;
             }
         }
         // Flipped on a state no run reaches: invisible, and the closed loop stays correct.
         if let Some(s) = (0..o.ns()).find(|&s| !reach[s]) {
             let mutant = flip_on(s, None);
-            if first_difference(&o, &reach, &ch, &mutant).is_none()
+            if first_difference(o, &reach, &ch, &mutant).is_none()
                 && o.closed_loop(&|s, u| mutant[s * o.nu() + u].0).is_empty()
             {
                 spared += 1;
             }
         }
-        models += 1;
-    }
+    });
     println!(
         "confined controllers ({}): {models} models, {confined_nodes} controller nodes \
          (total: {total_nodes}); reachable-tick mutants caught {caught} of {tried}, \
