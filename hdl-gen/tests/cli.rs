@@ -33,3 +33,52 @@ fn memory_budget_ends_the_run_with_exit_3() {
     );
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// The mux count `hdlgen` reports for `uav_mutex`'s comb Verilog with these extra options.
+fn mutex_muxes(extra: &[&str]) -> u64 {
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_mutex.ctrln");
+    let out = std::env::temp_dir().join(format!("hdlgen-care-{}", std::process::id()));
+    let mut args = vec!["--target", "verilog", model, "-o", out.to_str().unwrap()];
+    args.extend(extra);
+    let o = hdlgen(&args);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    let line = text
+        .lines()
+        .find(|l| l.contains(" muxes,"))
+        .expect("summary line");
+    line.split(": ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("mux count")
+}
+
+/// `--controller-care reachable` lowers the confined controller (fewer muxes than `total`,
+/// the default); a value it does not know is a usage error (exit 2) naming the choices.
+#[test]
+fn controller_care_option_confines_the_controller() {
+    let total = mutex_muxes(&[]);
+    assert_eq!(mutex_muxes(&["--controller-care", "total"]), total);
+    let reachable = mutex_muxes(&["--controller-care", "reachable"]);
+    assert!(reachable < total, "{reachable} muxes, total {total}");
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_mutex.ctrln");
+    let o = hdlgen(&[
+        "--target",
+        "c",
+        model,
+        "-o",
+        "x",
+        "--controller-care",
+        "some",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("total") && err.contains("reachable"), "{err}");
+}
