@@ -257,7 +257,8 @@ pub struct Limits {
     /// Where the triangulated controller must follow its rule. total (default): every state
     /// and input; reachable: only the states its closed loop reaches from the initial
     /// states, a don't-care elsewhere (smaller functions, the same runs; `hdlgen` takes the
-    /// same option; docs/semantics.md, "Controller care set").
+    /// same option; docs/semantics.md, "Controller care set"). Used by synth, verify, run and
+    /// equiv; sim and route always run the total controllers.
     #[arg(long, value_enum, default_value = "total")]
     pub controller_care: hdl_gen::CareChoice,
 }
