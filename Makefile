@@ -138,7 +138,7 @@ fpga: build
 	scripts/fpga.sh rtl out/fpga
 	rm -rf out/fpga-reach/rtl
 	for m in models/*.ctrln; do n=$$(basename $$m .ctrln); for s in comb seq; do \
-	  target/release/hdlgen --target verilog --style $$s --controller-care reachable $$m \
+	  $(HDLGEN) --target verilog --style $$s --controller-care reachable $$m \
 	    -o out/fpga-reach/rtl/$$n/verilog >/dev/null || exit 1; done; done
 	@printf '\nThe same models with --controller-care reachable:\n\n'
 	scripts/fpga.sh out/fpga-reach/rtl out/fpga-reach
