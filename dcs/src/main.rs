@@ -188,12 +188,7 @@ impl Limits {
         extraction: synth::Extraction,
     ) -> Result<synth::Controller<E>, synth::Exhausted> {
         let ctl = synth::triangulate_with(game, sol, extraction)?;
-        match self.controller_care() {
-            synth::ControllerCare::Total => Ok(ctl),
-            synth::ControllerCare::Reachable => {
-                Ok(synth::confine_to_reachable(game, &ctl, &sol.winning)?.0)
-            }
-        }
+        self.controller_care().apply(game, ctl, &sol.winning)
     }
 
     /// Synthesis options for these command-line settings.

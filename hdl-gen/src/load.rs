@@ -6,9 +6,9 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::time::Duration;
 use synth::{
-    confine_to_reachable, load_input, synthesize, transfer, triangulate_with, Aig, Biodivine,
-    BitRole, Budget, Controller, ControllerCare, Dag, Engine, Exhausted, Game, NodeRef, Origin,
-    Preimage, Sifting, SynthOptions, Var,
+    load_input, synthesize, transfer, triangulate_with, Aig, Biodivine, BitRole, Budget,
+    Controller, ControllerCare, Dag, Engine, Exhausted, Game, NodeRef, Origin, Preimage, Sifting,
+    SynthOptions, Var,
 };
 
 /// Resource limits for synthesis.
@@ -120,11 +120,10 @@ pub fn load_sifted(path: &Path, limits: &Limits) -> Result<Option<SiftedControll
     if !sol.realizable {
         return Err(GenError::Unrealizable(name));
     }
-    let ctl = confine(
+    let ctl = limits.care.apply(
         &game,
         triangulate_with(&game, &sol, extraction)?,
         &sol.winning,
-        limits,
     )?;
     // AIGER literal of each symbol; a repeated symbol makes the mapping ambiguous.
     let mut by_name: HashMap<String, u32> = HashMap::new();
@@ -232,11 +231,10 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         // The controller is triangulated in the sifted order too (the permissive
         // controller can be far larger in biodivine's static order: amba4c20y), and only
         // its functions move.
-        let fast_ctl = confine(
+        let fast_ctl = limits.care.apply(
             &fast.game,
             triangulate_with(&fast.game, &sol, extraction)?,
             &sol.winning,
-            limits,
         )?;
         if let (Some(controller), Some(winning)) = (
             move_controller(&fast.game, &fast_ctl, &game)?,
@@ -252,7 +250,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         }
         if let Some(sol) = transfer(&fast.game, &sol, &game)? {
             let controller = triangulate_with(&game, &sol, extraction)?;
-            let controller = confine(&game, controller, &sol.winning, limits)?;
+            let controller = limits.care.apply(&game, controller, &sol.winning)?;
             return Ok(Design {
                 winning: sol.winning.clone(),
                 game,
@@ -267,7 +265,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         return Err(GenError::Unrealizable(name));
     }
     let controller = triangulate_with(&game, &sol, extraction)?;
-    let controller = confine(&game, controller, &sol.winning, limits)?;
+    let controller = limits.care.apply(&game, controller, &sol.winning)?;
     Ok(Design {
         winning: sol.winning.clone(),
         game,
@@ -275,20 +273,6 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         aig,
         path: name,
     })
-}
-
-/// The controller as `limits.care` asks: as triangulated, or confined to its closed loop's
-/// reachable states.
-fn confine<E: Engine>(
-    game: &Game<E>,
-    ctl: Controller<E>,
-    winning: &E::Bdd,
-    limits: &Limits,
-) -> Result<Controller<E>, Exhausted> {
-    match limits.care {
-        ControllerCare::Total => Ok(ctl),
-        ControllerCare::Reachable => Ok(confine_to_reachable(game, &ctl, winning)?.0),
-    }
 }
 
 /// The variable of `to` named like each variable of `from` (bits matched by name), or `None`

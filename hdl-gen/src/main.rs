@@ -105,8 +105,8 @@ struct Cli {
     /// state and input; reachable: only on the states its closed loop reaches from the
     /// initial states (admissible inputs), a don't-care elsewhere, which makes the flight
     /// controllers about a third smaller. Every run from an initial state is the same tick
-    /// by tick; `dcs` takes the same option, so `dcs equiv` and `dcs sim` see the same
-    /// functions (docs/semantics.md, "Controller care set").
+    /// by tick; `dcs synth`, `verify`, `run` and `equiv` take the same option, so they see
+    /// the same functions (docs/semantics.md, "Controller care set").
     #[arg(long, value_enum, default_value = "total")]
     controller_care: CareChoice,
 }

@@ -22,6 +22,22 @@ pub enum ControllerCare {
     Reachable,
 }
 
+impl ControllerCare {
+    /// `ctl` as this care set asks: as it is ([`ControllerCare::Total`]), or confined to
+    /// its closed loop's reachable states ([`confine_to_reachable`], from `init ∧ winning`).
+    pub fn apply<E: Engine>(
+        self,
+        game: &Game<E>,
+        ctl: Controller<E>,
+        winning: &E::Bdd,
+    ) -> Result<Controller<E>, Exhausted> {
+        match self {
+            ControllerCare::Total => Ok(ctl),
+            ControllerCare::Reachable => Ok(confine_to_reachable(game, &ctl, winning)?.0),
+        }
+    }
+}
+
 /// What [`confine_to_reachable`] found and did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Confinement {

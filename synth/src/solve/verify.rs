@@ -15,8 +15,6 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
     let cs: Vec<Var> = ctl.funcs.iter().map(|(v, _)| *v).collect();
     let lp = ClosedLoop::new(game, ctl)?;
     let cl = &lp.cl;
-    let image = |s: &E::Bdd| lp.image(s);
-    let pre = |s: &E::Bdd| lp.pre(s);
     let (reach, iterations) = lp.reachable(&game.init)?;
 
     let witness = |set: &E::Bdd| -> Option<String> {
@@ -71,7 +69,7 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
         let mut z = region.clone();
         loop {
             e.budget().check_time()?;
-            let nz = e.and(&z, &pre(&z)?)?;
+            let nz = e.and(&z, &lp.pre(&z)?)?;
             if nz == z {
                 return Ok(z);
             }
@@ -95,7 +93,7 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
                 let mut s = e.apply(Op::AndNot, &game.init, t)?;
                 loop {
                     e.budget().check_time()?;
-                    let n = e.or(&s, &e.apply(Op::AndNot, &image(&s)?, t)?)?;
+                    let n = e.or(&s, &e.apply(Op::AndNot, &lp.image(&s)?, t)?)?;
                     if n == s {
                         break;
                     }
@@ -108,7 +106,7 @@ pub fn verify<E: Engine>(game: &Game<E>, ctl: &Controller<E>) -> Result<VerifyRe
                 let mut y = e.and(t, &reach)?;
                 loop {
                     e.budget().check_time()?;
-                    let n = e.or(&y, &e.and(&pre(&y)?, &reach)?)?;
+                    let n = e.or(&y, &e.and(&lp.pre(&y)?, &reach)?)?;
                     if n == y {
                         break;
                     }
