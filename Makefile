@@ -64,7 +64,8 @@ cosim: deps
 	  --test lockstep --test cosim_cli
 
 ## bench-cosim: per-tick latency of every controller implementation, then the generated C
-## called directly (bench_c.py), written into README.md's "Cosimulation" latency block
+## called directly (bench_c.py, on the same controllers: `--extraction auto`, and the size
+## sweep's models written by the sweep_models example), written into README.md's "Cosimulation" latency block
 ## (BENCH_README=out/x.md writes a copy instead). BENCH_PIN: a prefix for the measuring
 ## processes, e.g. `chrt -f 50 taskset -c 1` on a loaded machine (as root). The tick and
 ## closed-loop results of earlier runs are removed first (designs that no longer exist).
@@ -80,7 +81,8 @@ bench-cosim: build
 	for s in delivery5 collab3 vrp10; do \
 	  $(DCS) model scenarios/$$s.toml -o out/bench-c-models/$${s}_mission.ctrln || exit 1; done
 	$(DCS) model --axis scenarios/delivery5.toml -o out/bench-c-models/axis.ctrln
-	$(BENCH_PIN) python3 scripts/bench_c.py --json out/bench-c.json \
+	target/release/examples/sweep_models out/bench-c-models
+	$(BENCH_PIN) python3 scripts/bench_c.py --extraction auto --json out/bench-c.json \
 	  $(patsubst rtl/%/,models/%.ctrln,$(wildcard rtl/*/)) out/bench-c-models/*.ctrln
 	uptime >> out/bench-cosim.load
 	@[ "$(BENCH_README)" = README.md ] || cp README.md $(BENCH_README)

@@ -10,8 +10,12 @@ lowering). Prints one markdown row per model: ns per tick = the minimum over rou
 (round time / calls), so interference from other processes only ever adds time; and, for
 `composed`, the form of each component (truth table or block table).
 
+`--extraction auto` lowers the controllers `dcs sim` and the cosimulation harness use (care-set
+minimized above 50,000 BDD nodes: collab3's mission manager), as `make bench-cosim` does.
+
 Usage: scripts/bench_c.py [--hdlgen target/release/hdlgen] [--lowerings composed,table,walk,muxes]
-                          [--max-mux-bytes 200000] [--json out/bench-c.json] [MODEL.ctrln ...]
+                          [--max-mux-bytes 200000] [--extraction preferred|minimal|auto]
+                          [--json out/bench-c.json] [MODEL.ctrln ...]
 """
 import argparse
 import json
@@ -89,11 +93,11 @@ def run(cmd, **kw):
     return subprocess.run(cmd, check=True, capture_output=True, text=True, **kw)
 
 
-def measure(hdlgen, model, lowering, out, max_bytes):
+def measure(hdlgen, model, lowering, out, max_bytes, extraction):
     d = out / f"{model.stem}-{lowering}"
     d.mkdir(parents=True, exist_ok=True)
-    run([hdlgen, "--target", "c", "--style", "comb", "--c-lowering", lowering,
-         str(model), "-o", str(d)])
+    run([hdlgen, "--target", "c", "--style", "comb", "--c-lowering", lowering]
+        + (["--extraction", extraction] if extraction else []) + [str(model), "-o", str(d)])
     pm = next(d.glob("*.portmap.json"))
     ports = json.loads(pm.read_text())
     name = ports["design"]
@@ -151,6 +155,8 @@ def main():
     ap.add_argument("--max-mux-bytes", type=int, default=200_000,
                     help="skip straight-line C larger than this (gcc -O3 takes minutes)")
     ap.add_argument("--out", default=str(ROOT / "out/bench-c"))
+    ap.add_argument("--extraction", choices=["preferred", "minimal", "auto"],
+                    help="hdlgen --extraction (default: hdlgen's)")
     ap.add_argument("--json", help="also write the figures as JSON (scripts/cosim_table.py --c)")
     ap.add_argument("models", nargs="*")
     a = ap.parse_args()
@@ -172,7 +178,8 @@ def main():
         res = results.setdefault(m.stem, {})
         for l in lowerings:
             try:
-                ns, mx = measure(a.hdlgen, m, l, out, a.max_mux_bytes if l == "muxes" else 1 << 62)
+                ns, mx = measure(a.hdlgen, m, l, out,
+                                 a.max_mux_bytes if l == "muxes" else 1 << 62, a.extraction)
             except subprocess.CalledProcessError as e:
                 print(f"{m}: {l}: {e.stderr}", file=sys.stderr)
                 sys.exit(1)

@@ -17,6 +17,7 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
             timeout: limits.timeout,
             decompose: !limits.no_decompose,
             care: limits.controller_care(),
+            extraction: limits.extraction.map(Into::into),
         },
     )?;
     let t_model = t.elapsed().as_secs_f64();

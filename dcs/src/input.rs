@@ -15,7 +15,7 @@ pub struct Loaded<E: Engine> {
     pub parse_s: f64,
     /// Seconds spent bit-blasting into BDDs.
     pub encode_s: f64,
-    /// How to extract a controller from it (by where it came from).
+    /// How to extract a controller from it (`--extraction`, else by where it came from).
     pub extraction: Extraction,
 }
 
@@ -45,7 +45,7 @@ pub fn read(path: &Path) -> synth::Result<Vec<u8>> {
 pub fn load<E: Engine>(path: &Path, limits: &Limits) -> synth::Result<Loaded<E>> {
     let input = load_input_with::<E>(path, game_budget(limits), limits.order.into())?;
     Ok(Loaded {
-        extraction: input.origin.extraction(),
+        extraction: limits.extraction(input.origin.extraction()),
         game: input.game,
         controller: input.controller,
         parse_s: input.parse_s,

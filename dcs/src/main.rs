@@ -179,6 +179,11 @@ impl Limits {
         self.controller_care.into()
     }
 
+    /// `--extraction`, or `default` (the input's own rule) without it.
+    pub fn extraction(&self, default: synth::Extraction) -> synth::Extraction {
+        self.extraction.map_or(default, Into::into)
+    }
+
     /// Triangulate `sol` as `extraction` says, then confine the controller to its closed
     /// loop's reachable states when `--controller-care reachable` asks.
     pub fn controller<E: synth::Engine>(
@@ -256,6 +261,12 @@ pub struct Limits {
     /// equiv; sim and route always run the total controllers.
     #[arg(long, value_enum, default_value = "total")]
     pub controller_care: hdl_gen::CareChoice,
+    /// How the controller picks a free controllable bit. Default: preferred for `.ctrln`
+    /// models, minimal (care-set minimized) for AIGER games; auto: preferred unless that
+    /// controller has more than 50,000 BDD nodes, then minimal (what `dcs sim` flies).
+    /// `hdlgen` takes the same option. Used by synth, verify, run and equiv.
+    #[arg(long, value_enum)]
+    pub extraction: Option<hdl_gen::ExtractionChoice>,
 }
 
 #[derive(Subcommand, Debug)]

@@ -347,32 +347,57 @@ fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
     }
 }
 
-/// `--controller-care reachable` (the controller confined to its closed loop's reachable
-/// states): `uav_mutex`'s Verilog comb and VHDL seq designs generated with it are smaller
-/// and proved equivalent by `dcs equiv --controller-care reachable`; against the total
-/// controller (no option) the same files are not equivalent, with a distinguishing input
-/// (a tick no run from an initial state sees). `dcs synth -o` with the option writes the
-/// same functions, and `dcs verify` accepts them.
+/// `--controller-care reachable` designs: equivalent to the controller the same option
+/// gives `dcs equiv`, not to the default one; `dcs synth -o` writes the same functions.
 #[test]
 fn reachable_care_designs_are_equivalent_under_the_same_option_only() {
+    let limits = hdl_gen::Limits {
+        care: synth::ControllerCare::Reachable,
+        ..hdl_gen::Limits::default()
+    };
+    designs_are_equivalent_under_the_same_option_only(
+        "care",
+        &limits,
+        &["--controller-care", "reachable"],
+    );
+}
+
+/// `--extraction minimal` designs (care-set minimized controllers of a model, whose default
+/// is the preferred values): the same, through the other option.
+#[test]
+fn minimal_extraction_designs_are_equivalent_under_the_same_option_only() {
+    let limits = hdl_gen::Limits {
+        extraction: Some(synth::Extraction::Minimal),
+        ..hdl_gen::Limits::default()
+    };
+    designs_are_equivalent_under_the_same_option_only(
+        "minimal",
+        &limits,
+        &["--extraction", "minimal"],
+    );
+}
+
+/// `uav_mutex` lowered under `limits` (which must give a smaller controller than the
+/// default) is equivalent by `dcs equiv` with `args` and not without; the controller file
+/// of `dcs synth -o` with `args` holds the same functions, and `dcs verify` accepts it.
+fn designs_are_equivalent_under_the_same_option_only(
+    tag: &str,
+    limits: &hdl_gen::Limits,
+    args: &[&str],
+) {
     if !tools() {
         return;
     }
     let model = root().join("models/uav_mutex.ctrln");
     let total = hdl_gen::load(&model, &hdl_gen::Limits::default()).expect("loads");
-    let limits = hdl_gen::Limits {
-        care: synth::ControllerCare::Reachable,
-        ..hdl_gen::Limits::default()
-    };
-    let small = hdl_gen::load(&model, &limits).expect("loads");
+    let small = hdl_gen::load(&model, limits).expect("loads");
     let nodes = |d: &hdl_gen::Design| d.controller.node_count(&d.game.engine);
     assert!(nodes(&small) < nodes(&total), "not smaller");
-    let care = ["--controller-care", "reachable"];
     for (target, style, ext) in [
         (hdl_gen::Target::Verilog, hdl_gen::Style::Comb, "v"),
         (hdl_gen::Target::Vhdl, hdl_gen::Style::Seq, "vhd"),
     ] {
-        let dir = tmp(&format!("care-{}-{}", ext, style.as_str()));
+        let dir = tmp(&format!("{tag}-{}-{}", ext, style.as_str()));
         let out = hdl_gen::generate_opts(
             &small,
             target,
@@ -385,30 +410,24 @@ fn reachable_care_designs_are_equivalent_under_the_same_option_only() {
             std::fs::write(dir.join(&f.name), &f.text).expect("write");
         }
         let file = dir.join(format!("dcs_uav_mutex_{}.{ext}", style.as_str()));
-        let (code, out) = equiv(&model, &file, &care, None);
+        let (code, out) = equiv(&model, &file, args, None);
         assert_eq!(code, 0, "{}: {out}", file.display());
         assert_eq!(out.lines().next(), Some("EQUIVALENT"), "{out}");
         let (code, out) = equiv(&model, &file, &[], None);
         assert_eq!(
             code,
             1,
-            "{} against the total controller: {out}",
+            "{} against the default controller: {out}",
             file.display()
         );
         assert!(out.contains("distinguishing input: "), "{out}");
     }
-    // The controller file of `dcs synth -o --controller-care reachable` holds the same
-    // functions: hdlgen takes it as written, and dcs verify accepts it.
-    let dir = tmp("care-json");
+    let dir = tmp(&format!("{tag}-json"));
     let json = dir.join("mutex.json");
-    let o = common::run(&[
-        "synth",
-        model.to_str().unwrap(),
-        "--controller-care",
-        "reachable",
-        "-o",
-        json.to_str().unwrap(),
-    ]);
+    let mut synth_args = vec!["synth", model.to_str().unwrap()];
+    synth_args.extend(args);
+    synth_args.extend(["-o", json.to_str().unwrap()]);
+    let o = common::run(&synth_args);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let from_file = hdl_gen::load(&json, &hdl_gen::Limits::default()).expect("loads");
     assert_eq!(nodes(&from_file), nodes(&small));

@@ -48,7 +48,7 @@ pub use backend::{
     design_name, generate, generate_opts, generate_with, Backend, CLowering, GenOptions, OutFile,
     Output, Target, VerilogLowering,
 };
-pub use load::{load, load_sifted, CareChoice, Design, Limits, SiftedController};
+pub use load::{load, load_sifted, CareChoice, Design, ExtractionChoice, Limits, SiftedController};
 pub use minimize::{minimize, minimize_until, prove_equal, MinimizeError, Minimized, ABC_SCRIPT};
 pub use names::{sanitize, Namer, PREFIX};
 pub use netlist::{

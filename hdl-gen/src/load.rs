@@ -7,8 +7,8 @@ use std::path::Path;
 use std::time::Duration;
 use synth::{
     load_input, synthesize, transfer, triangulate_with, Aig, Biodivine, BitRole, Budget,
-    Controller, ControllerCare, Dag, Engine, Exhausted, Game, NodeRef, Origin, Preimage, Sifting,
-    SynthOptions, Var,
+    Controller, ControllerCare, Dag, Engine, Exhausted, Extraction, Game, NodeRef, Origin,
+    Preimage, Sifting, SynthOptions, Var,
 };
 
 /// Resource limits for synthesis.
@@ -24,6 +24,17 @@ pub struct Limits {
     /// everywhere, or only on the closed loop's reachable states
     /// ([`synth::confine_to_reachable`]).
     pub care: ControllerCare,
+    /// How free controllable bits are chosen (`--extraction`); `None`: the input's own
+    /// rule ([`Origin::extraction`]: preferred values for models, care-set minimized for
+    /// AIGER games).
+    pub extraction: Option<Extraction>,
+}
+
+impl Limits {
+    /// The extraction for an input of this origin: `--extraction`, or the origin's rule.
+    pub fn extraction(&self, origin: &Origin) -> Extraction {
+        self.extraction.unwrap_or_else(|| origin.extraction())
+    }
 }
 
 impl Default for Limits {
@@ -33,6 +44,7 @@ impl Default for Limits {
             timeout: None,
             decompose: true,
             care: ControllerCare::Total,
+            extraction: None,
         }
     }
 }
@@ -45,6 +57,29 @@ pub enum CareChoice {
     Total,
     /// Only the states the closed loop reaches from the initial states.
     Reachable,
+}
+
+/// `--extraction` on `hdlgen` and `dcs`: [`Extraction`].
+#[derive(clap::ValueEnum, Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ExtractionChoice {
+    /// The preferred value wherever the game allows it (the default for `.ctrln` models).
+    Preferred,
+    /// Care-set minimized: a bit is forced only where one value alone is allowed (the
+    /// default for AIGER games; the smallest circuits).
+    Minimal,
+    /// Preferred, unless that controller has more than `synth::MINIMIZE_ABOVE` BDD nodes:
+    /// then minimal (the controllers `dcs sim` flies and the cosimulation harness builds).
+    Auto,
+}
+
+impl From<ExtractionChoice> for Extraction {
+    fn from(c: ExtractionChoice) -> Self {
+        match c {
+            ExtractionChoice::Preferred => Extraction::Preferred,
+            ExtractionChoice::Minimal => Extraction::Minimal,
+            ExtractionChoice::Auto => Extraction::Auto,
+        }
+    }
 }
 
 impl From<CareChoice> for ControllerCare {
@@ -101,7 +136,7 @@ pub fn load_sifted(path: &Path, limits: &Limits) -> Result<Option<SiftedControll
         limits.timeout.map(Duration::from_secs_f64),
     );
     let input = load_input::<Sifting>(path, budget)?;
-    let extraction = input.origin.extraction();
+    let extraction = limits.extraction(&input.origin);
     let Origin::Aiger(aig) = input.origin else {
         return Ok(None);
     };
@@ -194,7 +229,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Design, GenError> {
         limits.timeout.map(Duration::from_secs_f64),
     );
     let input = load_input::<Biodivine>(path, budget)?;
-    let extraction = input.origin.extraction();
+    let extraction = limits.extraction(&input.origin);
     let aig = match input.origin {
         Origin::Aiger(aig) => Some(*aig),
         Origin::Model | Origin::Controller => None,

@@ -8,8 +8,8 @@
 use clap::Parser;
 use hdl_gen::{
     generate_opts, load, load_sifted, minimize, syntcomp_sifted, AigerForm, CLowering, CareChoice,
-    GenError, GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style, Target,
-    VerilogLowering, ABC_SCRIPT,
+    ExtractionChoice, GenError, GenOptions, Limits, Lowering, MuxOrder, OutFile, Output, Style,
+    Target, VerilogLowering, ABC_SCRIPT,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -109,6 +109,14 @@ struct Cli {
     /// the same functions (docs/semantics.md, "Controller care set").
     #[arg(long, value_enum, default_value = "total")]
     controller_care: CareChoice,
+    /// How the controller picks a free controllable bit (where more than one value keeps
+    /// the game won). Default: preferred for `.ctrln` models (the documented rule, which
+    /// `rtl/` follows), minimal for AIGER games. auto: preferred unless that controller has
+    /// more than 50,000 BDD nodes, then minimal (what `dcs sim` flies; collab3's mission
+    /// manager: 70,737 comb muxes preferred, 16,531 auto). `dcs synth`, `verify`, `run` and
+    /// `equiv` take the same option. Ignored for controller files (taken as written).
+    #[arg(long, value_enum)]
+    extraction: Option<ExtractionChoice>,
 }
 
 fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
@@ -132,6 +140,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         timeout: cli.timeout,
         decompose: !cli.no_decompose,
         care: cli.controller_care.into(),
+        extraction: cli.extraction.map(Into::into),
     };
     // An AIGER game in the SYNTCOMP form: lowered straight from the sifted order.
     if cli.target == Target::Aiger && cli.aiger_form == AigerForm::Syntcomp {

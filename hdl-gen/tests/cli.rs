@@ -82,3 +82,26 @@ fn controller_care_option_confines_the_controller() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("total") && err.contains("reachable"), "{err}");
 }
+
+/// `--extraction`: `preferred` and `auto` (under its 50,000-node threshold) lower the
+/// default controller of a model, `minimal` the care-set minimized one (fewer muxes); a
+/// value it does not know is a usage error (exit 2) naming the choices.
+#[test]
+fn extraction_option_picks_the_controller() {
+    let preferred = mutex_muxes(&[]);
+    assert_eq!(mutex_muxes(&["--extraction", "preferred"]), preferred);
+    assert_eq!(mutex_muxes(&["--extraction", "auto"]), preferred);
+    let minimal = mutex_muxes(&["--extraction", "minimal"]);
+    assert!(
+        minimal < preferred,
+        "{minimal} muxes, preferred {preferred}"
+    );
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_mutex.ctrln");
+    let o = hdlgen(&["--target", "c", model, "-o", "x", "--extraction", "least"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("preferred") && err.contains("minimal") && err.contains("auto"),
+        "{err}"
+    );
+}

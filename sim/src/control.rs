@@ -3,9 +3,9 @@
 
 use crate::gen::AxisSpec;
 use synth::{
-    encode, parse_model, synthesize, triangulate, triangulate_with, Biodivine, BitRole, Budget,
-    CompiledBdd, CompiledController, CompiledDag, Controller, Engine, Error, Extraction, Game,
-    Packed, Signal, SynthOptions,
+    encode, parse_model, synthesize, triangulate_with, Biodivine, BitRole, Budget, CompiledBdd,
+    CompiledController, CompiledDag, Controller, Engine, Error, Extraction, Game, Packed, Signal,
+    SynthOptions,
 };
 
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -109,14 +109,10 @@ impl std::fmt::Debug for Synthesized {
     }
 }
 
-/// Controllers whose preferred extraction has more nodes than this are care-set minimized
-/// ([`Extraction::Minimal`]) by [`Synthesized::build`]: in the loop, in `dcs-cosim` and in
-/// the RTL they are the same controller.
-pub const MINIMIZE_ABOVE: usize = 50_000;
-
 impl Synthesized {
-    /// Parse, encode, synthesize and triangulate a model text (the preferred values, or the
-    /// care-set minimized controller when that has more than [`MINIMIZE_ABOVE`] nodes).
+    /// Parse, encode, synthesize and triangulate a model text ([`Extraction::Auto`]: the
+    /// preferred values, or the care-set minimized controller when that has more than
+    /// [`synth::MINIMIZE_ABOVE`] nodes).
     pub fn build(which: &str, text: &str) -> Result<Self, SimError> {
         let model = parse_model(&format!("<generated {which}>"), text)?;
         let game = encode::<Biodivine>(&model, Budget::unlimited())?;
@@ -132,14 +128,11 @@ impl Synthesized {
                 why,
             });
         }
-        let mut ctl = triangulate(&game, &sol).map_err(Error::from)?;
-        let mut compiled = CompiledController::new(&ctl, &game.engine);
-        if compiled.node_count() > MINIMIZE_ABOVE {
-            // A large controller (collab3's free manager: 207,894 nodes) is care-set
-            // minimized instead (38,267 nodes); both make only allowed choices.
-            ctl = triangulate_with(&game, &sol, Extraction::Minimal).map_err(Error::from)?;
-            compiled = CompiledController::new(&ctl, &game.engine);
-        }
+        // A large controller (collab3's free manager: 207,894 nodes) is care-set minimized
+        // instead (38,267 nodes); both make only allowed choices. `hdlgen --extraction auto`
+        // lowers the same controller.
+        let ctl = triangulate_with(&game, &sol, Extraction::Auto).map_err(Error::from)?;
+        let compiled = CompiledController::new(&ctl, &game.engine);
         let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
         Ok(Synthesized {
             game,

@@ -32,7 +32,7 @@ mod scenario;
 
 pub use control::{
     AxisController, AxisMode, AxisState, AxisStep, Evaluator, MissionController, MissionView,
-    SimError, SoftwareEvaluator, Synthesized, MINIMIZE_ABOVE,
+    SimError, SoftwareEvaluator, Synthesized,
 };
 pub use gen::{
     jobs, locations, manager_text, mission_text, plan_routes, routes_text, AxisSpec, Jobs,

@@ -81,6 +81,6 @@ pub use solve::{
     ControllerCare, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
     OptimalOptions, OptimalStats, Preimage, Progress, ReachCare, ReachLowerEval, ReachLowerFn,
     Representation, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict,
-    VerifyReport,
+    VerifyReport, MINIMIZE_ABOVE,
 };
 pub use watchdog::{resident_mb, watch_memory, watch_time};

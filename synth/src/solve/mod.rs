@@ -23,7 +23,7 @@ pub use optimal::{
     OptimalStats, ReachLowerEval, ReachLowerFn, Representation, ValueFunction,
 };
 pub use transfer::transfer;
-pub use triangulate::{triangulate, triangulate_with, Extraction};
+pub use triangulate::{triangulate, triangulate_with, Extraction, MINIMIZE_ABOVE};
 pub use types::{
     Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, ReachCare,
     Solution, Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,

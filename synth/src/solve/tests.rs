@@ -96,6 +96,32 @@ fn controller_keeps_x_low() {
     assert!(!rep.ok());
 }
 
+/// `Extraction::Auto` keeps the preferred-value controller up to its threshold and takes
+/// the care-set minimized one above it (here the two differ: the preferred value reads `u`).
+#[test]
+fn auto_extraction_switches_at_its_threshold() {
+    let g = game(|e| e.and(&e.var(Var(3)), &e.var(Var(2))).unwrap(), None);
+    let sol = synthesize(&g, &SynthOptions::default()).unwrap();
+    let preferred = triangulate_with(&g, &sol, Extraction::Preferred).unwrap();
+    let minimal = triangulate_with(&g, &sol, Extraction::Minimal).unwrap();
+    assert_ne!(preferred.funcs, minimal.funcs);
+    let n = preferred.shared_node_count(&g.engine);
+    assert!(n > 0);
+    use super::triangulate::triangulate_auto;
+    assert_eq!(
+        triangulate_auto(&g, &sol, n).unwrap().funcs,
+        preferred.funcs
+    );
+    assert_eq!(
+        triangulate_auto(&g, &sol, n - 1).unwrap().funcs,
+        minimal.funcs
+    );
+    assert_eq!(
+        triangulate_with(&g, &sol, Extraction::Auto).unwrap().funcs,
+        preferred.funcs
+    );
+}
+
 #[test]
 fn environment_wins_with_trace() {
     // x' = u: the environment raises x.

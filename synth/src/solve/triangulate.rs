@@ -1,7 +1,8 @@
 //! Triangulation: from the permissive relation `K(X, U, C)` to one deterministic function
 //! per controllable bit, `c_i = f_i(X, U, c_<i)`, honouring the declared order and the
 //! preferred values (docs/semantics.md, "Triangulation"), or, with
-//! [`Extraction::Minimal`], the smallest functions the care sets allow.
+//! [`Extraction::Minimal`], the smallest functions the care sets allow, or, with
+//! [`Extraction::Auto`], the first unless it is larger than [`MINIMIZE_ABOVE`] nodes.
 
 use super::care::restrict_care;
 use super::{Controller, Solution};
@@ -21,7 +22,16 @@ pub enum Extraction {
     /// don't-care, and the function is the generalized cofactor (`restrict`) of the forced
     /// region. Ignores preferred values; gives the smallest circuits (SYNTCOMP's metric).
     Minimal,
+    /// [`Extraction::Preferred`], unless that controller has more than [`MINIMIZE_ABOVE`]
+    /// shared BDD nodes ([`Controller::shared_node_count`]); then [`Extraction::Minimal`].
+    /// The rule of `dcs sim` and of the cosimulation harness (collab3's mission manager:
+    /// 207,894 preferred nodes, 38,267 minimized).
+    Auto,
 }
+
+/// [`Extraction::Auto`] minimizes controllers whose preferred extraction has more shared
+/// BDD nodes than this.
+pub const MINIMIZE_ABOVE: usize = 50_000;
 
 /// Turn the permissive controller into one deterministic function per controllable bit,
 /// following the preferred values ([`Extraction::Preferred`]).
@@ -33,13 +43,18 @@ pub fn triangulate<E: Engine>(
 }
 
 /// Turn the permissive controller into one deterministic function per controllable bit,
-/// choosing free bits as `how` says. Both ways only make choices the permissive controller
+/// choosing free bits as `how` says. Every way makes only choices the permissive controller
 /// allows.
 pub fn triangulate_with<E: Engine>(
     game: &Game<E>,
     sol: &Solution<E>,
     how: Extraction,
 ) -> Result<Controller<E>, Exhausted> {
+    let minimal = match how {
+        Extraction::Preferred => false,
+        Extraction::Minimal => true,
+        Extraction::Auto => return triangulate_auto(game, sol, MINIMIZE_ABOVE),
+    };
     let e = &game.engine;
     // A decomposed solution: each component's bits from its own permissive controller, so
     // every function reads only its component's bits (unless K was restricted since).
@@ -50,7 +65,7 @@ pub fn triangulate_with<E: Engine>(
     {
         let mut funcs = Vec::with_capacity(game.controls.len());
         for (cs, k) in &p.parts {
-            funcs.extend(extract(e, cs, k, how)?);
+            funcs.extend(extract(e, cs, k, minimal)?);
         }
         // Back into the game's triangulation order.
         let pos = |v: Var| game.controls.iter().position(|c| c.var == v);
@@ -58,16 +73,32 @@ pub fn triangulate_with<E: Engine>(
         return Ok(Controller { funcs });
     }
     Ok(Controller {
-        funcs: extract(e, &game.controls, &sol.permissive, how)?,
+        funcs: extract(e, &game.controls, &sol.permissive, minimal)?,
     })
 }
 
-/// One function per bit of `cs` (in order) from the permissive relation `k`.
+/// [`Extraction::Auto`] with the threshold `above` (tests use others than
+/// [`MINIMIZE_ABOVE`]).
+pub(crate) fn triangulate_auto<E: Engine>(
+    game: &Game<E>,
+    sol: &Solution<E>,
+    above: usize,
+) -> Result<Controller<E>, Exhausted> {
+    let preferred = triangulate_with(game, sol, Extraction::Preferred)?;
+    if preferred.shared_node_count(&game.engine) <= above {
+        return Ok(preferred);
+    }
+    drop(preferred);
+    triangulate_with(game, sol, Extraction::Minimal)
+}
+
+/// One function per bit of `cs` (in order) from the permissive relation `k`: care-set
+/// minimized when `minimal`, else by the preferred values.
 fn extract<E: Engine>(
     e: &E,
     cs: &[Control],
     k: &E::Bdd,
-    how: Extraction,
+    minimal: bool,
 ) -> Result<Vec<(Var, E::Bdd)>, Exhausted> {
     // proj[i] = ∃c_{>i}. K, for i = n-1 down to 0.
     let mut proj: Vec<E::Bdd> = vec![e.ff(); cs.len()];
@@ -80,14 +111,14 @@ fn extract<E: Engine>(
     for (i, c) in cs.iter().enumerate() {
         let g1 = e.restrict(&proj[i], &[(c.var, true)]);
         let g0 = e.restrict(&proj[i], &[(c.var, false)]);
-        let f = match how {
-            Extraction::Preferred if c.prefer => e.apply(Op::Or, &g1, &e.not(&g0))?,
-            Extraction::Preferred => e.apply(Op::AndNot, &g1, &g0)?,
-            Extraction::Minimal => {
-                // Forced to 1 on g1 ∧ ¬g0, to 0 on g0 ∧ ¬g1; free elsewhere.
-                let forced = e.apply(Op::Xor, &g1, &g0)?;
-                restrict_care(e, &g1, &forced)?
-            }
+        let f = if minimal {
+            // Forced to 1 on g1 ∧ ¬g0, to 0 on g0 ∧ ¬g1; free elsewhere.
+            let forced = e.apply(Op::Xor, &g1, &g0)?;
+            restrict_care(e, &g1, &forced)?
+        } else if c.prefer {
+            e.apply(Op::Or, &g1, &e.not(&g0))?
+        } else {
+            e.apply(Op::AndNot, &g1, &g0)?
         };
         e.budget().check_time()?;
         funcs.push((c.var, f));
@@ -108,5 +139,12 @@ impl<E: Engine> Controller<E> {
     /// Total number of BDD nodes over all output functions (not shared).
     pub fn node_count(&self, engine: &E) -> usize {
         self.funcs.iter().map(|(_, f)| engine.node_count(f)).sum()
+    }
+
+    /// Number of BDD nodes of all output functions together, shared nodes counted once
+    /// (the nodes of the software evaluator's DAG, `CompiledController::node_count`).
+    pub fn shared_node_count(&self, engine: &E) -> usize {
+        let roots: Vec<E::Bdd> = self.funcs.iter().map(|(_, f)| f.clone()).collect();
+        engine.to_dag(&roots).nodes.len()
     }
 }

@@ -153,8 +153,8 @@ pub const SWEEP: [usize; 4] = [1, 2, 3, 4];
 /// sum of all counters, so the preferred-value controller grows by an order of magnitude per
 /// counter (hdlgen: 8, 206, 2,621 and 12,670 comb muxes for k = 1..4; through
 /// `sim::Synthesized`, which switches to the care-set-minimized controller above
-/// `MINIMIZE_ABOVE` nodes, k = 4 has 2,884). Built in only when `DCS_COSIM_SWEEP` is set at
-/// build time (`make bench-cosim`).
+/// `synth::MINIMIZE_ABOVE` nodes, as `hdlgen --extraction auto` does, k = 4 has 2,884).
+/// Built in only when `DCS_COSIM_SWEEP` is set at build time (`make bench-cosim`).
 pub fn sweep_model(k: usize) -> String {
     use std::fmt::Write as _;
     let mut s = String::from("!typedef\n  Mode = {up, down};\n!state\n");
