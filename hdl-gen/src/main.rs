@@ -119,6 +119,13 @@ struct Cli {
     extraction: Option<ExtractionChoice>,
 }
 
+/// One line on stdout, ignoring errors: when the reader is gone (`hdlgen … | head -1`) the
+/// files are still written and the command does not crash.
+fn say(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
+}
+
 fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
     let io = |path: &Path| {
         let p = path.display().to_string();
@@ -128,7 +135,7 @@ fn write_files(dir: &Path, files: &[OutFile]) -> Result<(), GenError> {
     for f in files {
         let path = dir.join(&f.name);
         std::fs::write(&path, &f.text).map_err(io(&path))?;
-        println!("wrote {}", path.display());
+        say(format_args!("wrote {}", path.display()));
     }
     Ok(())
 }
@@ -190,7 +197,7 @@ fn run(cli: &Cli) -> Result<(), GenError> {
         write_files(dir, &out.testbench)?;
     }
     for line in &out.report {
-        println!("{line}");
+        say(format_args!("{line}"));
     }
     Ok(())
 }
@@ -207,11 +214,11 @@ fn write_aiger(cli: &Cli, out: &Output) -> Result<(), GenError> {
         }
         for f in &out.files {
             std::fs::write(&cli.output, &f.text).map_err(io(&cli.output))?;
-            println!("wrote {}", cli.output.display());
+            say(format_args!("wrote {}", cli.output.display()));
         }
     }
     for line in &out.report {
-        println!("{line}");
+        say(format_args!("{line}"));
     }
     Ok(())
 }

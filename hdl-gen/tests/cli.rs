@@ -105,3 +105,24 @@ fn extraction_option_picks_the_controller() {
         "{err}"
     );
 }
+
+/// `hdlgen … | head -0`: the reader is gone before hdlgen reports anything; the design is
+/// still written and the exit status is 0, without a panic.
+#[test]
+fn closed_stdout_is_not_a_crash() {
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/counter.ctrln");
+    let out = std::env::temp_dir().join(format!("hdlgen-pipe-{}", std::process::id()));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hdlgen"))
+        .args(["--target", "c", model, "-o", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn hdlgen");
+    drop(child.stdout.take());
+    let o = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.join("dcs_counter_comb.c").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
