@@ -563,6 +563,21 @@ struct Out {
     cmask: u64,
 }
 
+/// The outputs of a [`Flat`] that live in one word of the assignment: a truth-table row is
+/// spread into a register and written with one read-modify-write (a chain of single-bit
+/// writes to one word costs a store-forwarding round trip each: 20 of `uav_mutex`'s 29 ns
+/// per tick).
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Deposit {
+    /// The assignment word.
+    word: u32,
+    /// Its bits that are outputs.
+    mask: u64,
+    /// Per output in it: its index in [`Flat::outs`] (its bit in a truth-table row) and its
+    /// bit in the word.
+    bits: Vec<(u32, u32)>,
+}
+
 /// A [`BlockTable`] flattened for evaluation: link = `entry << (START_BITS + k) | start`,
 /// so `link >> START_BITS` indexes the entry's first child and the low bits say where its
 /// window is; no other load per step.
@@ -582,9 +597,12 @@ struct Flat {
     /// Multi-word feedback: per output (in evaluation order) its (word, bit) positions in
     /// the compact words, when a later walk tests it.
     updates: Vec<Vec<(u32, u32)>>,
-    /// Truth-table form (composed, at most [`TRUTH_LEVELS`] levels): bit `i << levels | c`
-    /// is output `i` under compact word `c`; one load per output, no walk. Empty otherwise.
-    truth: Vec<u64>,
+    /// Truth-table form (composed, at most [`TRUTH_LEVELS`] levels and 16 outputs): bit `i`
+    /// of row `c` is output `i` under compact word `c`; one load per tick, no walk. Empty
+    /// otherwise.
+    rows: Vec<u16>,
+    /// The outputs grouped by assignment word, for the truth-table form.
+    deposits: Vec<Deposit>,
     levels: u32,
     /// Single word: some output is fed back into the compact word (an output's `cmask`
     /// is set). When none is (composed), the walks of a tick are independent and run
@@ -592,9 +610,9 @@ struct Flat {
     feedback: bool,
 }
 
-/// Composed controllers over at most this many tested variables are evaluated as truth
-/// tables (2^levels bits per output), if they take at most [`TRUTH_BITS`] bits
-/// ([`BlockTable::truth_table`]).
+/// Composed controllers over at most this many tested variables (and with at most 16
+/// outputs) are evaluated as truth tables (one 16-bit row per value of the tested bits), if
+/// [`BlockTable::truth_table`] takes at most [`TRUTH_BITS`] bits.
 pub const TRUTH_LEVELS: usize = 16;
 /// The most bits (outputs × 2^levels) of a truth table: 2^21 = 256 KB.
 pub const TRUTH_BITS: usize = 1 << 21;
@@ -744,14 +762,42 @@ impl Flat {
             bytes,
             lut,
             updates,
-            truth: Vec::new(),
+            rows: Vec::new(),
+            deposits: Vec::new(),
             levels: t.levels.len() as u32,
             feedback: false,
         };
         flat.feedback = flat.outs.iter().any(|o| o.cmask != 0);
+        for (i, o) in flat.outs.iter().enumerate() {
+            let word = o.var >> 6;
+            let at = match flat.deposits.iter().position(|d| d.word == word) {
+                Some(at) => at,
+                None => {
+                    flat.deposits.push(Deposit {
+                        word,
+                        mask: 0,
+                        bits: Vec::new(),
+                    });
+                    flat.deposits.len() - 1
+                }
+            };
+            if let Some(d) = flat.deposits.get_mut(at) {
+                d.mask |= 1u64 << (o.var & 63);
+                d.bits.push((i as u32, o.var & 63));
+            }
+        }
         if composed {
-            if let Some(truth) = t.truth_table() {
-                flat.truth = truth;
+            // Rows of 16 bits: a controller with more outputs walks its table.
+            if let Some(truth) = (flat.outs.len() <= 16).then(|| t.truth_table()).flatten() {
+                let l = flat.levels;
+                let bit = |b: usize| truth.get(b >> 6).is_some_and(|w| (w >> (b & 63)) & 1 == 1);
+                flat.rows = (0..1usize << l)
+                    .map(|c| {
+                        (0..flat.outs.len())
+                            .filter(|i| bit((i << l) | c))
+                            .fold(0u16, |r, i| r | (1 << i))
+                    })
+                    .collect();
             }
         }
         Some(flat)
@@ -799,12 +845,9 @@ impl Flat {
             let x = a.words.get(*w as usize).copied().unwrap_or(0);
             c |= t[((x >> sh) & 255) as usize];
         }
-        if !self.truth.is_empty() {
-            for (i, o) in self.outs.iter().enumerate() {
-                let bit = (i << self.levels) | c as usize;
-                let w = self.truth.get(bit >> 6).copied().unwrap_or(0);
-                a.set(Var(o.var), (w >> (bit & 63)) & 1 == 1);
-            }
+        if !self.rows.is_empty() {
+            let r = u64::from(self.rows.get(c as usize).copied().unwrap_or(0));
+            self.deposit(a, r);
             return;
         }
         let one = 1u32 << (START_BITS + self.k);
@@ -815,6 +858,8 @@ impl Flat {
             // walk's result (with the update below it would, even with a zero mask).
             // (Measured: advancing up to 8 walks together, one step each per round, was
             // no faster.)
+            // (Measured: depositing the walks' results a word at a time, as the truth
+            // table does, was 6 % slower on `uav_attitude`.)
             for o in &self.outs {
                 a.set(Var(o.var), self.walk1(o.root, c) >= one);
             }
@@ -824,6 +869,21 @@ impl Flat {
             let b = self.walk1(o.root, c) >= one;
             a.set(Var(o.var), b);
             c = (c & !o.cmask) | (o.cmask & u64::from(b).wrapping_neg());
+        }
+    }
+
+    /// Write every output from a truth-table row (bit `i` = output `i`), one assignment word
+    /// at a time.
+    #[inline(always)]
+    fn deposit(&self, a: &mut Packed, row: u64) {
+        for d in &self.deposits {
+            let mut v = 0u64;
+            for &(i, sh) in &d.bits {
+                v |= ((row >> i) & 1) << sh;
+            }
+            if let Some(w) = a.words.get_mut(d.word as usize) {
+                *w = (*w & !d.mask) | v;
+            }
         }
     }
 
