@@ -6,6 +6,7 @@
 //! target/release/examples/sweep_models out/bench-c-models
 //! ```
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -19,7 +20,8 @@ fn main() -> ExitCode {
         for k in cosim::SWEEP {
             let path = dir.join(format!("counters{k}.ctrln"));
             std::fs::write(&path, cosim::sweep_model(k))?;
-            println!("wrote {}", path.display());
+            // A closed stdout is not an error: the files are written.
+            let _ = writeln!(std::io::stdout().lock(), "wrote {}", path.display());
         }
         Ok(())
     };
