@@ -578,6 +578,32 @@ struct Deposit {
     bits: Vec<(u32, u32)>,
 }
 
+impl Deposit {
+    /// `outs` grouped by assignment word, in order of first appearance.
+    fn of(outs: &[Out]) -> Vec<Deposit> {
+        let mut deps: Vec<Deposit> = Vec::new();
+        for (i, o) in outs.iter().enumerate() {
+            let word = o.var >> 6;
+            let at = match deps.iter().position(|d| d.word == word) {
+                Some(at) => at,
+                None => {
+                    deps.push(Deposit {
+                        word,
+                        mask: 0,
+                        bits: Vec::new(),
+                    });
+                    deps.len() - 1
+                }
+            };
+            if let Some(d) = deps.get_mut(at) {
+                d.mask |= 1u64 << (o.var & 63);
+                d.bits.push((i as u32, o.var & 63));
+            }
+        }
+        deps
+    }
+}
+
 /// A [`BlockTable`] flattened for evaluation: link = `entry << (START_BITS + k) | start`,
 /// so `link >> START_BITS` indexes the entry's first child and the low bits say where its
 /// window is; no other load per step.
@@ -601,7 +627,7 @@ struct Flat {
     /// of row `c` is output `i` under compact word `c`; one load per tick, no walk. Empty
     /// otherwise.
     rows: Vec<u16>,
-    /// The outputs grouped by assignment word, for the truth-table form.
+    /// The outputs grouped by assignment word, for the truth-table form (empty otherwise).
     deposits: Vec<Deposit>,
     levels: u32,
     /// Single word: some output is fed back into the compact word (an output's `cmask`
@@ -768,24 +794,6 @@ impl Flat {
             feedback: false,
         };
         flat.feedback = flat.outs.iter().any(|o| o.cmask != 0);
-        for (i, o) in flat.outs.iter().enumerate() {
-            let word = o.var >> 6;
-            let at = match flat.deposits.iter().position(|d| d.word == word) {
-                Some(at) => at,
-                None => {
-                    flat.deposits.push(Deposit {
-                        word,
-                        mask: 0,
-                        bits: Vec::new(),
-                    });
-                    flat.deposits.len() - 1
-                }
-            };
-            if let Some(d) = flat.deposits.get_mut(at) {
-                d.mask |= 1u64 << (o.var & 63);
-                d.bits.push((i as u32, o.var & 63));
-            }
-        }
         if composed {
             // Rows of 16 bits: a controller with more outputs walks its table.
             if let Some(truth) = (flat.outs.len() <= 16).then(|| t.truth_table()).flatten() {
@@ -798,6 +806,7 @@ impl Flat {
                             .fold(0u16, |r, i| r | (1 << i))
                     })
                     .collect();
+                flat.deposits = Deposit::of(&flat.outs);
             }
         }
         Some(flat)
