@@ -16,8 +16,7 @@
 
 use crate::c_walk::{netlist_dag, var_places};
 use crate::netlist::{BitRef, Netlist, PortRole, Style};
-use std::collections::HashMap;
-use synth::{BlockTable, Dag, DagNode, NodeRef};
+use synth::{BlockTable, DagPart, NodeRef};
 
 /// Low bits of a walk link: the start level of the entry it points to (as in
 /// `synth::CompiledController`).
@@ -86,37 +85,6 @@ pub(crate) struct Plan {
     pub arrays: Vec<Array>,
 }
 
-/// Union-find root of `x`.
-fn find(parent: &mut [usize], mut x: usize) -> usize {
-    while let Some(&p) = parent.get(x) {
-        if p == x {
-            break;
-        }
-        let gp = parent.get(p).copied().unwrap_or(p);
-        if let Some(slot) = parent.get_mut(x) {
-            *slot = gp;
-        }
-        x = p;
-    }
-    x
-}
-
-/// The nodes reachable from `root` (children have lower indices than parents).
-fn reach(dag: &Dag, root: NodeRef, seen: &mut [bool]) {
-    let mut stack = vec![root];
-    while let Some(r) = stack.pop() {
-        let NodeRef::Node(i) = r else { continue };
-        match seen.get_mut(i as usize) {
-            Some(s) if !*s => *s = true,
-            _ => continue,
-        }
-        if let Some(n) = dag.nodes.get(i as usize) {
-            stack.push(n.lo);
-            stack.push(n.hi);
-        }
-    }
-}
-
 impl Plan {
     /// None when the netlist is not composed (some node tests a controller bit), lacks BDD
     /// variables for its ports, or a component does not fit (over 64 tested bits, or a
@@ -140,71 +108,19 @@ impl Plan {
             .map(|a| Out::Control(a.bit))
             .chain(nl.next.iter().filter(|_| seq).map(|a| Out::Next(a.bit)))
             .collect();
-        // Group the non-constant roots by shared tested variables.
-        let n = dag.roots.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        let mut owner: HashMap<synth::Var, usize> = HashMap::new();
-        let mut consts = Vec::new();
-        let mut live = Vec::new();
-        for (i, (r, v)) in dag.roots.iter().zip(&names).enumerate() {
-            match r {
-                NodeRef::False => consts.push((*v, false)),
-                NodeRef::True => consts.push((*v, true)),
-                NodeRef::Node(_) => {
-                    live.push(i);
-                    let mut seen = vec![false; dag.nodes.len()];
-                    reach(&dag, *r, &mut seen);
-                    for (node, _) in dag.nodes.iter().zip(&seen).filter(|(_, s)| **s) {
-                        let o = *owner.entry(node.var).or_insert(i);
-                        let (a, b) = (find(&mut parent, o), find(&mut parent, i));
-                        if let Some(slot) = parent.get_mut(a.max(b)) {
-                            *slot = a.min(b);
-                        }
-                    }
-                }
-            }
-        }
-        let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
-        for i in live {
-            let g = find(&mut parent, i);
-            match groups.iter_mut().find(|(r, _)| *r == g) {
-                Some((_, v)) => v.push(i),
-                None => groups.push((g, vec![i])),
-            }
-        }
+        let consts = dag
+            .roots
+            .iter()
+            .zip(&names)
+            .filter_map(|(r, v)| match r {
+                NodeRef::False => Some((*v, false)),
+                NodeRef::True => Some((*v, true)),
+                NodeRef::Node(_) => None,
+            })
+            .collect();
         let mut comps = Vec::new();
         let mut arrays: Vec<Array> = Vec::new();
-        for (_, members) in groups {
-            // The component's own DAG: its reachable nodes, renumbered in order.
-            let mut seen = vec![false; dag.nodes.len()];
-            for i in &members {
-                reach(&dag, *dag.roots.get(*i)?, &mut seen);
-            }
-            let mut index = vec![u32::MAX; dag.nodes.len()];
-            let mut sub = Dag::default();
-            let map = |r: NodeRef, index: &[u32]| match r {
-                NodeRef::Node(i) => index
-                    .get(i as usize)
-                    .copied()
-                    .filter(|x| *x != u32::MAX)
-                    .map(NodeRef::Node),
-                c => Some(c),
-            };
-            for (i, node) in dag.nodes.iter().enumerate() {
-                if seen.get(i).copied().unwrap_or(false) {
-                    sub.nodes.push(DagNode {
-                        var: node.var,
-                        lo: map(node.lo, &index)?,
-                        hi: map(node.hi, &index)?,
-                    });
-                    if let Some(slot) = index.get_mut(i) {
-                        *slot = sub.nodes.len() as u32 - 1;
-                    }
-                }
-            }
-            for i in &members {
-                sub.roots.push(map(*dag.roots.get(*i)?, &index)?);
-            }
+        for DagPart { members, dag: sub } in dag.independent_parts()? {
             let table = BlockTable::choose(&sub);
             if table.levels.len() > 64 {
                 return None;

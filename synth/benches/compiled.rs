@@ -32,11 +32,13 @@ fn bench(c: &mut Criterion) {
         let mut work = Packed::new(n);
         let t = compiled.table();
         println!(
-            "{name}: {} outputs, {} levels, k = {}, composed {}, {} entries ({} KB), {} steps (binary walk {})",
+            "{name}: {} outputs, {} levels, composed {}, vector form {}, {} steps (block table: k = {}, {} entries ({} KB), {} steps; binary walk {})",
             compiled.outputs().count(),
             t.levels.len(),
-            t.k,
             compiled.is_composed(),
+            compiled.uses_vector(),
+            compiled.table_steps(),
+            t.k,
             t.entries.len(),
             t.links() * 4 / 1024,
             t.steps(),
@@ -59,7 +61,14 @@ fn bench(c: &mut Criterion) {
         // The binary node walk (one variable per step), what `compiled` was before the
         // block table.
         let binary = CompiledController::with_block_vars(&ctl, &game.engine, 1);
-        for (label, c) in [("uncomposed_k4", &plain), ("binary_walk", &binary)] {
+        // The composed block table (one walk per output), what `compiled` was before the
+        // vector form.
+        let block = CompiledController::with_form(&ctl, &game.engine, Some(t.k), true);
+        for (label, c) in [
+            ("block_table", &block),
+            ("uncomposed_k4", &plain),
+            ("binary_walk", &binary),
+        ] {
             g.bench_function(format!("{name}/{label}"), |b| {
                 b.iter(|| {
                     let mut acc = 0u32;

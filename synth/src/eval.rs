@@ -534,6 +534,9 @@ impl BlockTable {
     }
 }
 
+mod vector;
+pub use vector::VectorTable;
+
 /// Low bits of a [`Flat`] link: the start level of the entry it points to.
 const START_BITS: u32 = 8;
 /// At most this many levels (a start must fit [`START_BITS`]).
@@ -579,11 +582,12 @@ struct Deposit {
 }
 
 impl Deposit {
-    /// `outs` grouped by assignment word, in order of first appearance.
-    fn of(outs: &[Out]) -> Vec<Deposit> {
+    /// Outputs (assignment variables, output `i` at bit `i` of a row) grouped by
+    /// assignment word, in order of first appearance.
+    fn of(vars: impl Iterator<Item = u32>) -> Vec<Deposit> {
         let mut deps: Vec<Deposit> = Vec::new();
-        for (i, o) in outs.iter().enumerate() {
-            let word = o.var >> 6;
+        for (i, var) in vars.enumerate() {
+            let word = var >> 6;
             let at = match deps.iter().position(|d| d.word == word) {
                 Some(at) => at,
                 None => {
@@ -596,12 +600,60 @@ impl Deposit {
                 }
             };
             if let Some(d) = deps.get_mut(at) {
-                d.mask |= 1u64 << (o.var & 63);
-                d.bits.push((i as u32, o.var & 63));
+                d.mask |= 1u64 << (var & 63);
+                d.bits.push((i as u32, var & 63));
             }
         }
         deps
     }
+}
+
+/// Assignment bits per lookup of the single-word gather.
+const GATHER_BITS: u32 = 8;
+/// Entries of one gather lookup table.
+const GATHER_VALUES: usize = 1 << GATHER_BITS;
+
+/// The single-word gather of `levels` (at most 64) into a compact word (bit `q` = level
+/// `q`): per assignment byte that holds one of them, its (word, shift) and the compact bits
+/// of each of its 256 values.
+fn byte_gather(levels: &[Var]) -> (Vec<(u32, u32)>, Vec<[u64; GATHER_VALUES]>) {
+    let mut bytes: Vec<(u32, u32)> = Vec::new();
+    let mut lut: Vec<[u64; GATHER_VALUES]> = Vec::new();
+    for (q, v) in levels.iter().enumerate().take(64) {
+        let key = (v.0 >> 6, (v.0 & 63) & !(GATHER_BITS - 1));
+        let i = match bytes.iter().position(|n| *n == key) {
+            Some(i) => i,
+            None => {
+                bytes.push(key);
+                lut.push([0; GATHER_VALUES]);
+                bytes.len() - 1
+            }
+        };
+        if let Some(row) = lut.get_mut(i) {
+            for (x, slot) in row.iter_mut().enumerate() {
+                if (x >> (v.0 & (GATHER_BITS - 1))) & 1 == 1 {
+                    *slot |= 1u64 << q;
+                }
+            }
+        }
+    }
+    (bytes, lut)
+}
+
+/// One walk of the vector form of a [`Flat`]: every output of one independent part of the
+/// composed controller ([`VectorTable`], laid out by [`VectorTable::flat_links`] in
+/// [`Flat::links`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Sweep {
+    /// The link the walk starts from.
+    root: u32,
+    /// Links from this one on are entries; below it, terminals (their row is
+    /// `links[link >> START_BITS]`).
+    end: u32,
+    /// The window mask (`2^k - 1`).
+    mask: u64,
+    /// The part's outputs by assignment word (bit `i` of a row is output `i`).
+    deposits: Vec<Deposit>,
 }
 
 /// A [`BlockTable`] flattened for evaluation: link = `entry << (START_BITS + k) | start`,
@@ -619,7 +671,7 @@ struct Flat {
     /// Single-word gather: per assignment byte that holds a tested bit, its (word, shift)
     /// and the compact bits of each of its 256 values.
     bytes: Vec<(u32, u32)>,
-    lut: Vec<[u64; 256]>,
+    lut: Vec<[u64; GATHER_VALUES]>,
     /// Multi-word feedback: per output (in evaluation order) its (word, bit) positions in
     /// the compact words, when a later walk tests it.
     updates: Vec<Vec<(u32, u32)>>,
@@ -629,6 +681,11 @@ struct Flat {
     rows: Vec<u16>,
     /// The outputs grouped by assignment word, for the truth-table form (empty otherwise).
     deposits: Vec<Deposit>,
+    /// Vector form (composed, one compact word): one walk per independent part yields all
+    /// of its outputs. Empty otherwise.
+    sweeps: Vec<Sweep>,
+    /// Steps of the vector form's walks, summed (their longest paths).
+    sweep_steps: usize,
     levels: u32,
     /// Single word: some output is fed back into the compact word (an output's `cmask`
     /// is set). When none is (composed), the walks of a tick are independent and run
@@ -732,26 +789,9 @@ impl Flat {
             .collect();
         let mut moves: Vec<Move> = Vec::new();
         let mut bytes: Vec<(u32, u32)> = Vec::new();
-        let mut lut: Vec<[u64; 256]> = Vec::new();
+        let mut lut: Vec<[u64; GATHER_VALUES]> = Vec::new();
         if single {
-            for (q, v) in t.levels.iter().enumerate() {
-                let key = (v.0 >> 6, (v.0 & 63) & !7);
-                let i = match bytes.iter().position(|n| *n == key) {
-                    Some(i) => i,
-                    None => {
-                        bytes.push(key);
-                        lut.push([0; 256]);
-                        bytes.len() - 1
-                    }
-                };
-                if let Some(row) = lut.get_mut(i) {
-                    for (x, slot) in row.iter_mut().enumerate() {
-                        if (x >> (v.0 & 7)) & 1 == 1 {
-                            *slot |= 1u64 << q;
-                        }
-                    }
-                }
-            }
+            (bytes, lut) = byte_gather(&t.levels);
         } else {
             // Runs of consecutive variables going to consecutive bits of one word.
             let mut runs: Vec<(u32, u32, u32, u32)> = Vec::new(); // (var, word, bit, len)
@@ -790,6 +830,8 @@ impl Flat {
             updates,
             rows: Vec::new(),
             deposits: Vec::new(),
+            sweeps: Vec::new(),
+            sweep_steps: 0,
             levels: t.levels.len() as u32,
             feedback: false,
         };
@@ -806,10 +848,89 @@ impl Flat {
                             .fold(0u16, |r, i| r | (1 << i))
                     })
                     .collect();
-                flat.deposits = Deposit::of(&flat.outs);
+                flat.deposits = Deposit::of(flat.outs.iter().map(|o| o.var));
             }
         }
         Some(flat)
+    }
+
+    /// The vector form of a composed controller whose DAG is `dag` (root `i` is output
+    /// variable `outputs[i]`): one [`VectorTable`] per independent part (`k` variables per
+    /// step, or chosen by [`VectorTable::choose`]), all within [`TABLE_BUDGET`] links and one
+    /// compact word (the parts' levels side by side, at most 64). None when it does not fit.
+    fn vector(dag: &Dag, outputs: &[u32], k: Option<u32>) -> Option<Self> {
+        let mut levels: Vec<Var> = Vec::new();
+        let mut links: Vec<u32> = Vec::new();
+        let mut sweeps = Vec::new();
+        let mut sweep_steps = 0;
+        let mut consts: Vec<(u32, bool)> = Vec::new();
+        for (r, v) in dag.roots.iter().zip(outputs) {
+            match r {
+                NodeRef::False => consts.push((*v, false)),
+                NodeRef::True => consts.push((*v, true)),
+                NodeRef::Node(_) => {}
+            }
+        }
+        for part in dag.independent_parts()? {
+            let left = TABLE_BUDGET.checked_sub(links.len())?;
+            let t = match k {
+                Some(k) => VectorTable::new(&part.dag, k, left)?,
+                None => VectorTable::choose(&part.dag, left)?,
+            };
+            if t.flat_len() > left || levels.len() + t.levels.len() > 64 {
+                return None;
+            }
+            let base = u32::try_from(links.len()).ok()?;
+            let offset = levels.len() as u32;
+            let root = t.flat_root(base, offset)?;
+            links.extend(t.flat_links(base, offset)?);
+            levels.extend(t.levels.iter().copied());
+            sweep_steps += t.steps();
+            let vars: Vec<u32> = part
+                .members
+                .iter()
+                .map(|i| outputs.get(*i).copied())
+                .collect::<Option<_>>()?;
+            sweeps.push(Sweep {
+                root,
+                end: base.checked_add(t.rows.len() as u32)? << START_BITS,
+                mask: (1u64 << t.k) - 1,
+                deposits: Deposit::of(vars.into_iter()),
+            });
+        }
+        // Constant outputs: a part of their own, a terminal root.
+        if !consts.is_empty() {
+            let base = u32::try_from(links.len()).ok()?;
+            let row = consts
+                .iter()
+                .enumerate()
+                .filter(|(_, (_, b))| *b)
+                .fold(0u32, |r, (i, _)| r | (1 << i));
+            links.push(row);
+            sweeps.push(Sweep {
+                root: base << START_BITS,
+                end: (base + 1) << START_BITS,
+                mask: 0,
+                deposits: Deposit::of(consts.iter().map(|(v, _)| *v)),
+            });
+        }
+        let (bytes, lut) = byte_gather(&levels);
+        Some(Flat {
+            k: 0,
+            links,
+            outs: Vec::new(),
+            single: true,
+            moves: Vec::new(),
+            bytes,
+            lut,
+            updates: Vec::new(),
+            rows: Vec::new(),
+            deposits: Vec::new(),
+            sweeps,
+            sweep_steps,
+            levels: levels.len() as u32,
+            feedback: false,
+        })
     }
 
     #[inline]
@@ -852,11 +973,31 @@ impl Flat {
         let mut c = 0u64;
         for ((w, sh), t) in self.bytes.iter().zip(&self.lut) {
             let x = a.words.get(*w as usize).copied().unwrap_or(0);
-            c |= t[((x >> sh) & 255) as usize];
+            c |= t[((x >> sh) & (GATHER_VALUES as u64 - 1)) as usize];
         }
         if !self.rows.is_empty() {
             let r = u64::from(self.rows.get(c as usize).copied().unwrap_or(0));
-            self.deposit(a, r);
+            Self::deposit(&self.deposits, a, r);
+            return;
+        }
+        if !self.sweeps.is_empty() {
+            for w in &self.sweeps {
+                let mut at = w.root;
+                while at >= w.end {
+                    let idx = ((c >> (at & 63)) & w.mask) as usize;
+                    at = self
+                        .links
+                        .get((at >> START_BITS) as usize + idx)
+                        .copied()
+                        .unwrap_or(0);
+                }
+                let row = self
+                    .links
+                    .get((at >> START_BITS) as usize)
+                    .copied()
+                    .unwrap_or(0);
+                Self::deposit(&w.deposits, a, u64::from(row));
+            }
             return;
         }
         let one = 1u32 << (START_BITS + self.k);
@@ -884,8 +1025,8 @@ impl Flat {
     /// Write every output from a truth-table row (bit `i` = output `i`), one assignment word
     /// at a time.
     #[inline(always)]
-    fn deposit(&self, a: &mut Packed, row: u64) {
-        for d in &self.deposits {
+    fn deposit(deposits: &[Deposit], a: &mut Packed, row: u64) {
+        for d in deposits {
             let mut v = 0u64;
             for &(i, sh) in &d.bits {
                 v |= ((row >> i) & 1) << sh;
@@ -1046,7 +1187,26 @@ impl CompiledController {
         Self::build(ctl, engine, k, compose)
     }
 
+    /// Compile the composed controller in the vector form (one walk per independent part
+    /// of the outputs yields all of them, [`VectorTable`]) with `k` variables per step (None:
+    /// chosen by [`VectorTable::choose`]), even where [`CompiledController::new`] would
+    /// take a truth table; the form of [`CompiledController::new`] when the composition or
+    /// the vector tables do not fit ([`CompiledController::uses_vector`] says which).
+    pub fn with_vector<E: Engine>(ctl: &Controller<E>, engine: &E, k: Option<u32>) -> Self {
+        Self::build_form(ctl, engine, k, true, true)
+    }
+
     fn build<E: Engine>(ctl: &Controller<E>, engine: &E, k: Option<u32>, compose: bool) -> Self {
+        Self::build_form(ctl, engine, k, compose, false)
+    }
+
+    fn build_form<E: Engine>(
+        ctl: &Controller<E>,
+        engine: &E,
+        k: Option<u32>,
+        compose: bool,
+        vector: bool,
+    ) -> Self {
         let roots: Vec<E::Bdd> = ctl.funcs.iter().map(|(_, f)| f.clone()).collect();
         let dag = engine.to_dag(&roots);
         let outputs: Vec<u32> = ctl.funcs.iter().map(|(v, _)| v.0).collect();
@@ -1080,6 +1240,14 @@ impl CompiledController {
             None => BlockTable::choose(tdag),
         };
         out.flat = Flat::new(&out.table, &out.outputs, out.composed);
+        // The vector form, when composed, the block size is left to us and it is not a truth
+        // table (one load wins over any walk), or when asked for.
+        let truth = out.flat.as_ref().is_some_and(|f| !f.rows.is_empty());
+        if out.composed && (vector || (k.is_none() && !truth)) {
+            if let Some(f) = Flat::vector(tdag, &out.outputs, k.filter(|_| vector)) {
+                out.flat = Some(f);
+            }
+        }
         out
     }
 
@@ -1105,9 +1273,16 @@ impl CompiledController {
         self.composed
     }
 
-    /// True when ticks walk the block table (else the binary node walk).
+    /// True when ticks walk the block table or the vector tables (else the binary node
+    /// walk).
     pub fn uses_table(&self) -> bool {
         self.flat.is_some()
+    }
+
+    /// True when ticks take the vector form: one walk of a [`VectorTable`] per independent
+    /// part of the composed controller.
+    pub fn uses_vector(&self) -> bool {
+        self.flat.as_ref().is_some_and(|f| !f.sweeps.is_empty())
     }
 
     /// One tick: read state and input bits of `a`, write every controllable bit, in order
@@ -1165,7 +1340,9 @@ impl CompiledController {
     /// Steps of one tick through the block table (at most, summed over the controllable
     /// bits); [`CompiledController::walk_steps`] when the binary walk is used.
     pub fn table_steps(&self) -> usize {
-        if self.flat.is_some() {
+        if let Some(f) = self.flat.as_ref().filter(|f| !f.sweeps.is_empty()) {
+            f.sweep_steps
+        } else if self.flat.is_some() {
             self.table.steps()
         } else {
             self.walk_steps()

@@ -56,14 +56,15 @@ pub use aiger::{
     AigLatch, AigOrder, AigSignal, LatchReset, Literal, UnknownOrder,
 };
 pub use bdd::{
-    Biodivine, Budget, Dag, DagNode, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd, SiftStats,
-    Sifting, SiftingBdd, Var,
+    Biodivine, Budget, Dag, DagNode, DagPart, Engine, Exhausted, NodeRef, Op, Oxidd, OxiddBdd,
+    SiftStats, Sifting, SiftingBdd, Var,
 };
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use eval::{
-    BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link, Packed, BLOCK_VARS,
-    COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET, TRUTH_BITS, TRUTH_LEVELS,
+    BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link, Packed,
+    VectorTable, BLOCK_VARS, COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET, TRUTH_BITS,
+    TRUTH_LEVELS,
 };
 pub use export::{
     ControlEntry, ControllerFile, FileError, GuardEntry, LatchEntry, ObjectiveEntry, FORMAT,

@@ -5,7 +5,8 @@
 //! * on seeded random assignments for the shipped models;
 //! * a mutant (one output function negated) is caught, so the comparison can fail;
 //! * the block table ([`BlockTable`], k variables per step) for every k against the binary
-//!   walk, a corrupted table entry is caught, and a controller over more than 64 tested
+//!   walk, and the vector form (one product-table walk per independent part), a corrupted
+//!   table entry is caught, and a controller over more than 64 tested
 //!   variables (the multi-word form) is checked on random assignments.
 
 mod gen;
@@ -141,7 +142,9 @@ fn compiled_matches_apply_on_the_shipped_models() {
         assert!(compiled.is_composed(), "{}", path.display());
         let n = game.engine.num_vars() as usize;
         let plain = CompiledController::with_form(&ctl, &game.engine, None, false);
-        for c in [&compiled, &plain] {
+        let vector = CompiledController::with_vector(&ctl, &game.engine, None);
+        assert!(vector.uses_vector(), "{}", path.display());
+        for c in [&compiled, &plain, &vector] {
             let bad = mismatch(&game, &ctl, c, &winning, random(n, 20_000, k as u64));
             assert!(bad.is_none(), "{}: differs at {bad:?}", path.display());
         }
@@ -175,6 +178,57 @@ fn a_negated_output_is_caught() {
         caught += 1;
     }
     assert!(caught >= 50);
+}
+
+/// The vector form (one walk of a product table per independent part of the composed
+/// controller yields all of its outputs) at the chosen and at every other block size,
+/// exhaustively on the random models; a negated output compiled in that form is caught.
+#[test]
+fn vector_form_matches_apply_exhaustively_on_random_models() {
+    let (mut vector, mut caught) = (0, 0);
+    for seed in 0..300u64 {
+        let m = gen::model(seed);
+        let game = encode::<Biodivine>(&m, Budget::unlimited()).expect("encode");
+        let Some((ctl, winning)) = solved(&game) else {
+            continue;
+        };
+        let n = game.engine.num_vars() as usize;
+        let rows = || -> Box<dyn Iterator<Item = Vec<bool>>> {
+            if n <= 16 {
+                Box::new(exhaustive(n))
+            } else {
+                Box::new(random(n, 20_000, seed))
+            }
+        };
+        for k in [None, Some(1 + (seed as u32 % MAX_BLOCK_VARS))] {
+            let c = CompiledController::with_vector(&ctl, &game.engine, k);
+            if !c.uses_vector() {
+                continue;
+            }
+            vector += 1;
+            let bad = mismatch(&game, &ctl, &c, &winning, rows());
+            assert!(
+                bad.is_none(),
+                "seed {seed}, k = {k:?}: vector form differs at {bad:?}\n{}",
+                gen::dump(&m)
+            );
+            assert!(c.table_steps() <= c.walk_steps().max(1));
+        }
+        let mut mutant = ctl.clone();
+        let Some(first) = mutant.funcs.first_mut() else {
+            continue;
+        };
+        first.1 = game.engine.not(&first.1);
+        let c = CompiledController::with_vector(&mutant, &game.engine, None);
+        if c.uses_vector() {
+            let found = mismatch(&game, &ctl, &c, &winning, rows());
+            assert!(found.is_some(), "seed {seed}: the mutant went unnoticed");
+            caught += 1;
+        }
+    }
+    println!("vector form: {vector} controllers, {caught} mutants caught");
+    assert!(vector >= 500, "only {vector} vector forms");
+    assert!(caught >= 250, "only {caught} mutants");
 }
 
 #[test]

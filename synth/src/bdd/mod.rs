@@ -24,7 +24,7 @@ mod tests;
 
 pub use self::oxidd::{Oxidd, OxiddBdd};
 pub use biodivine::Biodivine;
-pub use dag::{Dag, DagNode, NodeRef};
+pub use dag::{Dag, DagNode, DagPart, NodeRef};
 pub use sifting::{SiftStats, Sifting, SiftingBdd};
 
 use std::fmt;
