@@ -298,8 +298,9 @@ fn json_report_and_tool_errors() {
 }
 
 /// `hdlgen --verilog-lowering composed` (ROMs instead of muxes, same ports and port map) of
-/// the counter and `uav_mutex`, comb and seq, is proved equivalent; the counter's comb design
-/// with bit 0 of truth-table entry 0 flipped is not.
+/// the counter and `uav_mutex`, comb and seq, and of the `vector` test model's comb design
+/// (a vector table walk) is proved equivalent; the counter's comb design with bit 0 of
+/// truth-table entry 0 flipped, and `vector`'s with its terminals' rows zeroed, are not.
 #[test]
 fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
     if !have("yosys") {
@@ -309,10 +310,19 @@ fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
         verilog_lowering: hdl_gen::VerilogLowering::Composed,
         ..hdl_gen::GenOptions::default()
     };
-    for m in ["counter", "uav_mutex"] {
-        let model = root().join(format!("models/{m}.ctrln"));
+    for m in ["counter", "uav_mutex", "vector"] {
+        let model = match m {
+            "vector" => root().join("hdl-gen/tests/models/vector.ctrln"),
+            _ => root().join(format!("models/{m}.ctrln")),
+        };
         let d = hdl_gen::load(&model, &hdl_gen::Limits::default()).expect("loads");
-        for style in [hdl_gen::Style::Comb, hdl_gen::Style::Seq] {
+        // `vector`'s seq design walks a block table of 9,472 links three times per output:
+        // too big for yosys' ROM mapping, so only its comb design (a vector table).
+        let styles: &[hdl_gen::Style] = match m {
+            "vector" => &[hdl_gen::Style::Comb],
+            _ => &[hdl_gen::Style::Comb, hdl_gen::Style::Seq],
+        };
+        for &style in styles {
             let dir = tmp(&format!("composed-{m}-{}", style.as_str()));
             let out = hdl_gen::generate_opts(&d, hdl_gen::Target::Verilog, style, false, &opts)
                 .expect("generates");
@@ -341,6 +351,21 @@ fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
                 std::fs::write(&file, bad).expect("write");
                 let (code, out) = equiv(&model, &file, &[], None);
                 assert_eq!(code, 1, "{name} flipped: {out}");
+                assert!(out.contains("distinguishing input: "), "{out}");
+            }
+            if m == "vector" {
+                assert!(text.contains("vector table"), "{name}");
+                // The terminals' rows are the low words of ROM row 0: zero them.
+                let bad = edit_line(&text, "dcs_tab0_rows[0] = ", |l| {
+                    let (head, hex) = l.split_once("'h").expect("hex");
+                    let digits = hex.trim_end_matches(';').len();
+                    let keep = digits.saturating_sub(8 * 8);
+                    format!("{head}'h{}{};", &hex[..keep], "0".repeat(digits - keep))
+                });
+                assert_ne!(bad, text, "zeroed nothing");
+                std::fs::write(&file, bad).expect("write");
+                let (code, out) = equiv(&model, &file, &[], None);
+                assert_eq!(code, 1, "{name} zeroed rows: {out}");
                 assert!(out.contains("distinguishing input: "), "{out}");
             }
         }

@@ -133,9 +133,10 @@ pub enum CLowering {
     Table,
     /// What `synth::CompiledController` evaluates: the composed controller split into
     /// independent components of outputs, each a truth table (at most
-    /// `synth::TRUTH_LEVELS` tested bits: one load per component per tick) or a block
-    /// table with the block size chosen per component (`synth::BlockTable::choose`);
-    /// components with equal tables share one array. `Table` for a `chained` netlist or a
+    /// `synth::TRUTH_LEVELS` tested bits: one load per component per tick), a vector table
+    /// (two or more outputs: one walk yields all of them, `synth::VectorTable::choose`,
+    /// within `synth::vector_budget`) or a block table with the block size chosen per
+    /// component (`synth::BlockTable::choose`); components with equal tables share one array. `Table` for a `chained` netlist or a
     /// component over 64 tested bits.
     Composed,
 }
@@ -160,7 +161,8 @@ pub enum VerilogLowering {
     #[default]
     Muxes,
     /// The plan of [`CLowering::Composed`] as ROMs: per independent component of outputs a
-    /// truth table read once, or a block table whose walk is unrolled to its longest path.
+    /// truth table read once, or a vector or block table whose walks are unrolled to their
+    /// longest paths.
     /// The muxes for a `chained` netlist or a component over 64 tested bits.
     Composed,
 }

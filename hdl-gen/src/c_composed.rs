@@ -8,8 +8,10 @@
 //!
 //! - a truth table, one `static const` entry per assignment of the component's tested bits,
 //!   output `i` at bit `i` of the entry: one load per component per tick, no walk;
-//! - else a k-ary block table walked from each output's root over the component's compact
-//!   word of tested bits, as in `--c-lowering table` but with the chosen k.
+//! - else, for two or more outputs, a vector table ([`synth::VectorTable`]): one walk over
+//!   the component's compact word of tested bits ends at a row holding all its outputs;
+//! - else a k-ary block table walked from each output's root over the compact word, as in
+//!   `--c-lowering table` but with the chosen k.
 //!
 //! Components whose tables are equal (two copies of one controller over different
 //! variables, such as the two axes of `uav_attitude`) share one array. The netlist must be
@@ -153,7 +155,11 @@ impl<'a> Composed<'a> {
                 .into(),
             " * first child, the low 8 bits the level where its window starts in c; entries 0 and"
                 .into(),
-            " * 1 are false and true).".into(),
+            " * 1 are false and true), or a k-ary vector table, one walk for all the outputs of"
+                .into(),
+            " * the component (positions 0 .. rows - 1 hold the terminals' rows, output i at bit i,"
+                .into(),
+            " * then the entries' children; a link is position << 8 | start).".into(),
         ];
         for (j, c) in self.plan.comps.iter().enumerate() {
             let what = match (&c.form, self.plan.arrays.get(c.array)) {
@@ -162,6 +168,12 @@ impl<'a> Composed<'a> {
                 }
                 (Form::Walk { k, .. }, Some(Array::Links { links, .. })) => {
                     format!("{k}-bit block table, {} links", links.len())
+                }
+                (Form::Vector { k, steps, .. }, Some(Array::Vector { rows, links, .. })) => {
+                    format!(
+                        "{k}-bit vector table, {rows} rows and {} links, walks of at most {steps} steps",
+                        links.len() - rows
+                    )
                 }
                 _ => String::new(),
             };
@@ -174,11 +186,16 @@ impl<'a> Composed<'a> {
         }
         l.push(" */".into());
         let mut ks = BTreeSet::new();
+        let mut vks = BTreeSet::new();
         for (a, arr) in self.plan.arrays.iter().enumerate() {
             let (ty, values): (&str, Vec<u64>) = match arr {
                 Array::Truth { width, entries } => (uint(*width), entries.clone()),
                 Array::Links { k, links } => {
                     ks.insert(*k);
+                    ("uint32_t", links.iter().map(|x| u64::from(*x)).collect())
+                }
+                Array::Vector { k, links, .. } => {
+                    vks.insert(*k);
                     ("uint32_t", links.iter().map(|x| u64::from(*x)).collect())
                 }
             };
@@ -208,6 +225,20 @@ impl<'a> Composed<'a> {
             ));
             l.push("    }".into());
             l.push(format!("    return at >= {}u;", 1u32 << shift));
+            l.push("}".into());
+        }
+        for k in vks {
+            l.push(format!(
+                "static uint32_t {n}_vwalk{k}(const uint32_t *tab, const uint64_t c, uint32_t at, const uint32_t end)"
+            ));
+            l.push("{".into());
+            l.push("    while (at >= end) {".into());
+            l.push(format!(
+                "        at = tab[(at >> {START_BITS}) + (unsigned)((c >> (at & 63u)) & {}u)];",
+                (1u32 << k) - 1
+            ));
+            l.push("    }".into());
+            l.push(format!("    return tab[at >> {START_BITS}];"));
             l.push("}".into());
         }
         l
@@ -298,6 +329,26 @@ impl<'a> Composed<'a> {
                             "const unsigned {v} = {}_walk{k}({arr}, {word}, {arr}[{}u + (unsigned)({window})]);",
                             self.name,
                             r >> START_BITS
+                        ));
+                    }
+                }
+                (Form::Vector { k, root, end, .. }, _) => {
+                    // The first step taken here, as for the block walks.
+                    let mask = (1u32 << k) - 1;
+                    let start = root & ((1 << START_BITS) - 1);
+                    let window = if start == 0 {
+                        format!("{word} & {mask}u")
+                    } else {
+                        format!("({word} >> {start}) & {mask}u")
+                    };
+                    lines.push(format!(
+                        "const uint32_t e{j} = {}_vwalk{k}({arr}, {word}, {arr}[{}u + (unsigned)({window})], {end}u);",
+                        self.name,
+                        root >> START_BITS
+                    ));
+                    for (i, v) in c.outs.iter().map(|o| o.name()).enumerate() {
+                        lines.push(format!(
+                            "const unsigned {v} = (unsigned)(e{j} >> {i}) & 1u;"
                         ));
                     }
                 }

@@ -8,7 +8,11 @@
 //!
 //! - a truth table, one entry per assignment of the component's tested bits (its compact
 //!   word), output `i` at bit `i` of the entry;
-//! - else a k-ary block table walked from each output's root over the compact word.
+//! - else, for two or more outputs, a vector table ([`synth::VectorTable::choose`], what the
+//!   software controller takes then too): one walk over the compact word yields every
+//!   output of the component (a row), about levels / k steps instead of outputs × levels / k;
+//! - else (one output, or a product over the table budget) a k-ary block table walked from
+//!   each output's root over the compact word.
 //!
 //! Components whose tables are equal (two copies of one controller over different
 //! variables, such as the two axes of `uav_attitude`) share one array. The C and Verilog
@@ -16,7 +20,7 @@
 
 use crate::c_walk::{netlist_dag, var_places};
 use crate::netlist::{BitRef, Netlist, PortRole, Style};
-use synth::{BlockTable, DagPart, NodeRef};
+use synth::{BlockTable, DagPart, NodeRef, VectorTable};
 
 /// Low bits of a walk link: the start level of the entry it points to (as in
 /// `synth::CompiledController`).
@@ -31,6 +35,14 @@ pub(crate) enum Array {
     /// children are links `e << k .. (e + 1) << k`; entries 0 and 1 (false, true) point to
     /// themselves.
     Links { k: u32, links: Vec<u32> },
+    /// A vector table ([`synth::VectorTable::flat_links`]): positions `0..rows` hold the
+    /// terminals' rows (bit `i` = output `i` of the component), then each entry's `2^k`
+    /// children; a link is `position << 8 | start`.
+    Vector {
+        k: u32,
+        rows: usize,
+        links: Vec<u32>,
+    },
 }
 
 /// How one component is evaluated.
@@ -43,6 +55,15 @@ pub(crate) enum Form {
         k: u32,
         roots: Vec<u32>,
         depths: Vec<usize>,
+    },
+    /// One walk for all outputs from link `root` while the link is at least `end`; the
+    /// row at the terminal's position holds output `i` at bit `i`. `steps`: the longest
+    /// walk (at least 1: a component's root is never a terminal).
+    Vector {
+        k: u32,
+        root: u32,
+        end: u32,
+        steps: usize,
     },
 }
 
@@ -134,6 +155,10 @@ impl Plan {
                 .iter()
                 .map(|i| names.get(*i).copied())
                 .collect::<Option<_>>()?;
+            let vector = (table.truth_table().is_none() && outs.len() >= 2)
+                .then(|| VectorTable::choose(&sub, synth::vector_budget(table.links())))
+                .flatten()
+                .filter(|v| v.levels == table.levels);
             let (form, array) = match table.truth_table().filter(|_| outs.len() <= 64) {
                 Some(tt) => {
                     let l = table.levels.len();
@@ -151,6 +176,25 @@ impl Plan {
                         Array::Truth {
                             width: outs.len(),
                             entries,
+                        },
+                    )
+                }
+                None if vector.is_some() => {
+                    let v = vector?;
+                    let links = v.flat_links(0, 0)?;
+                    let root = v.flat_root(0, 0)?;
+                    let end = (v.rows.len() as u32) << START_BITS;
+                    (
+                        Form::Vector {
+                            k: v.k,
+                            root,
+                            end,
+                            steps: v.steps(),
+                        },
+                        Array::Vector {
+                            k: v.k,
+                            rows: v.rows.len(),
+                            links,
                         },
                     )
                 }

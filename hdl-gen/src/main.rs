@@ -58,14 +58,15 @@ struct Cli {
     /// table: the BDD as a k-ary block table, 6 tested bits per step (about depth / 6 steps);
     /// composed: the software controller's form (synth's CompiledController): per
     /// independent component of outputs a truth table (at most 16 tested bits: one load per
-    /// tick) or a block table of 6..8 bits per step chosen per component (falls back to
-    /// table for --lowering chained).
+    /// tick), a vector table (two or more outputs: one walk yields all of them) or a block
+    /// table, 6..8 bits per step chosen per component (falls back to table for --lowering
+    /// chained).
     #[arg(long, value_enum, default_value = "muxes")]
     c_lowering: CLowering,
     /// `verilog` only: muxes (default): one 2:1 mux per BDD node; composed: the form of
     /// `--c-lowering composed` as ROMs (per independent component of outputs a truth table
-    /// read once, or a block table whose walk is unrolled to its longest path; same ports
-    /// and port map; falls back to muxes for --lowering chained).
+    /// read once, or a vector or block table whose walks are unrolled to their longest
+    /// paths; same ports and port map; falls back to muxes for --lowering chained).
     #[arg(long, value_enum, default_value = "muxes")]
     verilog_lowering: VerilogLowering,
     /// Shorthand for `--lowering flat`.

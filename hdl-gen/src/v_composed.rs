@@ -8,7 +8,11 @@
 //! - a block table is a ROM of links (`entry << (8 + k) | start`) and each output's walk is
 //!   unrolled to its longest path: step `s` reads the link of step `s - 1` and takes the
 //!   child of the `k` bits of the word at the link's start level; the constants (entries 0
-//!   and 1) point to themselves, so a walk that ends early stays put. The ROM is written
+//!   and 1) point to themselves, so a walk that ends early stays put;
+//! - a vector table (a component of two or more outputs) is one such walk for all of them,
+//!   each step a mux that keeps a terminal's link (a walk that ended early; entry links
+//!   carry a flag bit in the ROM, so the test is one bit, not a comparison), and the row at
+//!   the terminal's position holds output `i` at bit `i`. The ROM is written
 //!   one 2^k-link row (one entry) per statement and unpacked by a loop at time 0: one
 //!   statement per link would cost Verilator and the C++ compiler minutes for the ~1.2 M
 //!   links of `uav_altitude` (measured: verilator 75 s, g++ -O0 over 4 min), the rows take
@@ -21,6 +25,10 @@ use crate::composed::{Array, Form, Out, Plan, START_BITS};
 use crate::hdl_body::{body, Body, Spelling};
 use crate::netlist::{Netlist, Style};
 use std::fmt::Write as _;
+
+/// The bit of a vector-table link in the ROM that marks an entry (the walk goes on) rather
+/// than a terminal: a start level (at most 64 + 8 bits of compact word) takes bits 0 to 6.
+const ENTRY_BIT: u32 = 7;
 
 /// One ROM written by an `initial` block.
 pub(crate) struct Rom {
@@ -114,6 +122,10 @@ pub(crate) fn composed_body(
                 links.len(),
                 depths.iter().max().copied().unwrap_or(0)
             ),
+            (Form::Vector { k, steps, .. }, Some(Array::Vector { rows, links, .. })) => format!(
+                "{k}-bit vector table, {rows} rows and {} links, one walk of at most {steps} steps",
+                links.len() - rows
+            ),
             _ => String::new(),
         };
         notes.push(format!(
@@ -178,6 +190,55 @@ pub(crate) fn composed_body(
                     assigns.push((out.name(), format!("{arr}[{}][{shift}]", step(*d))));
                 }
             }
+            (Form::Vector { k, root, steps, .. }, Some(Array::Vector { links, .. })) => {
+                let k = *k as usize;
+                bits.insert(0, format!("{k}'d0"));
+                wires.push(format!("[{}:0] {word}", l + k - 1));
+                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                let ib = index_bits(links.len().next_multiple_of(1 << k));
+                let sb = index_bits(l + k);
+                let pad = |x: String| format!("{{{}'d0, {x}}}", ib - k);
+                let hi = ib - 1 + START_BITS as usize;
+                // `dcs_p<j>_<s>`: where the link after step `s` is; a walk that reached a
+                // terminal (a link below `end`) stays there.
+                let at = |s: usize| format!("dcs_p{j}_{s}");
+                let start = root & ((1 << START_BITS) - 1);
+                wires.push(format!("[{}:0] {}", ib - 1, at(1)));
+                assigns.push((
+                    at(1),
+                    format!(
+                        "{ib}'d{} + {}",
+                        root >> START_BITS,
+                        pad(format!("{word}[{start} +: {k}]"))
+                    ),
+                ));
+                for s in 2..=*steps {
+                    let prev = format!("{arr}[{}]", at(s - 1));
+                    wires.push(format!("[{}:0] {}", ib - 1, at(s)));
+                    assigns.push((
+                        at(s),
+                        format!(
+                            "{prev}[{ENTRY_BIT}] ? {prev}[{hi}:{START_BITS}] + {} : {}",
+                            pad(format!("{word}[{prev}[{}:0] +: {k}]", sb - 1)),
+                            at(s - 1)
+                        ),
+                    ));
+                }
+                let row = format!("dcs_e{j}");
+                let w = c.outs.len();
+                wires.push(format!("[{}:0] {row}", w - 1));
+                assigns.push((
+                    row.clone(),
+                    format!(
+                        "{arr}[{arr}[{}][{hi}:{START_BITS}]][{}:0]",
+                        at((*steps).max(1)),
+                        w - 1
+                    ),
+                ));
+                for (i, out) in c.outs.iter().enumerate() {
+                    assigns.push((out.name(), format!("{row}[{i}]")));
+                }
+            }
             _ => return None,
         }
     }
@@ -201,8 +262,22 @@ pub(crate) fn composed_body(
                         .collect(),
                 });
             }
-            Array::Links { k, links } => {
+            Array::Links { k, links } | Array::Vector { k, links, .. } => {
                 let per = 1usize << k;
+                // Whole rows (a vector table's rows come first, so its length is no
+                // multiple of 2^k; the padding is never read).
+                let mut links = links.clone();
+                if let Array::Vector { rows, .. } = arr {
+                    // Entry links (from the terminals' end on) get the flag the walk tests
+                    // (a start level uses the 7 bits below it).
+                    let end = (*rows as u32) << START_BITS;
+                    for x in links.iter_mut().skip(*rows) {
+                        if *x >= end {
+                            *x |= 1 << ENTRY_BIT;
+                        }
+                    }
+                }
+                links.resize(links.len().next_multiple_of(per), 0);
                 let rows = format!("{n}_rows");
                 let var = format!("{n}_i");
                 let mut init: Vec<String> = links
@@ -219,12 +294,22 @@ pub(crate) fn composed_body(
                     eb + *k as usize - 1,
                     k - 1
                 ));
-                roms.push(Rom {
-                    comment: format!(
+                let comment = match arr {
+                    Array::Vector { rows, .. } => format!(
+                        "{n}: {k}-bit vector table (positions 0 to {} hold the terminals' rows, \
+                         output i at bit i, then the entries' children; link = position << {START_BITS} | start), \
+                         written {per} links per row.",
+                        rows - 1
+                    ),
+                    _ => format!(
                         "{n}: {k}-bit block table (link = entry << {} | start; entry e's children \
                          are links e << {k} on; entries 0 and 1, false and true, point to themselves), \
-                         written one entry ({per} links) per row."
-                    , START_BITS as usize + *k as usize),
+                         written one entry ({per} links) per row.",
+                        START_BITS as usize + *k as usize
+                    ),
+                };
+                roms.push(Rom {
+                    comment,
                     decl: format!("reg [31:0] {n} [0:{}]", links.len() - 1),
                     rows_decl: Some(format!(
                         "reg [{}:0] {rows} [0:{}]",

@@ -190,7 +190,7 @@ impl Backend for Verilog {
                 );
                 header.insert(
                     2,
-                    "per independent component of outputs a truth table or an unrolled block-table walk."
+                    "per independent component of outputs a truth table, an unrolled vector-table walk or unrolled block-table walks."
                         .into(),
                 );
             }

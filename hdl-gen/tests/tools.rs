@@ -703,10 +703,11 @@ fn with_array(text: &str, open: usize, end: usize, values: &[u64]) -> String {
 /// testbench (the vectors are the software controller's outputs: every input combination
 /// for the comb designs of the counter, `reserved` and `uav_mutex`, seeded random plus
 /// corner cases and reachable states otherwise). Composed netlists (flat, direct) get
-/// truth tables (counter, `uav_mutex`) or block-table walks (`wide`: two components over
-/// 18 tested bits sharing one table); chained falls back to `--c-lowering table`. Corrupted
-/// truth-table entries, gather tables and block-table entries, and walks that stop early
-/// (after two of `wide`'s three steps), must each fail the testbench.
+/// truth tables (counter, `uav_mutex`), block-table walks (`wide`: two one-output components
+/// over 18 tested bits sharing one table) or a vector table (`vector`: three outputs over 18
+/// tested bits, one walk); chained falls back to `--c-lowering table`. Corrupted truth-table
+/// entries, gather tables, block-table entries and vector-table rows, and walks that stop
+/// early (after two of three steps), must each fail the testbench.
 #[test]
 fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
     if !have("gcc") {
@@ -718,6 +719,7 @@ fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
         (COUNTER, "counter"),
         ("../models/uav_mutex.ctrln", "uav_mutex"),
         ("tests/models/wide.ctrln", "wide"),
+        ("tests/models/vector.ctrln", "vector"),
     ] {
         let d = model(rel);
         for style in [Style::Comb, Style::Seq] {
@@ -770,7 +772,7 @@ fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
                 let truth = c_array(&text, &format!("{n}_tt0"));
                 assert_eq!(
                     truth.is_some(),
-                    stem != "wide",
+                    !matches!(stem, "wide" | "vector"),
                     "{n}: truth table expected for at most 16 tested bits"
                 );
                 let mut fails = |m: String, what: &str| {
@@ -819,6 +821,21 @@ fn c_composed_compiles_pedantic_testbench_passes_and_corrupted_entries_fail() {
                     assert_ne!(m, text);
                     fails(m, "walks stopping after two steps");
                 }
+                if stem == "vector" {
+                    // One walk yields the three outputs: a flipped bit of a terminal's row,
+                    // and the walk stopping after two of its three steps, fail.
+                    assert_eq!(text.matches(&format!("_vwalk6({n}_tab0, ")).count(), 1);
+                    assert!(!text.contains("_walk6("), "{n}: block walks");
+                    let (open, end, links) = c_array(&text, &format!("{n}_tab0")).expect("table");
+                    for bit in [1, 2, 4] {
+                        let mut bad = links.clone();
+                        bad[0] ^= bit;
+                        fails(with_array(&text, open, end, &bad), "row 0 flipped");
+                    }
+                    let m = text.replacen("while (at >= end)", "if (at >= end)", 1);
+                    assert_ne!(m, text);
+                    fails(m, "the walk stopping after two steps");
+                }
             }
         }
     }
@@ -852,9 +869,10 @@ fn with_rom_entry(text: &str, from: &str, f: impl Fn(&str) -> String) -> Option<
 /// --lint-only -Wall` clean and pass their testbenches (the software controller's outputs)
 /// under iverilog, and the counter's seq and `uav_mutex`'s comb design also under `verilator
 /// --binary`; the
-/// composed form is what they get (truth tables, block-table walks for `wide`). A flipped
-/// truth-table entry (exhaustive comb vectors) and a zeroed block-table row (every link of
-/// `wide`'s first root entry false) must fail the testbench.
+/// composed form is what they get (truth tables, block-table walks for `wide`, a vector
+/// table for `vector`). A flipped truth-table entry (exhaustive comb vectors), a zeroed
+/// block-table row (every link of `wide`'s first root entry false) and a zeroed first ROM
+/// row of `vector` (its terminals' rows) must fail the testbench.
 #[test]
 fn verilog_composed_lints_passes_testbenches_and_corrupted_roms_fail() {
     if !have("verilator") || !have("iverilog") {
@@ -866,6 +884,7 @@ fn verilog_composed_lints_passes_testbenches_and_corrupted_roms_fail() {
         ("../models/uav_mutex.ctrln", "uav_mutex"),
         (RESERVED, "reserved"),
         ("tests/models/wide.ctrln", "wide"),
+        ("tests/models/vector.ctrln", "vector"),
         ("tests/models/multi_init.ctrln", "multi_init"),
         ("tests/models/zero_width.ctrln", "zero_width"),
     ] {
@@ -925,7 +944,15 @@ fn verilog_composed_lints_passes_testbenches_and_corrupted_roms_fail() {
                     .expect("row");
                 fails(bad, "row 2 zeroed");
             }
+            if stem == "vector" {
+                assert!(text.contains("dcs_e0 = "), "{n}: no vector walk");
+                // Row 0 of the ROM holds the terminals' rows (its low words) and the first
+                // links.
+                let bad = with_rom_entry(&text, "dcs_tab0_rows[0] = ", |h| "0".repeat(h.len()))
+                    .expect("row");
+                fails(bad, "row 0 zeroed");
+            }
         }
     }
-    assert_eq!(mutants, 7, "corrupted ROMs tried");
+    assert_eq!(mutants, 8, "corrupted ROMs tried");
 }

@@ -856,9 +856,9 @@ impl Flat {
 
     /// The vector form of a composed controller whose DAG is `dag` (root `i` is output
     /// variable `outputs[i]`): one [`VectorTable`] per independent part (`k` variables per
-    /// step, or chosen by [`VectorTable::choose`]), all within [`TABLE_BUDGET`] links and one
+    /// step, or chosen by [`VectorTable::choose`]), all within `budget` links and one
     /// compact word (the parts' levels side by side, at most 64). None when it does not fit.
-    fn vector(dag: &Dag, outputs: &[u32], k: Option<u32>) -> Option<Self> {
+    fn vector(dag: &Dag, outputs: &[u32], k: Option<u32>, budget: usize) -> Option<Self> {
         let mut levels: Vec<Var> = Vec::new();
         let mut links: Vec<u32> = Vec::new();
         let mut sweeps = Vec::new();
@@ -872,7 +872,7 @@ impl Flat {
             }
         }
         for part in dag.independent_parts()? {
-            let left = TABLE_BUDGET.checked_sub(links.len())?;
+            let left = budget.checked_sub(links.len())?;
             let t = match k {
                 Some(k) => VectorTable::new(&part.dag, k, left)?,
                 None => VectorTable::choose(&part.dag, left)?,
@@ -1138,6 +1138,21 @@ pub const COMPOSE_GROWTH: usize = 4;
 /// The most links (4 bytes each) [`CompiledController::new`] spends on a table: 2^21 = 8 MB.
 pub const TABLE_BUDGET: usize = 1 << 21;
 
+/// The most links the vector form may take where the block table takes `block_links`:
+/// twice as many, at least 2^16, at most [`TABLE_BUDGET`]. The product of the outputs'
+/// diagrams stays near the shared DAG's size for controllers (collab3's manager: 1.8 times
+/// the block table at 8 bits per step), but explodes for next-state functions, whose rows
+/// are about the states (`hdlgen --style seq`: 265,208 rows for 18 state bits).
+///
+/// ```
+/// assert_eq!(synth::vector_budget(1_000), 1 << 16);
+/// assert_eq!(synth::vector_budget(100_000), 200_000);
+/// assert_eq!(synth::vector_budget(usize::MAX), synth::TABLE_BUDGET);
+/// ```
+pub fn vector_budget(block_links: usize) -> usize {
+    block_links.saturating_mul(2).clamp(1 << 16, TABLE_BUDGET)
+}
+
 /// The controller with every earlier output substituted into the later ones, as one DAG;
 /// None when the engine runs out of budget or the diagrams grow too much.
 fn composed_dag<E: Engine>(ctl: &Controller<E>, engine: &E, base: usize) -> Option<Dag> {
@@ -1244,7 +1259,8 @@ impl CompiledController {
         // table (one load wins over any walk), or when asked for.
         let truth = out.flat.as_ref().is_some_and(|f| !f.rows.is_empty());
         if out.composed && (vector || (k.is_none() && !truth)) {
-            if let Some(f) = Flat::vector(tdag, &out.outputs, k.filter(|_| vector)) {
+            let budget = vector_budget(out.table.links());
+            if let Some(f) = Flat::vector(tdag, &out.outputs, k.filter(|_| vector), budget) {
                 out.flat = Some(f);
             }
         }

@@ -62,8 +62,8 @@ pub use bdd::{
 pub use encode::{encode, encode_with, EncodeOptions, VarOrder};
 pub use error::{Error, InputError, Result, Source};
 pub use eval::{
-    BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link, Packed,
-    VectorTable, BLOCK_VARS, COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET, TRUTH_BITS,
+    vector_budget, BlockEntry, BlockTable, CompiledBdd, CompiledController, CompiledDag, Link,
+    Packed, VectorTable, BLOCK_VARS, COMPOSE_GROWTH, MAX_BLOCK_VARS, TABLE_BUDGET, TRUTH_BITS,
     TRUTH_LEVELS,
 };
 pub use export::{

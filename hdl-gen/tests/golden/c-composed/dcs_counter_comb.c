@@ -5,7 +5,9 @@
  * of outputs, as a truth table (entry c = the outputs under the tested bits c) or a
  * k-ary block table (a link is entry << (8 + k) | start: link >> 8 is the entry's
  * first child, the low 8 bits the level where its window starts in c; entries 0 and
- * 1 are false and true).
+ * 1 are false and true), or a k-ary vector table, one walk for all the outputs of
+ * the component (positions 0 .. rows - 1 hold the terminals' rows, output i at bit i,
+ * then the entries' children; a link is position << 8 | start).
  * component 0: 1 outputs over 6 tested bits, truth table, 64 x uint8_t (dcs_counter_comb_tt0).
  */
 static const uint8_t dcs_counter_comb_tt0[64] = {
