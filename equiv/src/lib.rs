@@ -35,7 +35,7 @@ mod compare;
 mod readback;
 
 pub use compare::{check, BitDiff, DiffKind, Mismatch, PortValue, Report};
-pub use readback::{read_back, Hdl, PortBit, ReadBack};
+pub use readback::{read_back, Hdl, PortBit, ReadBack, YOSYS_MEMORY_MB};
 
 /// What can go wrong while running the external tools.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]

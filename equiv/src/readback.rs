@@ -151,20 +151,62 @@ fn script_for(k: usize) -> String {
     )
 }
 
+/// The address space yosys may take, in MB. Mapping large ROMs to logic (`memory`) grows
+/// with entries × read ports: a composed seq design with a 9,472-link table took yosys to
+/// 18 GB before it was stopped. Under the cap it fails instead (exit 2, "the tools failed"),
+/// and the machine stays usable; the shipped and test designs read back within 1 GB.
+pub const YOSYS_MEMORY_MB: u64 = 4096;
+
+/// `prlimit`'s path, when installed (util-linux).
+fn prlimit() -> Option<PathBuf> {
+    ["/usr/bin/prlimit", "/bin/prlimit"]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.exists())
+}
+
+/// True when `tool` is a file in one of `PATH`'s folders.
+fn on_path(tool: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(tool).is_file()))
+}
+
 fn yosys(script: &str, path: &Path, work: &Path) -> Result<Output, ToolError> {
     std::fs::write(path, script).map_err(|source| ToolError::Io {
         path: path.display().to_string(),
         source,
     })?;
-    run(
+    let mut cmd = match prlimit() {
+        // (prlimit itself would report a missing yosys as a failure, not as NotFound.)
+        Some(p) if on_path("yosys") => {
+            let mut c = Command::new(p);
+            c.arg(format!("--as={}", YOSYS_MEMORY_MB << 20))
+                .arg("--")
+                .arg("yosys");
+            c
+        }
+        _ => Command::new("yosys"),
+    };
+    let o = run(
         "yosys",
         "yosys",
-        Command::new("yosys")
-            .arg("-q")
-            .arg("-s")
-            .arg(path)
-            .current_dir(work),
-    )
+        cmd.arg("-q").arg("-s").arg(path).current_dir(work),
+    )?;
+    Ok(o)
+}
+
+/// The log of a failed yosys run, with the memory cap named when it was the cause.
+fn yosys_log(o: &Output) -> String {
+    let log = log_of(o);
+    if log.contains("bad_alloc") || log.contains("out of memory") {
+        format!(
+            "{log}\n(yosys ran out of its {YOSYS_MEMORY_MB} MB address-space limit: large \
+             ROMs, such as `hdlgen --verilog-lowering composed` block tables, map to a mux over \
+             every entry per read; check such designs with their testbenches instead)"
+        )
+    } else {
+        log
+    }
 }
 
 /// A port bit from an AIGER symbol as yosys writes it: `name[bit]`, or `name` for a
@@ -348,7 +390,7 @@ pub fn read_back(files: &[PathBuf]) -> Vec<Result<ReadBack, ToolError>> {
                     return Err(ToolError::Failed {
                         tool: "yosys",
                         file: j.file.display().to_string(),
-                        log: log_of(&o),
+                        log: yosys_log(&o),
                     });
                 }
             }

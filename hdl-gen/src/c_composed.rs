@@ -42,7 +42,20 @@ enum Gather {
         byte: usize,
         lut: usize,
     },
+    /// Up to 8 one-bit ports, in port (struct field) order: field `i` goes to byte `i` of a
+    /// word (adjacent `uint8_t` fields: gcc merges the loads into one), bit 0 of each byte is
+    /// packed into one byte by a multiply (field `i` to bit `7 - i`), and that byte is
+    /// looked up in a 256-entry table of their levels.
+    Bools { ports: Vec<usize>, lut: usize },
 }
+
+/// The multiplier that packs bit 0 of each byte of a word into its top byte (byte `i` to
+/// bit `56 + 7 - i`): the partial products are distinct powers of two, so nothing carries.
+const PACK_BYTES: u64 = 0x8040201008040201;
+
+/// One-bit ports gathered one at a time up to this many per group; from here on
+/// [`Gather::Bools`].
+const BOOLS_FROM: usize = 5;
 
 /// The composed lowering of one design.
 pub(crate) struct Composed<'a> {
@@ -59,19 +72,63 @@ pub(crate) struct Composed<'a> {
 /// The gather of `places` (level `q` = port bit `places[q]`): per port byte, one shifted
 /// and masked copy when its tested bits are one run going to consecutive levels, else a
 /// lookup table (added to `luts`, shared when equal).
-fn plan(places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)>) -> Vec<Gather> {
+fn plan(nl: &Netlist, places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)>) -> Vec<Gather> {
+    let ty = uint(places.len());
+    let lut_of = |table: Vec<u64>, luts: &mut Vec<(&'static str, Vec<u64>)>| match luts
+        .iter()
+        .position(|(t, v)| *t == ty && *v == table)
+    {
+        Some(i) => i,
+        None => {
+            luts.push((ty, table));
+            luts.len() - 1
+        }
+    };
+    // One-bit ports (their one bit tested), in port order, by groups of 8.
+    let mut bools: Vec<(usize, usize)> = places
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| nl.ports.get(b.port).is_some_and(|p| p.width == 1))
+        .map(|(q, b)| (b.port, q))
+        .collect();
+    bools.sort_unstable();
+    let mut out = Vec::new();
+    let mut grouped = vec![false; places.len()];
+    for group in bools.chunks(8).filter(|g| g.len() >= BOOLS_FROM) {
+        let table: Vec<u64> = (0..256usize)
+            .map(|x| {
+                group
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| (x >> (7 - i)) & 1 == 1)
+                    .map(|(_, (_, q))| 1u64 << q)
+                    .sum()
+            })
+            .collect();
+        for (_, q) in group {
+            if let Some(g) = grouped.get_mut(*q) {
+                *g = true;
+            }
+        }
+        out.push(Gather::Bools {
+            ports: group.iter().map(|(p, _)| *p).collect(),
+            lut: lut_of(table, luts),
+        });
+    }
     // (port, byte) -> (bit in the byte, level) of its tested bits.
     type Byte = ((usize, usize), Vec<(usize, usize)>);
     let mut bytes: Vec<Byte> = Vec::new();
-    for (q, b) in places.iter().enumerate() {
+    for (q, b) in places
+        .iter()
+        .enumerate()
+        .filter(|(q, _)| !grouped.get(*q).copied().unwrap_or(false))
+    {
         let key = (b.port, b.bit / 8);
         match bytes.iter_mut().find(|(k, _)| *k == key) {
             Some((_, v)) => v.push((b.bit % 8, q)),
             None => bytes.push((key, vec![(b.bit % 8, q)])),
         }
     }
-    let ty = uint(places.len());
-    let mut out = Vec::new();
     for ((port, byte), mut bits) in bytes {
         bits.sort_unstable();
         let run = bits
@@ -93,13 +150,7 @@ fn plan(places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)>) -> Vec<Gath
                             .sum()
                     })
                     .collect();
-                let lut = match luts.iter().position(|(t, v)| *t == ty && *v == table) {
-                    Some(i) => i,
-                    None => {
-                        luts.push((ty, table));
-                        luts.len() - 1
-                    }
-                };
+                let lut = lut_of(table, luts);
                 out.push(Gather::Lut { port, byte, lut });
             }
         }
@@ -117,7 +168,7 @@ impl<'a> Composed<'a> {
         let gathers = plan
             .comps
             .iter()
-            .map(|c| self::plan(&c.places, &mut luts))
+            .map(|c| self::plan(nl, &c.places, &mut luts))
             .collect();
         Some(Composed {
             nl,
@@ -280,6 +331,21 @@ impl<'a> Composed<'a> {
                     format!("(unsigned)(({f} >> {}) & 255u)", byte * 8)
                 };
                 format!("(uint64_t){}_lut{lut}[{idx}]", self.name)
+            }
+            Gather::Bools { ref ports, lut } => {
+                let word: Vec<String> = ports
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| match i {
+                        0 => format!("(uint64_t){}", self.field(*p)),
+                        _ => format!("(uint64_t){} << {}", self.field(*p), 8 * i),
+                    })
+                    .collect();
+                format!(
+                    "(uint64_t){}_lut{lut}[(unsigned)((({}) & 0x0101010101010101ull) * 0x{PACK_BYTES:x}ull >> 56)]",
+                    self.name,
+                    word.join(" | ")
+                )
             }
         }
     }
