@@ -329,6 +329,98 @@ fn path_order(dag: &Dag) -> Vec<u32> {
     order
 }
 
+/// The longest walk (in steps) from each of `entries` to a terminal: 1 + the deepest child,
+/// where `entry(c)` is the index in `entries` of child id `c` (None: a terminal, 0 steps);
+/// the first `skip` entries (constants) stay at 0. Children come after their entry in
+/// breadth-first order only for an ordered DAG, so this iterates to a fixpoint (bounded by
+/// the number of entries).
+fn longest_walks(
+    entries: &[BlockEntry],
+    skip: usize,
+    entry: impl Fn(u32) -> Option<usize>,
+) -> Vec<usize> {
+    let mut depth = vec![0usize; entries.len()];
+    for _ in 0..=entries.len() {
+        let mut changed = false;
+        for (i, e) in entries.iter().enumerate().skip(skip).rev() {
+            let d = 1 + e
+                .children
+                .iter()
+                .filter_map(|c| entry(*c))
+                .map(|c| depth.get(c).copied().unwrap_or(0))
+                .max()
+                .unwrap_or(0);
+            if let Some(slot) = depth.get_mut(i) {
+                if *slot != d {
+                    *slot = d;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    depth
+}
+
+/// The levels of a DAG's nodes for the k-ary tables: its tested variables in path order and
+/// each node's rank in it.
+struct Levels {
+    /// The tested variables, level by level ([`path_order`]).
+    vars: Vec<u32>,
+    /// The level of each node.
+    level: Vec<u32>,
+}
+
+impl Levels {
+    fn of(dag: &Dag) -> Self {
+        let vars = path_order(dag);
+        let rank: HashMap<u32, u32> = vars
+            .iter()
+            .enumerate()
+            .map(|(q, v)| (*v, q as u32))
+            .collect();
+        let level = dag
+            .nodes
+            .iter()
+            .map(|n| rank.get(&n.var.0).copied().unwrap_or(0))
+            .collect();
+        Levels { vars, level }
+    }
+
+    /// `r`, or false when it does not point below node `here` (a malformed DAG).
+    fn fix(r: NodeRef, here: usize) -> NodeRef {
+        match r {
+            NodeRef::Node(i) if i as usize >= here => NodeRef::False,
+            r => r,
+        }
+    }
+
+    /// The node reached from `from` when the bits of the window of `k` levels from `p` on
+    /// are `idx` (nodes inside the window are decided; one outside it, above or below, ends
+    /// the walk).
+    fn follow(&self, dag: &Dag, from: NodeRef, p: u32, k: u32, idx: u32) -> NodeRef {
+        let mut x = from;
+        while let NodeRef::Node(i) = x {
+            let (Some(n), Some(&q)) = (dag.nodes.get(i as usize), self.level.get(i as usize))
+            else {
+                return NodeRef::False;
+            };
+            if q < p || q >= p + k {
+                break;
+            }
+            let c = if (idx >> (q - p)) & 1 == 1 {
+                n.hi
+            } else {
+                n.lo
+            };
+            x = Self::fix(c, i as usize);
+        }
+        x
+    }
+}
+
 impl BlockTable {
     /// Build the table of every root of `dag` with `k` variables per step (clamped to
     /// 1..=[`MAX_BLOCK_VARS`]). Links that do not point to an earlier node (a malformed DAG)
@@ -336,40 +428,12 @@ impl BlockTable {
     /// a node above its window starts an entry of its own.
     pub fn new(dag: &Dag, k: u32) -> Self {
         let k = k.clamp(1, MAX_BLOCK_VARS);
-        let vars = path_order(dag);
-        let rank: HashMap<u32, u32> = vars
-            .iter()
-            .enumerate()
-            .map(|(q, v)| (*v, q as u32))
-            .collect();
-        let level: Vec<u32> = dag
-            .nodes
-            .iter()
-            .map(|n| rank.get(&n.var.0).copied().unwrap_or(0))
-            .collect();
-        let fix = |r: NodeRef, here: usize| match r {
-            NodeRef::Node(i) if i as usize >= here => NodeRef::False,
-            r => r,
-        };
+        let lv = Levels::of(dag);
+        let fix = Levels::fix;
         // The node reached from `start` when the window's bits are `idx`.
         let follow = |start: u32, idx: u32| -> NodeRef {
-            let p = level.get(start as usize).copied().unwrap_or(0);
-            let mut x = NodeRef::Node(start);
-            while let NodeRef::Node(i) = x {
-                let (Some(n), Some(&q)) = (dag.nodes.get(i as usize), level.get(i as usize)) else {
-                    return NodeRef::False;
-                };
-                if q < p || q >= p + k {
-                    break;
-                }
-                let c = if (idx >> (q - p)) & 1 == 1 {
-                    n.hi
-                } else {
-                    n.lo
-                };
-                x = fix(c, i as usize);
-            }
-            x
+            let p = lv.level.get(start as usize).copied().unwrap_or(0);
+            lv.follow(dag, NodeRef::Node(start), p, k, idx)
         };
         let width = 1u32 << k;
         let mut entry_of: HashMap<u32, u32> = HashMap::new();
@@ -405,13 +469,13 @@ impl BlockTable {
                 .map(|idx| id(follow(node, idx), &mut entry_of, &mut order))
                 .collect();
             entries.push(BlockEntry {
-                start: level.get(node as usize).copied().unwrap_or(0),
+                start: lv.level.get(node as usize).copied().unwrap_or(0),
                 children,
             });
         }
         BlockTable {
             k,
-            levels: vars.into_iter().map(Var).collect(),
+            levels: lv.vars.into_iter().map(Var).collect(),
             entries,
             roots,
         }
@@ -435,28 +499,7 @@ impl BlockTable {
     /// entries 0 and 1). Children of an entry come later in breadth-first order only if
     /// the DAG is ordered, so this iterates to a fixpoint (bounded by the number of entries).
     pub fn entry_depths(&self) -> Vec<usize> {
-        let mut depth = vec![0usize; self.entries.len()];
-        for _ in 0..self.entries.len() {
-            let mut changed = false;
-            for (i, e) in self.entries.iter().enumerate().skip(2).rev() {
-                let d = 1 + e
-                    .children
-                    .iter()
-                    .map(|c| depth.get(*c as usize).copied().unwrap_or(0))
-                    .max()
-                    .unwrap_or(0);
-                if let Some(slot) = depth.get_mut(i) {
-                    if *slot != d {
-                        *slot = d;
-                        changed = true;
-                    }
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
-        depth
+        longest_walks(&self.entries, 2, |c| (c >= 2).then_some(c as usize))
     }
 
     /// Table size in child links (`entries × 2^k`).

@@ -6,7 +6,7 @@
 //! The product can be larger than the shared DAG (it is bounded by a link budget), but a
 //! tick takes about levels / k steps instead of outputs × levels / k.
 
-use super::{path_order, BlockEntry};
+use super::{longest_walks, BlockEntry, Levels};
 use crate::bdd::{Dag, NodeRef, Var};
 use std::collections::HashMap;
 
@@ -52,23 +52,10 @@ impl VectorTable {
         }
         let k = k.clamp(1, super::MAX_BLOCK_VARS);
         let width = 1usize << k;
-        let vars = path_order(dag);
-        let rank: HashMap<u32, u32> = vars
-            .iter()
-            .enumerate()
-            .map(|(q, v)| (*v, q as u32))
-            .collect();
-        let level: Vec<u32> = dag
-            .nodes
-            .iter()
-            .map(|n| rank.get(&n.var.0).copied().unwrap_or(0))
-            .collect();
-        let fix = |r: NodeRef, here: usize| match r {
-            NodeRef::Node(i) if i as usize >= here => NodeRef::False,
-            r => r,
-        };
+        let lv = Levels::of(dag);
+        let fix = Levels::fix;
         let level_of = |r: NodeRef| match r {
-            NodeRef::Node(i) => level.get(i as usize).copied(),
+            NodeRef::Node(i) => lv.level.get(i as usize).copied(),
             _ => None,
         };
         // The window of a tuple starts at its smallest level.
@@ -110,29 +97,8 @@ impl VectorTable {
             let p = start(&t).unwrap_or(0);
             let children = (0..width as u32)
                 .map(|idx| {
-                    let child: Vec<NodeRef> = t
-                        .iter()
-                        .map(|r| {
-                            let mut x = *r;
-                            while let NodeRef::Node(i) = x {
-                                let (Some(n), Some(&q)) =
-                                    (dag.nodes.get(i as usize), level.get(i as usize))
-                                else {
-                                    return NodeRef::False;
-                                };
-                                if q < p || q >= p + k {
-                                    break;
-                                }
-                                let c = if (idx >> (q - p)) & 1 == 1 {
-                                    n.hi
-                                } else {
-                                    n.lo
-                                };
-                                x = fix(c, i as usize);
-                            }
-                            x
-                        })
-                        .collect();
+                    let child: Vec<NodeRef> =
+                        t.iter().map(|r| lv.follow(dag, *r, p, k, idx)).collect();
                     slot(child, &mut rows, &mut order)
                 })
                 .collect();
@@ -152,7 +118,7 @@ impl VectorTable {
             .collect();
         Some(VectorTable {
             k,
-            levels: vars.into_iter().map(Var).collect(),
+            levels: lv.vars.into_iter().map(Var).collect(),
             rows,
             entries,
             root: id(root),
@@ -164,33 +130,10 @@ impl VectorTable {
         self.entries.len() << self.k
     }
 
-    /// The longest walk, in steps (0 when the root is a terminal). Children come after
-    /// their entry in breadth-first order only for an ordered DAG, so this iterates to a
-    /// fixpoint (bounded by the number of entries).
+    /// The longest walk, in steps (0 when the root is a terminal).
     pub fn steps(&self) -> usize {
         let terms = self.rows.len();
-        let mut depth = vec![0usize; self.entries.len()];
-        for _ in 0..=self.entries.len() {
-            let mut changed = false;
-            for (i, e) in self.entries.iter().enumerate().rev() {
-                let d = 1 + e
-                    .children
-                    .iter()
-                    .filter_map(|c| (*c as usize).checked_sub(terms))
-                    .map(|c| depth.get(c).copied().unwrap_or(0))
-                    .max()
-                    .unwrap_or(0);
-                if let Some(slot) = depth.get_mut(i) {
-                    if *slot != d {
-                        *slot = d;
-                        changed = true;
-                    }
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
+        let depth = longest_walks(&self.entries, 0, |c| (c as usize).checked_sub(terms));
         (self.root as usize)
             .checked_sub(terms)
             .and_then(|e| depth.get(e))
