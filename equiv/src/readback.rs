@@ -187,12 +187,11 @@ fn yosys(script: &str, path: &Path, work: &Path) -> Result<Output, ToolError> {
         }
         _ => Command::new("yosys"),
     };
-    let o = run(
+    run(
         "yosys",
         "yosys",
         cmd.arg("-q").arg("-s").arg(path).current_dir(work),
-    )?;
-    Ok(o)
+    )
 }
 
 /// The log of a failed yosys run, with the memory cap named when it was the cause.

@@ -158,6 +158,19 @@ fn plan(nl: &Netlist, places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)
     out
 }
 
+/// The link a walk from `root` reaches in one step of `k` bits of compact word `word` over
+/// array `arr` (C): `arr[<root's first child> + window]`.
+fn first_step(arr: &str, word: &str, root: u32, k: u32) -> String {
+    let mask = (1u32 << k) - 1;
+    let start = root & ((1 << START_BITS) - 1);
+    let window = if start == 0 {
+        format!("{word} & {mask}u")
+    } else {
+        format!("({word} >> {start}) & {mask}u")
+    };
+    format!("{arr}[{}u + (unsigned)({window})]", root >> START_BITS)
+}
+
 impl<'a> Composed<'a> {
     /// None when the netlist is not composed (some node tests a controller bit), lacks BDD
     /// variables for its ports, or a component does not fit (over 64 tested bits, or a
@@ -383,34 +396,20 @@ impl<'a> Composed<'a> {
                     // The first step of every walk taken here (a root is never a terminal,
                     // and its window is known): its load does not wait for the loop, which
                     // makes `uav_attitude` 16 % faster (gcc -O3).
-                    let mask = (1u32 << k) - 1;
                     for (v, r) in c.outs.iter().map(|o| o.name()).zip(roots) {
-                        let start = r & ((1 << START_BITS) - 1);
-                        let window = if start == 0 {
-                            format!("{word} & {mask}u")
-                        } else {
-                            format!("({word} >> {start}) & {mask}u")
-                        };
                         lines.push(format!(
-                            "const unsigned {v} = {}_walk{k}({arr}, {word}, {arr}[{}u + (unsigned)({window})]);",
+                            "const unsigned {v} = {}_walk{k}({arr}, {word}, {});",
                             self.name,
-                            r >> START_BITS
+                            first_step(&arr, &word, *r, *k)
                         ));
                     }
                 }
                 (Form::Vector { k, root, end, .. }, _) => {
                     // The first step taken here, as for the block walks.
-                    let mask = (1u32 << k) - 1;
-                    let start = root & ((1 << START_BITS) - 1);
-                    let window = if start == 0 {
-                        format!("{word} & {mask}u")
-                    } else {
-                        format!("({word} >> {start}) & {mask}u")
-                    };
                     lines.push(format!(
-                        "const uint32_t e{j} = {}_vwalk{k}({arr}, {word}, {arr}[{}u + (unsigned)({window})], {end}u);",
+                        "const uint32_t e{j} = {}_vwalk{k}({arr}, {word}, {}, {end}u);",
                         self.name,
-                        root >> START_BITS
+                        first_step(&arr, &word, *root, *k)
                     ));
                     for (i, v) in c.outs.iter().map(|o| o.name()).enumerate() {
                         lines.push(format!(

@@ -155,12 +155,14 @@ impl Plan {
                 .iter()
                 .map(|i| names.get(*i).copied())
                 .collect::<Option<_>>()?;
-            let vector = (table.truth_table().is_none() && outs.len() >= 2)
+            // (Built once: a truth table of 16 levels is 2^16 walks per output.)
+            let truth = table.truth_table().filter(|_| outs.len() <= 64);
+            let vector = (truth.is_none() && outs.len() >= 2)
                 .then(|| VectorTable::choose(&sub, synth::vector_budget(table.links())))
                 .flatten()
                 .filter(|v| v.levels == table.levels);
-            let (form, array) = match table.truth_table().filter(|_| outs.len() <= 64) {
-                Some(tt) => {
+            let (form, array) = match (truth, vector) {
+                (Some(tt), _) => {
                     let l = table.levels.len();
                     let bit = |b: usize| tt.get(b >> 6).is_some_and(|w| (w >> (b & 63)) & 1 == 1);
                     let entries = (0..1usize << l)
@@ -179,8 +181,7 @@ impl Plan {
                         },
                     )
                 }
-                None if vector.is_some() => {
-                    let v = vector?;
+                (None, Some(v)) => {
                     let links = v.flat_links(0, 0)?;
                     let root = v.flat_root(0, 0)?;
                     let end = (v.rows.len() as u32) << START_BITS;
@@ -198,7 +199,7 @@ impl Plan {
                         },
                     )
                 }
-                None => {
+                (None, None) => {
                     let k = table.k;
                     let shift = START_BITS + k;
                     if table.entries.len() >= 1usize << (32 - shift) {

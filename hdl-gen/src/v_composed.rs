@@ -76,6 +76,17 @@ fn hex32(width: usize, words: &[u32]) -> String {
     s
 }
 
+/// The `ib`-bit ROM index a walk from link `root` reaches in one step of `k` bits of the
+/// compact word `word`: the root entry's first child plus the window.
+fn first_index(ib: usize, k: usize, word: &str, root: u32) -> String {
+    let start = root & ((1 << START_BITS) - 1);
+    format!(
+        "{ib}'d{} + {{{}'d0, {word}[{start} +: {k}]}}",
+        root >> START_BITS,
+        ib - k
+    )
+}
+
 /// The composed body of `nl`, or None when the netlist is not composed (the caller emits
 /// the muxes).
 pub(crate) fn composed_body(
@@ -164,17 +175,9 @@ pub(crate) fn composed_body(
                         assigns.push((out.name(), sp.constant(v).to_string()));
                         continue;
                     }
-                    let start = r & ((1 << START_BITS) - 1);
                     let step = |s: usize| format!("dcs_i{j}_{o}_{s}");
                     wires.push(format!("[{}:0] {}", ib - 1, step(1)));
-                    assigns.push((
-                        step(1),
-                        format!(
-                            "{ib}'d{} + {}",
-                            r >> START_BITS,
-                            pad(format!("{word}[{start} +: {k}]"))
-                        ),
-                    ));
+                    assigns.push((step(1), first_index(ib, k, &word, *r)));
                     for s in 2..=*d {
                         let prev = format!("{arr}[{}]", step(s - 1));
                         wires.push(format!("[{}:0] {}", ib - 1, step(s)));
@@ -200,18 +203,10 @@ pub(crate) fn composed_body(
                 let pad = |x: String| format!("{{{}'d0, {x}}}", ib - k);
                 let hi = ib - 1 + START_BITS as usize;
                 // `dcs_p<j>_<s>`: where the link after step `s` is; a walk that reached a
-                // terminal (a link below `end`) stays there.
+                // terminal (a link without the entry flag) stays there.
                 let at = |s: usize| format!("dcs_p{j}_{s}");
-                let start = root & ((1 << START_BITS) - 1);
                 wires.push(format!("[{}:0] {}", ib - 1, at(1)));
-                assigns.push((
-                    at(1),
-                    format!(
-                        "{ib}'d{} + {}",
-                        root >> START_BITS,
-                        pad(format!("{word}[{start} +: {k}]"))
-                    ),
-                ));
+                assigns.push((at(1), first_index(ib, k, &word, *root)));
                 for s in 2..=*steps {
                     let prev = format!("{arr}[{}]", at(s - 1));
                     wires.push(format!("[{}:0] {}", ib - 1, at(s)));
