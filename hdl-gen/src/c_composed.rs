@@ -21,10 +21,10 @@
 //! shared with `--verilog-lowering composed`; this file adds the byte-wise gather and the C.
 
 use crate::c::uint;
-use crate::c_walk::{initializer, preamble, store_ports};
+use crate::c_walk::{initializer, preamble};
 use crate::composed::{Array, Form, Plan, START_BITS};
 use crate::netlist::{BitRef, Netlist, PortRole, Style};
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
 
 /// One part of gathering a component's tested bits into its compact word.
 enum Gather {
@@ -363,9 +363,76 @@ impl<'a> Composed<'a> {
         }
     }
 
+    /// The ports that a component's row holds whole ([`crate::composed::Comp::field`]):
+    /// `(next, port)` to the row and its first bit.
+    fn whole_ports(&self) -> HashMap<(bool, usize), (usize, usize)> {
+        let seq = self.nl.style == Style::Seq;
+        let mut whole = HashMap::new();
+        for (j, c) in self.plan.comps.iter().enumerate() {
+            if matches!(c.form, Form::Walk { .. }) {
+                continue;
+            }
+            for (i, p) in self.nl.ports.iter().enumerate() {
+                let next = match p.role {
+                    PortRole::Control => false,
+                    PortRole::State if seq => true,
+                    _ => continue,
+                };
+                if let Some(first) = c.field(i, p.width, next) {
+                    whole.insert((next, i), (j, first));
+                }
+            }
+        }
+        whole
+    }
+
+    /// The stores of the ports of `role` into `dest`: whole from a row, else bit by bit
+    /// from the one-bit values named `prefix<port>_<bit>`.
+    fn store(
+        &self,
+        lines: &mut Vec<String>,
+        whole: &HashMap<(bool, usize), (usize, usize)>,
+        role: PortRole,
+        dest: &str,
+        prefix: &str,
+    ) {
+        let next = role == PortRole::State;
+        for (i, p) in self
+            .nl
+            .ports
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.role == role)
+        {
+            let field = self.ports.get(i).map_or("", |s| s.as_str());
+            let value = match whole.get(&(next, i)) {
+                Some(&(j, first)) => {
+                    let shifted = if first == 0 {
+                        format!("e{j}")
+                    } else {
+                        format!("(e{j} >> {first})")
+                    };
+                    let mask = if p.width >= 64 {
+                        String::new()
+                    } else {
+                        format!(" & 0x{:x}u", (1u64 << p.width) - 1)
+                    };
+                    format!("({})({shifted}{mask})", uint(p.width))
+                }
+                None => crate::c::pack(p.width, |b| format!("{prefix}{i}_{b}")),
+            };
+            lines.push(format!("{dest}->{field} = {value};"));
+        }
+    }
+
     /// The body of the step function.
     pub(crate) fn body(&self) -> Vec<String> {
         let nl = self.nl;
+        let whole = self.whole_ports();
+        let is_whole = |o: &crate::composed::Out| {
+            let b = o.bit();
+            whole.contains_key(&(matches!(o, crate::composed::Out::Next(_)), b.port))
+        };
         let mut lines = preamble(nl);
         for (v, b) in &self.plan.consts {
             lines.push(format!("const unsigned {} = {}u;", v.name(), u8::from(*b)));
@@ -386,9 +453,10 @@ impl<'a> Composed<'a> {
                 (Form::Truth, Some(Array::Truth { width, .. })) => {
                     let ty = uint(*width);
                     lines.push(format!("const {ty} e{j} = {arr}[{word}];"));
-                    for (i, v) in c.outs.iter().map(|o| o.name()).enumerate() {
+                    for (i, o) in c.outs.iter().enumerate().filter(|(_, o)| !is_whole(o)) {
                         lines.push(format!(
-                            "const unsigned {v} = (unsigned)(e{j} >> {i}) & 1u;"
+                            "const unsigned {} = (unsigned)(e{j} >> {i}) & 1u;",
+                            o.name()
                         ));
                     }
                 }
@@ -411,25 +479,19 @@ impl<'a> Composed<'a> {
                         self.name,
                         first_step(&arr, &word, *root, *k)
                     ));
-                    for (i, v) in c.outs.iter().map(|o| o.name()).enumerate() {
+                    for (i, o) in c.outs.iter().enumerate().filter(|(_, o)| !is_whole(o)) {
                         lines.push(format!(
-                            "const unsigned {v} = (unsigned)(e{j} >> {i}) & 1u;"
+                            "const unsigned {} = (unsigned)(e{j} >> {i}) & 1u;",
+                            o.name()
                         ));
                     }
                 }
                 _ => {}
             }
         }
-        store_ports(
-            &mut lines,
-            nl,
-            self.ports,
-            PortRole::Control,
-            "out",
-            "dcs_c",
-        );
+        self.store(&mut lines, &whole, PortRole::Control, "out", "dcs_c");
         if nl.style == Style::Seq {
-            store_ports(&mut lines, nl, self.ports, PortRole::State, "s", "dcs_t");
+            self.store(&mut lines, &whole, PortRole::State, "s", "dcs_t");
         }
         lines
     }

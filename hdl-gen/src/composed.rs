@@ -77,6 +77,22 @@ pub(crate) enum Out {
 }
 
 impl Out {
+    /// Its place in a component's row order: controls before next-state bits, then by
+    /// port and bit.
+    fn key(&self) -> (bool, usize, usize) {
+        match *self {
+            Out::Control(b) => (false, b.port, b.bit),
+            Out::Next(b) => (true, b.port, b.bit),
+        }
+    }
+
+    /// The port bit it drives.
+    pub(crate) fn bit(self) -> BitRef {
+        match self {
+            Out::Control(b) | Out::Next(b) => b,
+        }
+    }
+
     /// The name of the one-bit value: `dcs_c<port>_<bit>` or `dcs_t<port>_<bit>` (a
     /// valid identifier in C and Verilog).
     pub(crate) fn name(self) -> String {
@@ -91,11 +107,24 @@ impl Out {
 pub(crate) struct Comp {
     /// Port bit of each level (bit `q` of the compact word).
     pub places: Vec<BitRef>,
-    /// The outputs, in root order.
+    /// The outputs, in root order (by port and bit, [`Out::key`]): output `i` is bit `i`
+    /// of a truth-table entry or vector row.
     pub outs: Vec<Out>,
     pub form: Form,
     /// Index into [`Plan::arrays`].
     pub array: usize,
+}
+
+impl Comp {
+    /// Where port `port` (`next`: its next-state bits) sits in this component's row, when
+    /// all its `width` bits are outputs here, in bit order from row bit `first` on: the
+    /// port's value is then `(row >> first) & mask` (one shift, not one per bit).
+    pub(crate) fn field(&self, port: usize, width: usize, next: bool) -> Option<usize> {
+        let is = |o: &Out, bit: usize| o.key() == (next, port, bit);
+        let first = self.outs.iter().position(|o| is(o, 0))?;
+        (width > 0 && (0..width).all(|b| self.outs.get(first + b).is_some_and(|o| is(o, b))))
+            .then_some(first)
+    }
 }
 
 /// The composed lowering of one netlist.
@@ -142,6 +171,22 @@ impl Plan {
         let mut comps = Vec::new();
         let mut arrays: Vec<Array> = Vec::new();
         for DagPart { members, dag: sub } in dag.independent_parts()? {
+            // Row order: by port and bit, so a port whose bits all belong to this component
+            // is one shifted and masked field of its row (`Comp::field`); the tables and
+            // walks do not depend on the order of the roots.
+            let mut order: Vec<usize> = (0..members.len()).collect();
+            order.sort_by_key(|&j| members.get(j).and_then(|i| names.get(*i)).map(Out::key));
+            let members: Vec<usize> = order
+                .iter()
+                .filter_map(|&j| members.get(j).copied())
+                .collect();
+            let sub = synth::Dag {
+                roots: order
+                    .iter()
+                    .filter_map(|&j| sub.roots.get(j).copied())
+                    .collect(),
+                nodes: sub.nodes,
+            };
             let table = BlockTable::choose(&sub);
             if table.levels.len() > 64 {
                 return None;
@@ -242,5 +287,54 @@ impl Plan {
             comps,
             arrays,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn comp(outs: Vec<Out>) -> Comp {
+        Comp {
+            places: Vec::new(),
+            outs,
+            form: Form::Truth,
+            array: 0,
+        }
+    }
+
+    fn c(port: usize, bit: usize) -> Out {
+        Out::Control(BitRef { port, bit })
+    }
+
+    fn t(port: usize, bit: usize) -> Out {
+        Out::Next(BitRef { port, bit })
+    }
+
+    #[test]
+    fn a_port_is_a_field_only_when_all_its_bits_are_in_order() {
+        let x = comp(vec![c(2, 0), c(2, 1), c(2, 2), c(3, 0), t(3, 0), t(3, 1)]);
+        assert_eq!(x.field(2, 3, false), Some(0));
+        assert_eq!(x.field(3, 1, false), Some(3));
+        assert_eq!(x.field(3, 2, true), Some(4));
+        // Wider than what the row holds, or the other role.
+        assert_eq!(x.field(2, 4, false), None);
+        assert_eq!(x.field(3, 3, true), None);
+        assert_eq!(x.field(2, 1, true), None);
+        assert_eq!(x.field(9, 1, false), None);
+        assert_eq!(x.field(2, 0, false), None);
+        // Out of order (not the order `Plan::new` gives, but `field` must not assume it).
+        let y = comp(vec![c(2, 1), c(2, 0)]);
+        assert_eq!(y.field(2, 2, false), None);
+        // A gap.
+        let z = comp(vec![c(2, 0), c(4, 0), c(2, 1)]);
+        assert_eq!(z.field(2, 2, false), None);
+    }
+
+    #[test]
+    fn row_order_is_controls_then_next_bits_by_port_and_bit() {
+        let mut v = vec![t(0, 1), c(5, 0), t(0, 0), c(1, 2), c(1, 0)];
+        v.sort_by_key(Out::key);
+        assert_eq!(v, vec![c(1, 0), c(1, 2), c(5, 0), t(0, 0), t(0, 1)]);
     }
 }

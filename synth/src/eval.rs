@@ -619,9 +619,11 @@ struct Deposit {
     word: u32,
     /// Its bits that are outputs.
     mask: u64,
-    /// Per output in it: its index in [`Flat::outs`] (its bit in a truth-table row) and its
-    /// bit in the word.
-    bits: Vec<(u32, u32)>,
+    /// Runs of outputs in it: `(i, sh, mask)` moves row bits `i..` (output `i` at row bit
+    /// `i`) to word bits `sh..` (`mask`: as many ones as the run is long). Consecutive
+    /// outputs of consecutive variables (a multi-bit controllable variable, with the rows
+    /// in variable order as [`Flat::vector`] builds them) are one run: one shift and mask.
+    bits: Vec<(u32, u32, u64)>,
 }
 
 impl Deposit {
@@ -644,7 +646,17 @@ impl Deposit {
             };
             if let Some(d) = deps.get_mut(at) {
                 d.mask |= 1u64 << (var & 63);
-                d.bits.push((i as u32, var & 63));
+                let (i, sh) = (i as u32, var & 63);
+                match d.bits.last_mut() {
+                    Some((ri, rsh, m))
+                        if *m < u32::MAX as u64
+                            && i.checked_sub(*ri) == Some(m.count_ones())
+                            && sh.checked_sub(*rsh) == Some(m.count_ones()) =>
+                    {
+                        *m = (*m << 1) | 1;
+                    }
+                    _ => d.bits.push((i, sh, 1)),
+                }
             }
         }
         deps
@@ -914,7 +926,20 @@ impl Flat {
                 NodeRef::Node(_) => {}
             }
         }
-        for part in dag.independent_parts()? {
+        for mut part in dag.independent_parts()? {
+            // Rows in variable order, so the bits of a multi-bit variable are one run of a
+            // row ([`Deposit`]); the table does not depend on the order of the roots.
+            let mut order: Vec<usize> = (0..part.members.len()).collect();
+            order.sort_by_key(|&j| part.members.get(j).and_then(|i| outputs.get(*i)).copied());
+            let members = order
+                .iter()
+                .filter_map(|&j| part.members.get(j).copied())
+                .collect();
+            let roots = order
+                .iter()
+                .filter_map(|&j| part.dag.roots.get(j).copied())
+                .collect();
+            (part.members, part.dag.roots) = (members, roots);
             let left = budget.checked_sub(links.len())?;
             let t = match k {
                 Some(k) => VectorTable::new(&part.dag, k, left)?,
@@ -1071,8 +1096,8 @@ impl Flat {
     fn deposit(deposits: &[Deposit], a: &mut Packed, row: u64) {
         for d in deposits {
             let mut v = 0u64;
-            for &(i, sh) in &d.bits {
-                v |= ((row >> i) & 1) << sh;
+            for &(i, sh, m) in &d.bits {
+                v |= ((row >> i) & m) << sh;
             }
             if let Some(w) = a.words.get_mut(d.word as usize) {
                 *w = (*w & !d.mask) | v;
@@ -1405,6 +1430,38 @@ impl CompiledController {
             self.table.steps()
         } else {
             self.walk_steps()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deposits_merge_consecutive_outputs_into_runs_and_write_what_bit_moves_would() {
+        // Outputs 0..3 of a row at variables 5, 6, 7 (one run), 64 (another word), 9, 10.
+        let deps = Deposit::of([5u32, 6, 7, 64, 9, 10].into_iter());
+        assert_eq!(deps.len(), 2);
+        assert_eq!(deps[0].bits, vec![(0, 5, 0b111), (4, 9, 0b11)]);
+        assert_eq!(deps[1].bits, vec![(3, 0, 1)]);
+        // Out of order: no run.
+        let back = Deposit::of([7u32, 6].into_iter());
+        assert_eq!(back[0].bits, vec![(0, 7, 1), (1, 6, 1)]);
+        // Every row, against one bit at a time, over a word that already holds ones.
+        let vars = [5u32, 6, 7, 64, 9, 10, 63, 0];
+        let deps = Deposit::of(vars.into_iter());
+        for row in 0..256u64 {
+            let mut a = Packed {
+                words: vec![u64::MAX, u64::MAX],
+            };
+            Flat::deposit(&deps, &mut a, row);
+            for (i, v) in vars.iter().enumerate() {
+                let got = (a.words[(v >> 6) as usize] >> (v & 63)) & 1;
+                assert_eq!(got, (row >> i) & 1, "row {row:08b}, output {i}");
+            }
+            // Bits that are no output are left alone.
+            assert_eq!(a.words[0] | deps[0].mask, u64::MAX);
         }
     }
 }

@@ -598,7 +598,7 @@ mod native {
     /// `vl_shim`, `c_shim`, `verilate` or the `cc::Build` settings change, so the cache
     /// does not hand out objects built the old way.
     const SHIM_VERSION: &str =
-        "shim-3 clk0-in-eval no-timing O3/O1>2000/slow-O0/runtime-O2 c++17 c99";
+        "shim-4 unity clk0-in-eval no-timing O3/O1>2000/slow-O0/runtime-O2 c++17 c99";
 
     /// Everything besides the design text that changes the objects: the shim version, the
     /// tools and the compiler settings.
@@ -643,6 +643,13 @@ mod native {
         /// Index into `built`, or `None` for the Verilator runtime.
         owner: Option<usize>,
         out_dir: PathBuf,
+        /// Bytes of source it compiles (with what it includes of the design), to start
+        /// the biggest jobs first.
+        weight: u64,
+    }
+
+    fn file_len(p: &Path) -> u64 {
+        std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
     }
 
     pub fn build(out: &Path) -> Res<()> {
@@ -748,20 +755,19 @@ mod native {
             };
             match b.item.target {
                 Target::Verilog => {
-                    let shim = b.dir.join("shim.cpp");
-                    std::fs::write(&shim, vl_shim(b)).map_err(|e| e.to_string())?;
-                    jobs.push(Job {
-                        cpp: true,
-                        file: shim,
-                        opt,
-                        owner: Some(k),
-                        out_dir: b.dir.join("o"),
-                    });
                     // Verilator spreads big constants (the ROM rows of the composed
                     // Verilog: ~90 files for a 1.2 M-link table) over `__ConstPool_<n>.cpp`
                     // files; they are data, compiled as one unit at -O0 (one unit per file
-                    // cost a second each, mostly the Verilator headers).
+                    // cost a second each, mostly the Verilator headers). The `__Slow` files
+                    // (construction, initial settle) are compiled at -O0 one by one. Every
+                    // other file (`eval_step`, the scheduling loops, the logic) is included
+                    // into the shim: one translation unit, as Verilator's own `__ALL.cpp`,
+                    // so gcc inlines the scheduling into the shim's `eval` (callgrind on the
+                    // counter's comb eval: 117 instructions in five calls, 81 in one).
                     let mut pool = String::new();
+                    let mut unity = String::new();
+                    let mut unity_weight = 0;
+                    let mut pool_weight = 0;
                     for p in sorted_dir(&b.dir.join("obj")) {
                         if p.extension().and_then(|e| e.to_str()) != Some("cpp") {
                             continue;
@@ -769,22 +775,37 @@ mod native {
                         let file = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
                         if file.contains("__ConstPool_") {
                             let _ = writeln!(pool, "#include \"{file}\"");
-                            continue;
+                            pool_weight += file_len(&p);
+                        } else if file.contains("__Slow") {
+                            jobs.push(Job {
+                                cpp: true,
+                                weight: file_len(&p),
+                                file: p,
+                                opt: "0",
+                                owner: Some(k),
+                                out_dir: b.dir.join("o"),
+                            });
+                        } else {
+                            let _ = writeln!(unity, "#include \"{}\"", p.display());
+                            unity_weight += file_len(&p);
                         }
-                        let slow = file.contains("__Slow");
-                        jobs.push(Job {
-                            cpp: true,
-                            file: p,
-                            opt: if slow { "0" } else { opt },
-                            owner: Some(k),
-                            out_dir: b.dir.join("o"),
-                        });
                     }
+                    let shim = b.dir.join("shim.cpp");
+                    std::fs::write(&shim, unity + &vl_shim(b)).map_err(|e| e.to_string())?;
+                    jobs.push(Job {
+                        cpp: true,
+                        weight: file_len(&shim) + unity_weight,
+                        file: shim,
+                        opt,
+                        owner: Some(k),
+                        out_dir: b.dir.join("o"),
+                    });
                     if !pool.is_empty() {
                         let all = b.dir.join("obj").join("constpool_all.cc");
                         std::fs::write(&all, pool).map_err(|e| e.to_string())?;
                         jobs.push(Job {
                             cpp: true,
+                            weight: pool_weight,
                             file: all,
                             opt: "0",
                             owner: Some(k),
@@ -797,6 +818,7 @@ mod native {
                     std::fs::write(&shim, c_shim(b)).map_err(|e| e.to_string())?;
                     jobs.push(Job {
                         cpp: false,
+                        weight: b.item.files.iter().map(|f| f.text.len() as u64).sum(),
                         file: shim,
                         opt,
                         owner: Some(k),
@@ -812,6 +834,7 @@ mod native {
             for f in ["verilated.cpp", "verilated_threads.cpp"] {
                 jobs.push(Job {
                     cpp: true,
+                    weight: file_len(&vroot.join("include").join(f)),
                     file: vroot.join("include").join(f),
                     opt: "2",
                     owner: None,
@@ -820,9 +843,7 @@ mod native {
             }
         }
         // Biggest files first, so the two compilers finish together.
-        jobs.sort_by_key(|j| {
-            std::cmp::Reverse(std::fs::metadata(&j.file).map(|m| m.len()).unwrap_or(0))
-        });
+        jobs.sort_by_key(|j| std::cmp::Reverse(j.weight));
         let mut cpp = cc::Build::new();
         cpp.cpp(true)
             .cargo_metadata(false)

@@ -35,6 +35,5 @@ void dcs_counter_comb_step(const dcs_counter_comb_in *in, dcs_counter_comb_out *
     (void)in;
     const uint64_t c0 = (uint64_t)dcs_counter_comb_lut0[in->x] | (((uint64_t)in->mode & 0x1u) << 3) | (((uint64_t)in->tick & 0x1u) << 4) | (((uint64_t)in->double_v & 0x1u) << 5);
     const uint8_t e0 = dcs_counter_comb_tt0[c0];
-    const unsigned dcs_c4_0 = (unsigned)(e0 >> 0) & 1u;
-    out->flip = (uint8_t)(((uint8_t)dcs_c4_0 << 0));
+    out->flip = (uint8_t)(e0 & 0x1u);
 }

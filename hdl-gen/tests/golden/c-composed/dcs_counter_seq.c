@@ -45,12 +45,7 @@ void dcs_counter_seq_step(dcs_counter_seq_state *s, const dcs_counter_seq_in *in
     (void)s;
     const uint64_t c0 = (((uint64_t)in->tick & 0x1u) << 0) | (((uint64_t)s->mode & 0x1u) << 1) | (uint64_t)dcs_counter_seq_lut0[s->x] | (((uint64_t)in->double_v & 0x1u) << 4);
     const uint8_t e0 = dcs_counter_seq_tt0[c0];
-    const unsigned dcs_c4_0 = (unsigned)(e0 >> 0) & 1u;
-    const unsigned dcs_t0_0 = (unsigned)(e0 >> 1) & 1u;
-    const unsigned dcs_t0_1 = (unsigned)(e0 >> 2) & 1u;
-    const unsigned dcs_t0_2 = (unsigned)(e0 >> 3) & 1u;
-    const unsigned dcs_t1_0 = (unsigned)(e0 >> 4) & 1u;
-    out->flip = (uint8_t)(((uint8_t)dcs_c4_0 << 0));
-    s->x = (uint8_t)(((uint8_t)dcs_t0_0 << 0) | ((uint8_t)dcs_t0_1 << 1) | ((uint8_t)dcs_t0_2 << 2));
-    s->mode = (uint8_t)(((uint8_t)dcs_t1_0 << 0));
+    out->flip = (uint8_t)(e0 & 0x1u);
+    s->x = (uint8_t)((e0 >> 1) & 0x7u);
+    s->mode = (uint8_t)((e0 >> 4) & 0x1u);
 }

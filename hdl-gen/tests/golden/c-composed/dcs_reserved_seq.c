@@ -57,21 +57,16 @@ void dcs_reserved_seq_step(dcs_reserved_seq_state *s, const dcs_reserved_seq_in 
     const unsigned dcs_t4_0 = 0u;
     const uint64_t c0 = (((uint64_t)s->module & 0x3u) << 0);
     const uint8_t e0 = dcs_reserved_seq_tt0[c0];
-    const unsigned dcs_t0_0 = (unsigned)(e0 >> 0) & 1u;
-    const unsigned dcs_t0_1 = (unsigned)(e0 >> 1) & 1u;
     const uint64_t c1 = (((uint64_t)in->INT_v & 0x1u) << 0);
     const uint8_t e1 = dcs_reserved_seq_tt1[c1];
-    const unsigned dcs_t1_0 = (unsigned)(e1 >> 0) & 1u;
     const uint64_t c2 = (uint64_t)dcs_reserved_seq_lut0[s->begin] | (((uint64_t)in->reg & 0x1u) << 2);
     const uint8_t e2 = dcs_reserved_seq_tt2[c2];
-    const unsigned dcs_t2_0 = (unsigned)(e2 >> 0) & 1u;
-    const unsigned dcs_t2_1 = (unsigned)(e2 >> 1) & 1u;
     out->end = (uint8_t)(((uint8_t)dcs_c8_0 << 0));
     out->input = (uint8_t)(((uint8_t)dcs_c9_0 << 0) | ((uint8_t)dcs_c9_1 << 1));
     out->type = (uint8_t)(((uint8_t)dcs_c10_0 << 0));
-    s->module = (uint8_t)(((uint8_t)dcs_t0_0 << 0) | ((uint8_t)dcs_t0_1 << 1));
-    s->signal = (uint8_t)(((uint8_t)dcs_t1_0 << 0));
-    s->begin = (uint8_t)(((uint8_t)dcs_t2_0 << 0) | ((uint8_t)dcs_t2_1 << 1));
+    s->module = (uint8_t)(e0 & 0x3u);
+    s->signal = (uint8_t)(e1 & 0x1u);
+    s->begin = (uint8_t)(e2 & 0x3u);
     s->Begin_2 = (uint8_t)(((uint8_t)dcs_t3_0 << 0));
     s->v_dcs_n0 = (uint8_t)(((uint8_t)dcs_t4_0 << 0));
 }
