@@ -299,8 +299,10 @@ fn json_report_and_tool_errors() {
 
 /// `hdlgen --verilog-lowering composed` (ROMs instead of muxes, same ports and port map) of
 /// the counter and `uav_mutex`, comb and seq, and of the `vector` test model's comb design
-/// (a vector table walk) is proved equivalent; the counter's comb design with bit 0 of
-/// truth-table entry 0 flipped, and `vector`'s with its terminals' rows zeroed, are not.
+/// (a vector table walk) is proved equivalent (the seq designs read gather ROMs at the
+/// state registers: `dcs equiv` must not merge those registers into the ROMs); the
+/// counter's comb design with bit 0 of truth-table entry 0 flipped or with a gather-ROM
+/// entry flipped, and `vector`'s with its terminals' rows zeroed, are not.
 #[test]
 fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
     if !have("yosys") {
@@ -351,6 +353,19 @@ fn composed_verilog_is_equivalent_and_a_flipped_rom_entry_is_caught() {
                 std::fs::write(&file, bad).expect("write");
                 let (code, out) = equiv(&model, &file, &[], None);
                 assert_eq!(code, 1, "{name} flipped: {out}");
+                assert!(out.contains("distinguishing input: "), "{out}");
+                // The gather ROM of `x` (its bits go to scattered levels): entry 4 (the one `x`
+                // where `flip` can be 1) with its lowest compact bit flipped reads another `x`.
+                let bad = edit_line(&text, "dcs_g0[4] = ", |l| {
+                    let (head, hex) = l.split_once("'h").expect("hex");
+                    let v = u64::from_str_radix(hex.trim_end_matches(';'), 16).expect("hex");
+                    let digits = hex.trim_end_matches(';').len();
+                    format!("{head}'h{:0digits$x};", v ^ 1)
+                });
+                assert_ne!(bad, text, "flipped no gather entry");
+                std::fs::write(&file, bad).expect("write");
+                let (code, out) = equiv(&model, &file, &[], None);
+                assert_eq!(code, 1, "{name} gather flipped: {out}");
                 assert!(out.contains("distinguishing input: "), "{out}");
             }
             if m == "vector" {

@@ -140,13 +140,17 @@ fn ghdl(file: &Path, out: &Path, work: &Path) -> Result<(), ToolError> {
 /// `o0 x[2]`). The symbols, not `-map`, name the ports: yosys' map file leaves out outputs
 /// driven by constants. `memory` maps the ROMs of `hdlgen --verilog-lowering composed`
 /// (arrays written by `initial` blocks) to logic; without memories it does nothing.
+/// `-nordff` keeps it from merging a register that feeds a ROM's address into a
+/// synchronous read port (the seq gather ROMs are read at the state registers): that
+/// would trade the state register for a copy of it, and the registers would no longer be
+/// the state outputs one for one.
 /// `techmap` lowers every cell to gates (`simplemap` left the composed walks' variable part
 /// selects, `$shiftx`, which `aigmap` does not take), and `setundef -zero` gives the ROM
 /// reads past the last entry (addresses the walks never form) the value 0 instead of `x`
 /// (with `-undriven`, the padding bits of the ROM rows too).
 fn script_for(k: usize) -> String {
     format!(
-        "design -reset\nread_verilog d{k}.v\nhierarchy -auto-top\nproc\nmemory\nflatten\n\
+        "design -reset\nread_verilog d{k}.v\nhierarchy -auto-top\nproc\nmemory -nordff\nflatten\n\
          dffunmap\ntechmap\nsetundef -undriven -zero\naigmap\nwrite_aiger -ascii -symbols d{k}.aag\n"
     )
 }

@@ -22,40 +22,13 @@
 
 use crate::c::uint;
 use crate::c_walk::{initializer, preamble};
-use crate::composed::{Array, Form, Plan, START_BITS};
-use crate::netlist::{BitRef, Netlist, PortRole, Style};
+use crate::composed::{gather_plan, Array, Form, Gather, Plan, START_BITS};
+use crate::netlist::{Netlist, PortRole, Style};
 use std::collections::{BTreeSet, HashMap};
-
-/// One part of gathering a component's tested bits into its compact word.
-enum Gather {
-    /// `len` consecutive bits of a port from `bit` on go to bits `q..q + len`.
-    Run {
-        port: usize,
-        bit: usize,
-        len: usize,
-        q: usize,
-    },
-    /// The tested bits of byte `byte` of a port, scattered: looked up in a 256-entry table
-    /// (index into [`Composed::luts`]).
-    Lut {
-        port: usize,
-        byte: usize,
-        lut: usize,
-    },
-    /// Up to 8 one-bit ports, in port (struct field) order: field `i` goes to byte `i` of a
-    /// word (adjacent `uint8_t` fields: gcc merges the loads into one), bit 0 of each byte is
-    /// packed into one byte by a multiply (field `i` to bit `7 - i`), and that byte is
-    /// looked up in a 256-entry table of their levels.
-    Bools { ports: Vec<usize>, lut: usize },
-}
 
 /// The multiplier that packs bit 0 of each byte of a word into its top byte (byte `i` to
 /// bit `56 + 7 - i`): the partial products are distinct powers of two, so nothing carries.
 const PACK_BYTES: u64 = 0x8040201008040201;
-
-/// One-bit ports gathered one at a time up to this many per group; from here on
-/// [`Gather::Bools`].
-const BOOLS_FROM: usize = 5;
 
 /// The composed lowering of one design.
 pub(crate) struct Composed<'a> {
@@ -67,95 +40,6 @@ pub(crate) struct Composed<'a> {
     gathers: Vec<Vec<Gather>>,
     /// Gather tables: the compact bits of each value of a port byte.
     luts: Vec<(&'static str, Vec<u64>)>,
-}
-
-/// The gather of `places` (level `q` = port bit `places[q]`): per port byte, one shifted
-/// and masked copy when its tested bits are one run going to consecutive levels, else a
-/// lookup table (added to `luts`, shared when equal).
-fn plan(nl: &Netlist, places: &[BitRef], luts: &mut Vec<(&'static str, Vec<u64>)>) -> Vec<Gather> {
-    let ty = uint(places.len());
-    let lut_of = |table: Vec<u64>, luts: &mut Vec<(&'static str, Vec<u64>)>| match luts
-        .iter()
-        .position(|(t, v)| *t == ty && *v == table)
-    {
-        Some(i) => i,
-        None => {
-            luts.push((ty, table));
-            luts.len() - 1
-        }
-    };
-    // One-bit ports (their one bit tested), in port order, by groups of 8.
-    let mut bools: Vec<(usize, usize)> = places
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| nl.ports.get(b.port).is_some_and(|p| p.width == 1))
-        .map(|(q, b)| (b.port, q))
-        .collect();
-    bools.sort_unstable();
-    let mut out = Vec::new();
-    let mut grouped = vec![false; places.len()];
-    for group in bools.chunks(8).filter(|g| g.len() >= BOOLS_FROM) {
-        let table: Vec<u64> = (0..256usize)
-            .map(|x| {
-                group
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| (x >> (7 - i)) & 1 == 1)
-                    .map(|(_, (_, q))| 1u64 << q)
-                    .sum()
-            })
-            .collect();
-        for (_, q) in group {
-            if let Some(g) = grouped.get_mut(*q) {
-                *g = true;
-            }
-        }
-        out.push(Gather::Bools {
-            ports: group.iter().map(|(p, _)| *p).collect(),
-            lut: lut_of(table, luts),
-        });
-    }
-    // (port, byte) -> (bit in the byte, level) of its tested bits.
-    type Byte = ((usize, usize), Vec<(usize, usize)>);
-    let mut bytes: Vec<Byte> = Vec::new();
-    for (q, b) in places
-        .iter()
-        .enumerate()
-        .filter(|(q, _)| !grouped.get(*q).copied().unwrap_or(false))
-    {
-        let key = (b.port, b.bit / 8);
-        match bytes.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, v)) => v.push((b.bit % 8, q)),
-            None => bytes.push((key, vec![(b.bit % 8, q)])),
-        }
-    }
-    for ((port, byte), mut bits) in bytes {
-        bits.sort_unstable();
-        let run = bits
-            .windows(2)
-            .all(|w| matches!(w, [a, b] if b.0 == a.0 + 1 && b.1 == a.1 + 1));
-        match (run, bits.first()) {
-            (true, Some(&(b0, q))) => out.push(Gather::Run {
-                port,
-                bit: byte * 8 + b0,
-                len: bits.len(),
-                q,
-            }),
-            _ => {
-                let table: Vec<u64> = (0..256usize)
-                    .map(|x| {
-                        bits.iter()
-                            .filter(|(b, _)| (x >> b) & 1 == 1)
-                            .map(|(_, q)| 1u64 << q)
-                            .sum()
-                    })
-                    .collect();
-                let lut = lut_of(table, luts);
-                out.push(Gather::Lut { port, byte, lut });
-            }
-        }
-    }
-    out
 }
 
 /// The link a walk from `root` reaches in one step of `k` bits of compact word `word` over
@@ -177,11 +61,23 @@ impl<'a> Composed<'a> {
     /// table over the link format).
     pub(crate) fn new(nl: &'a Netlist, name: &str, ports: &'a [String]) -> Option<Self> {
         let plan = Plan::new(nl)?;
-        let mut luts = Vec::new();
+        let mut luts: Vec<(&'static str, Vec<u64>)> = Vec::new();
         let gathers = plan
             .comps
             .iter()
-            .map(|c| self::plan(nl, &c.places, &mut luts))
+            .map(|c| {
+                let ty = uint(c.places.len());
+                gather_plan(nl, &c.places, true, &mut |table, _| match luts
+                    .iter()
+                    .position(|(t, v)| *t == ty && *v == table)
+                {
+                    Some(i) => i,
+                    None => {
+                        luts.push((ty, table));
+                        luts.len() - 1
+                    }
+                })
+            })
             .collect();
         Some(Composed {
             nl,
@@ -335,7 +231,9 @@ impl<'a> Composed<'a> {
                 };
                 format!("(({shifted}{mask}) << {q})")
             }
-            Gather::Lut { port, byte, lut } => {
+            Gather::Lut {
+                port, byte, lut, ..
+            } => {
                 let f = self.field(port);
                 let narrow = self.nl.ports.get(port).is_some_and(|p| p.width <= 8);
                 let idx = if narrow {

@@ -127,6 +127,130 @@ impl Comp {
     }
 }
 
+/// One part of gathering a component's tested bits into its compact word (bit `q` =
+/// level `q`), as [`gather_plan`] plans it.
+pub(crate) enum Gather {
+    /// `len` consecutive bits of a port from `bit` on go to bits `q..q + len`.
+    Run {
+        port: usize,
+        bit: usize,
+        len: usize,
+        q: usize,
+    },
+    /// The tested bits among the `bits` bits of a port from bit `8 * byte` on, scattered:
+    /// looked up in a table of `2^bits` entries (C: 256) of their compact bits (`lut`: its
+    /// index, given by the caller's registry).
+    Lut {
+        port: usize,
+        byte: usize,
+        bits: usize,
+        lut: usize,
+    },
+    /// Up to 8 one-bit ports, in port (struct field) order: field `i` goes to byte `i` of a
+    /// word (adjacent `uint8_t` fields: gcc merges the loads into one), bit 0 of each byte is
+    /// packed into one byte by a multiply (field `i` to bit `7 - i`), and that byte is
+    /// looked up in a 256-entry table of their levels (C only).
+    Bools { ports: Vec<usize>, lut: usize },
+}
+
+/// One-bit ports gathered one at a time up to this many per group; from here on
+/// [`Gather::Bools`].
+const BOOLS_FROM: usize = 5;
+
+/// The gather of `places` (level `q` = port bit `places[q]`): per port byte, one shifted
+/// and masked copy when its tested bits are one run going to consecutive levels, else a
+/// lookup table; with `bools`, one-bit ports by groups of [`BOOLS_FROM`] to 8
+/// ([`Gather::Bools`]). `lut_of(table, bits)` registers a table of `2^bits` entries (256
+/// for C, which indexes any byte) and returns its index, so equal tables can be shared.
+pub(crate) fn gather_plan(
+    nl: &Netlist,
+    places: &[BitRef],
+    bools: bool,
+    lut_of: &mut dyn FnMut(Vec<u64>, usize) -> usize,
+) -> Vec<Gather> {
+    let mut out = Vec::new();
+    let mut grouped = vec![false; places.len()];
+    if bools {
+        // One-bit ports (their one bit tested), in port order, by groups of 8.
+        let mut ones: Vec<(usize, usize)> = places
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| nl.ports.get(b.port).is_some_and(|p| p.width == 1))
+            .map(|(q, b)| (b.port, q))
+            .collect();
+        ones.sort_unstable();
+        for group in ones.chunks(8).filter(|g| g.len() >= BOOLS_FROM) {
+            let table: Vec<u64> = (0..256usize)
+                .map(|x| {
+                    group
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| (x >> (7 - i)) & 1 == 1)
+                        .map(|(_, (_, q))| 1u64 << q)
+                        .sum()
+                })
+                .collect();
+            for (_, q) in group {
+                if let Some(g) = grouped.get_mut(*q) {
+                    *g = true;
+                }
+            }
+            out.push(Gather::Bools {
+                ports: group.iter().map(|(p, _)| *p).collect(),
+                lut: lut_of(table, 8),
+            });
+        }
+    }
+    // (port, byte) -> (bit in the byte, level) of its tested bits.
+    type Byte = ((usize, usize), Vec<(usize, usize)>);
+    let mut bytes: Vec<Byte> = Vec::new();
+    for (q, b) in places
+        .iter()
+        .enumerate()
+        .filter(|(q, _)| !grouped.get(*q).copied().unwrap_or(false))
+    {
+        let key = (b.port, b.bit / 8);
+        match bytes.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push((b.bit % 8, q)),
+            None => bytes.push((key, vec![(b.bit % 8, q)])),
+        }
+    }
+    for ((port, byte), mut bits) in bytes {
+        bits.sort_unstable();
+        let run = bits
+            .windows(2)
+            .all(|w| matches!(w, [a, b] if b.0 == a.0 + 1 && b.1 == a.1 + 1));
+        match (run, bits.first()) {
+            (true, Some(&(b0, q))) => out.push(Gather::Run {
+                port,
+                bit: byte * 8 + b0,
+                len: bits.len(),
+                q,
+            }),
+            _ => {
+                let width = nl.ports.get(port).map_or(8, |p| p.width);
+                let n = width.saturating_sub(byte * 8).clamp(1, 8);
+                let table: Vec<u64> = (0..256usize)
+                    .map(|x| {
+                        bits.iter()
+                            .filter(|(b, _)| (x >> b) & 1 == 1)
+                            .map(|(_, q)| 1u64 << q)
+                            .sum()
+                    })
+                    .collect();
+                let lut = lut_of(table, n);
+                out.push(Gather::Lut {
+                    port,
+                    byte,
+                    bits: n,
+                    lut,
+                });
+            }
+        }
+    }
+    out
+}
+
 /// The composed lowering of one netlist.
 pub(crate) struct Plan {
     /// Outputs that are constants.

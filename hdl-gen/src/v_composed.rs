@@ -1,7 +1,10 @@
 //! `hdlgen --target verilog --verilog-lowering composed`: the composed plan
 //! ([`crate::composed::Plan`], what `--c-lowering composed` and the software controller
 //! evaluate) in Verilog-2005. Per independent component of outputs, the component's tested
-//! bits are concatenated into its compact word (wiring only), and
+//! bits are gathered into its compact word: concatenated (wiring only) when each port's
+//! tested bits go to consecutive levels, else the ports whose bits scatter are looked up in
+//! small gather ROMs (one entry per value of the port, or of its byte: what the C's
+//! look-up tables hold) and OR-ed with the shifted runs of the others. Then
 //!
 //! - a truth table is a ROM (`reg` array written by an `initial` block, one entry per value
 //!   of the compact word) read once: output `i` is bit `i` of the entry;
@@ -21,9 +24,9 @@
 //! The ports, port map, registers (seq: synchronous reset to the initial state, tick
 //! enable) and registered outputs are those of the mux design.
 
-use crate::composed::{Array, Form, Out, Plan, START_BITS};
+use crate::composed::{gather_plan, Array, Form, Gather, Out, Plan, START_BITS};
 use crate::hdl_body::{body, Body, Spelling};
-use crate::netlist::{Netlist, Style};
+use crate::netlist::{BitRef, Netlist, PortRole, Style};
 use std::fmt::Write as _;
 
 /// The bit of a vector-table link in the ROM that marks an entry (the walk goes on) rather
@@ -87,6 +90,80 @@ fn first_index(ib: usize, k: usize, word: &str, root: u32) -> String {
     )
 }
 
+/// The `width`-bit compact word of `places` (bit `q` = port bit `places[q]`, zero above
+/// them): the concatenation of the bits when every port's tested bits are runs going to
+/// consecutive levels, else ([`gather_plan`]) the OR of shifted runs and of look-ups in
+/// gather ROMs (added to `gathers`, shared when equal) for the ports whose bits scatter:
+/// Verilator reads a ROM entry instead of shifting and masking each bit (`uav_mutex`:
+/// 31 fewer instructions per `eval`, of 157).
+fn gather(
+    nl: &Netlist,
+    ports: &[String],
+    sp: &impl Spelling,
+    places: &[BitRef],
+    width: usize,
+    gathers: &mut Vec<(usize, Vec<u64>)>,
+) -> String {
+    let mut tables = Vec::new();
+    let plan = gather_plan(nl, places, false, &mut |table, n| {
+        tables.push(table.into_iter().take(1 << n).collect::<Vec<u64>>());
+        tables.len() - 1
+    });
+    let vector = |port: usize| match nl.ports.get(port).map(|p| p.role) {
+        Some(PortRole::State) if nl.style == Style::Seq => format!("dcs_s{port}"),
+        _ => ports.get(port).cloned().unwrap_or_default(),
+    };
+    if plan.iter().all(|g| matches!(g, Gather::Run { .. })) {
+        let mut bits: Vec<String> = places
+            .iter()
+            .rev()
+            .map(|b| crate::hdl_body::bit(nl, ports, sp, *b))
+            .collect();
+        if width > places.len() {
+            bits.insert(0, format!("{}'d0", width - places.len()));
+        }
+        return format!("{{{}}}", bits.join(", "));
+    }
+    let terms: Vec<String> = plan
+        .iter()
+        .filter_map(|g| match *g {
+            Gather::Run { port, bit, len, q } => {
+                let x = format!("{}[{bit} +: {len}]", vector(port));
+                let x = if width > len {
+                    format!("{{{}'d0, {x}}}", width - len)
+                } else {
+                    x
+                };
+                Some(if q == 0 { x } else { format!("({x} << {q})") })
+            }
+            Gather::Lut {
+                port,
+                byte,
+                bits,
+                lut,
+            } => {
+                let table = tables.get(lut)?.clone();
+                let i = match gathers.iter().position(|(w, t)| *w == width && *t == table) {
+                    Some(i) => i,
+                    None => {
+                        gathers.push((width, table));
+                        gathers.len() - 1
+                    }
+                };
+                let whole = byte == 0 && nl.ports.get(port).is_some_and(|p| p.width == bits);
+                let index = if whole {
+                    vector(port)
+                } else {
+                    format!("{}[{} +: {bits}]", vector(port), 8 * byte)
+                };
+                Some(format!("dcs_g{i}[{index}]"))
+            }
+            Gather::Bools { .. } => None,
+        })
+        .collect();
+    terms.join(" | ")
+}
+
 /// The composed body of `nl`, or None when the netlist is not composed (the caller emits
 /// the muxes).
 pub(crate) fn composed_body(
@@ -121,6 +198,7 @@ pub(crate) fn composed_body(
         _ => format!("dcs_tab{a}"),
     };
     let mut notes = Vec::new();
+    let mut gathers: Vec<(usize, Vec<u64>)> = Vec::new();
     for (j, c) in plan.comps.iter().enumerate() {
         let l = c.places.len();
         let arr = array_name(c.array);
@@ -145,26 +223,24 @@ pub(crate) fn composed_body(
         ));
         // The compact word, bit q = level q (block tables: k zero bits on top, so that a
         // window never reads past it).
-        let mut bits: Vec<String> = c
-            .places
-            .iter()
-            .rev()
-            .map(|b| crate::hdl_body::bit(nl, ports, sp, *b))
-            .collect();
+        let top = match c.form {
+            Form::Truth => 0,
+            Form::Walk { k, .. } | Form::Vector { k, .. } => k as usize,
+        };
         let word = format!("dcs_w{j}");
+        let gathered = gather(nl, ports, sp, &c.places, l + top, &mut gathers);
         match (&c.form, plan.arrays.get(c.array)) {
             (Form::Truth, _) => {
                 wires.push(format!("[{}:0] {word}", l - 1));
-                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                assigns.push((word.clone(), gathered));
                 for (i, o) in c.outs.iter().enumerate() {
                     assigns.push((o.name(), format!("{arr}[{word}][{i}]")));
                 }
             }
             (Form::Walk { k, roots, depths }, Some(Array::Links { links, .. })) => {
                 let k = *k as usize;
-                bits.insert(0, format!("{k}'d0"));
                 wires.push(format!("[{}:0] {word}", l + k - 1));
-                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                assigns.push((word.clone(), gathered));
                 let ib = index_bits(links.len());
                 let sb = index_bits(l + k);
                 let shift = START_BITS as usize + k;
@@ -195,9 +271,8 @@ pub(crate) fn composed_body(
             }
             (Form::Vector { k, root, steps, .. }, Some(Array::Vector { links, .. })) => {
                 let k = *k as usize;
-                bits.insert(0, format!("{k}'d0"));
                 wires.push(format!("[{}:0] {word}", l + k - 1));
-                assigns.push((word.clone(), format!("{{{}}}", bits.join(", "))));
+                assigns.push((word.clone(), gathered));
                 let ib = index_bits(links.len().next_multiple_of(1 << k));
                 let sb = index_bits(l + k);
                 let pad = |x: String| format!("{{{}'d0, {x}}}", ib - k);
@@ -237,7 +312,27 @@ pub(crate) fn composed_body(
             _ => return None,
         }
     }
-    let mut roms = Vec::new();
+    let mut roms: Vec<Rom> = gathers
+        .iter()
+        .enumerate()
+        .map(|(i, (width, entries))| {
+            let n = format!("dcs_g{i}");
+            let digits = width.div_ceil(4);
+            Rom {
+                comment: format!(
+                    "{n}: gather table, entry x = the compact-word bits of the port bits x."
+                ),
+                decl: format!("reg [{}:0] {n} [0:{}]", width - 1, entries.len() - 1),
+                rows_decl: None,
+                var: None,
+                init: entries
+                    .iter()
+                    .enumerate()
+                    .map(|(x, e)| format!("{n}[{x}] = {width}'h{e:0digits$x};"))
+                    .collect(),
+            }
+        })
+        .collect();
     for (a, arr) in plan.arrays.iter().enumerate() {
         let n = array_name(a);
         match arr {

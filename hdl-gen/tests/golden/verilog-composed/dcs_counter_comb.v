@@ -22,6 +22,19 @@ module dcs_counter_comb (
     // component 0: 1 outputs over 6 tested bits, truth table, 64 x 1 bits (dcs_tt0).
 
 
+    // dcs_g0: gather table, entry x = the compact-word bits of the port bits x.
+    reg [5:0] dcs_g0 [0:7];
+    initial begin
+        dcs_g0[0] = 6'h00;
+        dcs_g0[1] = 6'h04;
+        dcs_g0[2] = 6'h02;
+        dcs_g0[3] = 6'h06;
+        dcs_g0[4] = 6'h01;
+        dcs_g0[5] = 6'h05;
+        dcs_g0[6] = 6'h03;
+        dcs_g0[7] = 6'h07;
+    end
+
     // dcs_tt0: truth table, entry c = the component's outputs under the tested bits c.
     reg [0:0] dcs_tt0 [0:63];
     initial begin
@@ -94,7 +107,7 @@ module dcs_counter_comb (
     wire dcs_c4_0;
     wire [5:0] dcs_w0;
 
-    assign dcs_w0 = {double_v[0], tick[0], mode[0], x[0], x[1], x[2]};
+    assign dcs_w0 = dcs_g0[x] | ({5'd0, mode[0 +: 1]} << 3) | ({5'd0, tick[0 +: 1]} << 4) | ({5'd0, double_v[0 +: 1]} << 5);
     assign dcs_c4_0 = dcs_tt0[dcs_w0][0];
 
     assign flip[0] = dcs_c4_0;

@@ -30,6 +30,19 @@ module dcs_counter_seq (
     reg  [2:0] dcs_s0;
     reg  [0:0] dcs_s1;
 
+    // dcs_g0: gather table, entry x = the compact-word bits of the port bits x.
+    reg [5:0] dcs_g0 [0:7];
+    initial begin
+        dcs_g0[0] = 6'h00;
+        dcs_g0[1] = 6'h20;
+        dcs_g0[2] = 6'h04;
+        dcs_g0[3] = 6'h24;
+        dcs_g0[4] = 6'h08;
+        dcs_g0[5] = 6'h28;
+        dcs_g0[6] = 6'h0c;
+        dcs_g0[7] = 6'h2c;
+    end
+
     // dcs_tt0: truth table, entry c = the component's outputs under the tested bits c.
     reg [4:0] dcs_tt0 [0:63];
     initial begin
@@ -106,7 +119,7 @@ module dcs_counter_seq (
     wire dcs_t1_0;
     wire [5:0] dcs_w0;
 
-    assign dcs_w0 = {dcs_s0[0], double_v[0], dcs_s0[2], dcs_s0[1], dcs_s1[0], tick[0]};
+    assign dcs_w0 = {5'd0, tick[0 +: 1]} | ({5'd0, dcs_s1[0 +: 1]} << 1) | dcs_g0[dcs_s0] | ({5'd0, double_v[0 +: 1]} << 4);
     assign dcs_c4_0 = dcs_tt0[dcs_w0][0];
     assign dcs_t0_0 = dcs_tt0[dcs_w0][1];
     assign dcs_t0_1 = dcs_tt0[dcs_w0][2];

@@ -50,6 +50,15 @@ module dcs_reserved_seq (
     reg  [0:0] dcs_s3;
     reg  [0:0] dcs_s4;
 
+    // dcs_g0: gather table, entry x = the compact-word bits of the port bits x.
+    reg [2:0] dcs_g0 [0:3];
+    initial begin
+        dcs_g0[0] = 3'h0;
+        dcs_g0[1] = 3'h2;
+        dcs_g0[2] = 3'h1;
+        dcs_g0[3] = 3'h3;
+    end
+
     // dcs_tt0: truth table, entry c = the component's outputs under the tested bits c.
     reg [1:0] dcs_tt0 [0:3];
     initial begin
@@ -105,7 +114,7 @@ module dcs_reserved_seq (
     assign dcs_t0_1 = dcs_tt0[dcs_w0][1];
     assign dcs_w1 = {INT_v[0]};
     assign dcs_t1_0 = dcs_tt1[dcs_w1][0];
-    assign dcs_w2 = {reg_v[0], dcs_s2[0], dcs_s2[1]};
+    assign dcs_w2 = dcs_g0[dcs_s2] | ({2'd0, reg_v[0 +: 1]} << 2);
     assign dcs_t2_0 = dcs_tt2[dcs_w2][0];
     assign dcs_t2_1 = dcs_tt2[dcs_w2][1];
 
