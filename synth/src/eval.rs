@@ -896,14 +896,25 @@ impl Flat {
             if let Some(truth) = (flat.outs.len() <= 16).then(|| t.truth_table()).flatten() {
                 let l = flat.levels;
                 let bit = |b: usize| truth.get(b >> 6).is_some_and(|w| (w >> (b & 63)) & 1 == 1);
+                // Row bit `j` is output `order[j]`, in variable order, so a multi-bit
+                // variable's bits are one run ([`Deposit`]).
+                let mut order: Vec<usize> = (0..flat.outs.len()).collect();
+                order.sort_by_key(|&i| flat.outs.get(i).map(|o| o.var));
                 flat.rows = (0..1usize << l)
                     .map(|c| {
-                        (0..flat.outs.len())
-                            .filter(|i| bit((i << l) | c))
-                            .fold(0u16, |r, i| r | (1 << i))
+                        order
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, i)| bit((**i << l) | c))
+                            .fold(0u16, |r, (j, _)| r | (1 << j))
                     })
                     .collect();
-                flat.deposits = Deposit::of(flat.outs.iter().map(|o| o.var));
+                flat.deposits = Deposit::of(
+                    order
+                        .iter()
+                        .filter_map(|&i| flat.outs.get(i))
+                        .map(|o| o.var),
+                );
             }
         }
         Some(flat)
