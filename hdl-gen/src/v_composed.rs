@@ -90,6 +90,22 @@ fn first_index(ib: usize, k: usize, word: &str, root: u32) -> String {
     )
 }
 
+/// A ROM of `width`-bit `entries`, one `initial` statement per entry.
+fn entry_rom(name: String, comment: String, width: usize, entries: &[u64]) -> Rom {
+    let digits = width.div_ceil(4);
+    Rom {
+        comment,
+        decl: format!("reg [{}:0] {name} [0:{}]", width - 1, entries.len() - 1),
+        rows_decl: None,
+        var: None,
+        init: entries
+            .iter()
+            .enumerate()
+            .map(|(i, e)| format!("{name}[{i}] = {width}'h{e:0digits$x};"))
+            .collect(),
+    }
+}
+
 /// The `width`-bit compact word of `places` (bit `q` = port bit `places[q]`, zero above
 /// them): the concatenation of the bits when every port's tested bits are runs going to
 /// consecutive levels, else ([`gather_plan`]) the OR of shifted runs and of look-ups in
@@ -317,40 +333,19 @@ pub(crate) fn composed_body(
         .enumerate()
         .map(|(i, (width, entries))| {
             let n = format!("dcs_g{i}");
-            let digits = width.div_ceil(4);
-            Rom {
-                comment: format!(
-                    "{n}: gather table, entry x = the compact-word bits of the port bits x."
-                ),
-                decl: format!("reg [{}:0] {n} [0:{}]", width - 1, entries.len() - 1),
-                rows_decl: None,
-                var: None,
-                init: entries
-                    .iter()
-                    .enumerate()
-                    .map(|(x, e)| format!("{n}[{x}] = {width}'h{e:0digits$x};"))
-                    .collect(),
-            }
+            let comment =
+                format!("{n}: gather table, entry x = the compact-word bits of the port bits x.");
+            entry_rom(n, comment, *width, entries)
         })
         .collect();
     for (a, arr) in plan.arrays.iter().enumerate() {
         let n = array_name(a);
         match arr {
             Array::Truth { width, entries } => {
-                let digits = width.div_ceil(4);
-                roms.push(Rom {
-                    comment: format!(
-                        "{n}: truth table, entry c = the component's outputs under the tested bits c."
-                    ),
-                    decl: format!("reg [{}:0] {n} [0:{}]", width - 1, entries.len() - 1),
-                    rows_decl: None,
-                    var: None,
-                    init: entries
-                        .iter()
-                        .enumerate()
-                        .map(|(i, e)| format!("{n}[{i}] = {width}'h{e:0digits$x};"))
-                        .collect(),
-                });
+                let comment = format!(
+                    "{n}: truth table, entry c = the component's outputs under the tested bits c."
+                );
+                roms.push(entry_rom(n, comment, *width, entries));
             }
             Array::Links { k, links } | Array::Vector { k, links, .. } => {
                 let per = 1usize << k;
