@@ -328,8 +328,8 @@ impl<'a> Composed<'a> {
         let nl = self.nl;
         let whole = self.whole_ports();
         let is_whole = |o: &crate::composed::Out| {
-            let b = o.bit();
-            whole.contains_key(&(matches!(o, crate::composed::Out::Next(_)), b.port))
+            let (next, port, _) = o.key();
+            whole.contains_key(&(next, port))
         };
         let mut lines = preamble(nl);
         for (v, b) in &self.plan.consts {

@@ -79,17 +79,10 @@ pub(crate) enum Out {
 impl Out {
     /// Its place in a component's row order: controls before next-state bits, then by
     /// port and bit.
-    fn key(&self) -> (bool, usize, usize) {
+    pub(crate) fn key(&self) -> (bool, usize, usize) {
         match *self {
             Out::Control(b) => (false, b.port, b.bit),
             Out::Next(b) => (true, b.port, b.bit),
-        }
-    }
-
-    /// The port bit it drives.
-    pub(crate) fn bit(self) -> BitRef {
-        match self {
-            Out::Control(b) | Out::Next(b) => b,
         }
     }
 

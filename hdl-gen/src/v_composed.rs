@@ -120,10 +120,15 @@ fn gather(
     width: usize,
     gathers: &mut Vec<(usize, Vec<u64>)>,
 ) -> String {
-    let mut tables = Vec::new();
     let plan = gather_plan(nl, places, false, &mut |table, n| {
-        tables.push(table.into_iter().take(1 << n).collect::<Vec<u64>>());
-        tables.len() - 1
+        let table: Vec<u64> = table.into_iter().take(1 << n).collect();
+        match gathers.iter().position(|(w, t)| *w == width && *t == table) {
+            Some(i) => i,
+            None => {
+                gathers.push((width, table));
+                gathers.len() - 1
+            }
+        }
     });
     let vector = |port: usize| match nl.ports.get(port).map(|p| p.role) {
         Some(PortRole::State) if nl.style == Style::Seq => format!("dcs_s{port}"),
@@ -158,21 +163,13 @@ fn gather(
                 bits,
                 lut,
             } => {
-                let table = tables.get(lut)?.clone();
-                let i = match gathers.iter().position(|(w, t)| *w == width && *t == table) {
-                    Some(i) => i,
-                    None => {
-                        gathers.push((width, table));
-                        gathers.len() - 1
-                    }
-                };
                 let whole = byte == 0 && nl.ports.get(port).is_some_and(|p| p.width == bits);
                 let index = if whole {
                     vector(port)
                 } else {
                     format!("{}[{} +: {bits}]", vector(port), 8 * byte)
                 };
-                Some(format!("dcs_g{i}[{index}]"))
+                Some(format!("dcs_g{lut}[{index}]"))
             }
             Gather::Bools { .. } => None,
         })
