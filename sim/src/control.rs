@@ -134,11 +134,12 @@ impl Synthesized {
         let ctl = triangulate_with(&game, &sol, Extraction::Auto).map_err(Error::from)?;
         let compiled = CompiledController::new(&ctl, &game.engine);
         let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
+        let permissive = sol.permissive(&game.engine).map_err(Error::from)?.clone();
         Ok(Synthesized {
             game,
             ctl,
             winning: sol.winning,
-            permissive: sol.permissive,
+            permissive,
             compiled,
             winning_compiled,
         })

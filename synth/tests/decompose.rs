@@ -156,14 +156,13 @@ fn differential<E: Engine>(m: &Model) -> Result<Seen, String> {
     if dec.winning != mono.winning {
         return Err("winning regions differ".into());
     }
+    let dec_k = dec.permissive(e).map_err(|x| x.to_string())?;
+    let mono_k = mono.permissive(e).map_err(|x| x.to_string())?;
     if seen.split {
-        if !e
-            .implies(&dec.permissive, &mono.permissive)
-            .map_err(|x| x.to_string())?
-        {
+        if !e.implies(dec_k, mono_k).map_err(|x| x.to_string())? {
             return Err("split: decomposed K is not a sub-relation of the monolithic K".into());
         }
-    } else if dec.permissive != mono.permissive {
+    } else if dec_k != mono_k {
         return Err("permissive controllers differ".into());
     }
     if !dec.realizable {

@@ -137,11 +137,12 @@ fn compare<E: Engine>(
     }
 
     // The permissive controller on every valid (s, u, c).
+    let permissive = sol.permissive(eng).map_err(|x| x.to_string())?.clone();
     for s in (0..o.ns()).filter(|_| !partial) {
         for u in 0..o.nu() {
             for c in 0..o.nc() {
                 let a = lay.assignment(&game, &o, s, Some(u), Some(c));
-                let got = eng.eval(&sol.permissive, &a);
+                let got = eng.eval(&permissive, &a);
                 let exp = want.k[o.idx(s, u, c)] && (reach.is_none() || region[s]);
                 if got != exp {
                     let adm = o.assume[s * o.nu() + u];
@@ -170,7 +171,7 @@ fn compare<E: Engine>(
                     for (i, v) in cbits.iter().enumerate() {
                         a[v.index()] = (code >> i) & 1 == 1;
                     }
-                    if lay.read_controls(&game, &o, &a).is_none() && eng.eval(&sol.permissive, &a) {
+                    if lay.read_controls(&game, &o, &a).is_none() && eng.eval(&permissive, &a) {
                         note(format!(
                             "K allows an invalid control code {code:#b} in {} / {}",
                             o.show_state(s),

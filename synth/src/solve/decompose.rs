@@ -15,7 +15,7 @@
 //! and the permissive controller are the conjunctions, and triangulation runs per component
 //! ([`super::triangulate`]), so every controller bit reads only its own component's bits.
 
-use super::types::{Component, Solution, Stats, SynthOptions, Verdict};
+use super::types::{Component, Permissive, Solution, Stats, SynthOptions, Verdict};
 use crate::bdd::{Dag, Engine, Exhausted, NodeRef, Var};
 use crate::game::{BitRole, Control, Game, Goal, Guard, Latch, Objective};
 use std::time::Instant;
@@ -449,7 +449,7 @@ pub(crate) fn solve<E: Engine>(
         let back = transfer(
             &sub.engine,
             e,
-            &[sol.winning.clone(), sol.permissive.clone()],
+            &[sol.winning.clone(), sol.permissive(&sub.engine)?.clone()],
         )?;
         let (w, k) = match back.as_slice() {
             [w, k] => (w.clone(), k.clone()),
@@ -484,20 +484,17 @@ pub(crate) fn solve<E: Engine>(
     stats.controller_nodes = e.node_count(&permissive);
     stats.winning_states = game.count_states(&winning);
     stats.peak_nodes = peak.max(e.peak_nodes());
-    Ok(Solution {
-        verdict: if realizable {
-            Verdict::Realizable
-        } else {
-            Verdict::Unrealizable
-        },
-        realizable,
-        winning,
-        parts: Some(Parts {
-            parts,
-            permissive: permissive.clone(),
-        }),
-        permissive,
-        stats,
-        counter: None,
-    })
+    let verdict = if realizable {
+        Verdict::Realizable
+    } else {
+        Verdict::Unrealizable
+    };
+    let parts = Parts {
+        parts,
+        permissive: permissive.clone(),
+    };
+    Ok(
+        Solution::new(verdict, winning, Permissive::built(permissive), stats, None)
+            .with_parts(Some(parts)),
+    )
 }

@@ -28,6 +28,7 @@ pub use types::{
     Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, ReachCare,
     Solution, Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
+use types::{Permissive, Pieces};
 pub use verify::verify;
 
 use crate::bdd::{Engine, Exhausted, Op, Var};
@@ -48,8 +49,37 @@ pub(crate) struct Ctx<'a, E: Engine> {
     /// The reachable states once computed ([`ReachCare`]): the safety iterates are
     /// simplified against them and exact only inside them.
     care: Option<Care<E>>,
+    /// Winning sinks ([`Sinks`]), when the game has any.
+    sinks: Option<Sinks<E>>,
     opts: &'a SynthOptions,
     stats: Stats,
+}
+
+/// Latches whose value 1 is a winning sink: once set, a latch `l` stays set
+/// (`f_l|_{l=1} ≡ 1`) and no safety conjunct can fail (`safe|_{l=1} ≡ 1`), like the
+/// `AssumptionsAlreadyViolated` latch of a game translated from assumptions and guarantees.
+/// Every safety iterate contains the states with a sink set, so for such a `Y`,
+/// `Y(f) = (⋁ f_l) ∨ Y₀(f)` with `Y₀ = Y|_{l=0}`, and
+/// `CPre(Y) = ∀U. A' → ∃C. K' ∧ Y₀(f)` with `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l` (the moves
+/// that do not set a sink) and `K'` = `K` simplified against `A'` (which does not depend on
+/// `C`, so the simplification is exact where it matters). `Y₀(f)` no longer composes the
+/// sink's function (docs/engines.md, "Winning sinks").
+struct Sinks<E: Engine> {
+    /// The sink latches' current-state variables.
+    vars: Vec<Var>,
+    /// `⋁ f_l`.
+    any_next: E::Bdd,
+    /// The moves `K` for which `guard` and `moves` were computed.
+    k: std::cell::RefCell<Option<SinkMoves<E>>>,
+}
+
+/// [`Sinks`]' pieces for one `K`.
+struct SinkMoves<E: Engine> {
+    k: E::Bdd,
+    /// `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l`.
+    guard: E::Bdd,
+    /// `K` simplified against `A'`.
+    moves: E::Bdd,
 }
 
 impl<'a, E: Engine> Ctx<'a, E> {
@@ -60,6 +90,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
         let adm = e.exists(&g.assume, &inputs)?;
         let valid = valid_states(g)?;
         let relation = preimage::Relation::new(g)?;
+        let sinks = Sinks::find(g)?;
         if let Some(t) = &opts.trace {
             t(&IterationReport {
                 phase: "relation",
@@ -76,6 +107,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
             valid,
             relation,
             care: None,
+            sinks,
             opts,
             stats: Stats::default(),
         })
@@ -115,6 +147,9 @@ impl<'a, E: Engine> Ctx<'a, E> {
     /// `CPre_K(Y)`, through the partitioned relation with early quantification.
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
+        if let Some(r) = self.cpre_sinks(k, y)? {
+            return Ok(r);
+        }
         if self.opts.preimage == Preimage::Substituted {
             let pulled = self.pull_back_in_care(y)?;
             return self.cpre_pulled(k, &pulled);
@@ -126,6 +161,108 @@ impl<'a, E: Engine> Ctx<'a, E> {
         } else {
             Ok(r)
         }
+    }
+
+    /// [`SinkMoves`] for `k` (cached for the last `k`).
+    fn sink_moves<'s>(
+        &self,
+        sinks: &'s Sinks<E>,
+        k: &E::Bdd,
+    ) -> Result<std::cell::Ref<'s, SinkMoves<E>>, Exhausted> {
+        let e = self.e();
+        let fresh = sinks.k.borrow().as_ref().is_none_or(|c| &c.k != k);
+        if fresh {
+            let set = e.apply_exists(Op::And, k, &sinks.any_next, &self.controls)?;
+            let guard = e.apply(Op::AndNot, &self.g.assume, &set)?;
+            let moves = e.simplify(k, &guard)?;
+            *sinks.k.borrow_mut() = Some(SinkMoves {
+                k: k.clone(),
+                guard,
+                moves,
+            });
+        }
+        Ok(std::cell::Ref::map(sinks.k.borrow(), |c| {
+            c.as_ref().expect("just set")
+        }))
+    }
+
+    /// The permissive controller of the safety phase, `K ∧ W ∧ W(f)`: in pieces when the
+    /// game has winning sinks ([`Sinks`]) and `W` contains their states, else built.
+    fn confine_safety(&self, k: &E::Bdd, w: &E::Bdd) -> Result<Permissive<E>, Exhausted> {
+        match self.confine_sinks(k, w)? {
+            Some(p) => Ok(Permissive::pieces(p)),
+            None => Ok(Permissive::built(self.confine(k, w)?)),
+        }
+    }
+
+    /// [`Ctx::confine_safety`] by the winning sinks: with `A'` and `K'` as in [`Sinks`],
+    /// `K ∧ W ∧ W(f) = W ∧ ite(A', K' ∧ W₀(f), K ∧ ((⋁ f_l) ∨ W₀(f)))` (where `A'` holds, no
+    /// move of `K` sets a sink, and `K' = K`). The second branch is simplified against
+    /// `¬A'`; when it becomes true (e.g. every move is allowed once the environment has broken
+    /// its assumptions), `K' ∧ W₀(f)` alone is a relation any controller may follow
+    /// ([`Solution::narrow_moves`]). `None` when `W` does not contain the sink states.
+    fn confine_sinks(&self, k: &E::Bdd, w: &E::Bdd) -> Result<Option<Pieces<E>>, Exhausted> {
+        let Some(w0) = self.sink_free_part(w) else {
+            return Ok(None);
+        };
+        let sinks = self.sinks.as_ref().expect("sink_free_part");
+        let e = self.e();
+        let pulled = if self.opts.preimage == Preimage::Substituted {
+            self.pull_back_in_care(&w0)?
+        } else {
+            self.relation.exists_moves(self.g, &e.tt(), &w0, &[])?
+        };
+        let c = self.sink_moves(sinks, k)?;
+        let inside = e.and(&c.moves, &pulled)?;
+        let out = e.not(&c.guard);
+        let set = e.simplify(&e.and(k, &sinks.any_next)?, &out)?;
+        let stay = e.and(&e.simplify(k, &out)?, &pulled)?;
+        let outside = e.or(&set, &stay)?;
+        self.report("controller-inside", 0, e.node_count(&inside));
+        self.report("controller-outside", 0, e.node_count(&outside));
+        Ok(Some(Pieces {
+            region: w.clone(),
+            guard: c.guard.clone(),
+            inside,
+            outside,
+        }))
+    }
+
+    /// `Y₀ = Y` with every sink latch 0, when the game has winning sinks ([`Sinks`]) and `Y`
+    /// contains every state with a sink set (then `Y(f) = (⋁ f_l) ∨ Y₀(f)`).
+    fn sink_free_part(&self, y: &E::Bdd) -> Option<E::Bdd> {
+        let sinks = self.sinks.as_ref()?;
+        let e = self.e();
+        let all_in = sinks
+            .vars
+            .iter()
+            .all(|&v| e.is_const(&e.restrict(y, &[(v, true)]), true));
+        let zero: Vec<(Var, bool)> = sinks.vars.iter().map(|&v| (v, false)).collect();
+        all_in.then(|| e.restrict(y, &zero))
+    }
+
+    /// `CPre_K(Y)` by the winning sinks ([`Sinks`]), when the game has some and `Y`
+    /// contains every state with a sink set; `None` otherwise.
+    fn cpre_sinks(&self, k: &E::Bdd, y: &E::Bdd) -> Result<Option<E::Bdd>, Exhausted> {
+        let Some(y0) = self.sink_free_part(y) else {
+            return Ok(None);
+        };
+        let sinks = self.sinks.as_ref().expect("sink_free_part");
+        let e = self.e();
+        let c = self.sink_moves(sinks, k)?;
+        let m = if self.opts.preimage == Preimage::Substituted {
+            let pulled = self.pull_back_in_care(&y0)?;
+            e.apply_exists(Op::And, &c.moves, &pulled, &self.controls)?
+        } else {
+            self.relation
+                .exists_moves(self.g, &c.moves, &y0, &self.controls)?
+        };
+        let r = e.apply_forall(Op::Imp, &c.guard, &m, &self.inputs)?;
+        Ok(Some(if self.opts.deadlock_free {
+            e.and(&r, &self.adm)?
+        } else {
+            r
+        }))
     }
 
     fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
@@ -374,6 +511,30 @@ struct Layers<E: Engine> {
 }
 
 /// The valid state codes of a game (codes above a signal's maximum are not states).
+impl<E: Engine> Sinks<E> {
+    /// The game's winning sinks, if any.
+    fn find(g: &Game<E>) -> Result<Option<Self>, Exhausted> {
+        let e = &g.engine;
+        let safe = g.safe_all()?;
+        let mut vars = Vec::new();
+        let mut any_next = e.ff();
+        for l in &g.latches {
+            let at = [(l.cur, true)];
+            if e.is_const(&e.restrict(&l.func, &at), true)
+                && e.is_const(&e.restrict(&safe, &at), true)
+            {
+                vars.push(l.cur);
+                any_next = e.or(&any_next, &l.func)?;
+            }
+        }
+        Ok((!vars.is_empty()).then(|| Sinks {
+            vars,
+            any_next,
+            k: std::cell::RefCell::new(None),
+        }))
+    }
+}
+
 pub(crate) fn valid_states<E: Engine>(g: &Game<E>) -> Result<E::Bdd, Exhausted> {
     let e = &g.engine;
     let mut acc = e.tt();
@@ -454,19 +615,23 @@ pub fn synthesize<E: Engine>(
         stats.winning_states = game.count_states(&w_s);
         stats.peak_nodes = e.peak_nodes();
         stats.stopped_early = true;
-        return Ok(Solution {
-            verdict: Verdict::Unrealizable,
-            realizable: false,
-            winning: w_s,
-            permissive,
+        return Ok(Solution::new(
+            Verdict::Unrealizable,
+            w_s,
+            Permissive::built(permissive),
             stats,
-            counter: Some(counter),
-            parts: None,
-        });
+            Some(counter),
+        ));
     }
     let mut w = w_s.clone();
     let t = Instant::now();
-    let mut k = cx.confine(&k0, &w)?;
+    // Kept in pieces when it came so and no objective below restricts it (then `k` is not
+    // read before the end).
+    let (mut k, pieces) = match cx.confine_safety(&k0, &w)?.into_parts() {
+        Ok(k) => (k, None),
+        Err(p) if game.objectives.is_empty() => (e.ff(), Some(p)),
+        Err(p) => (p.build(e)?, None),
+    };
     cx.record("controller", 1, t);
     let mut extra_ok = e.tt(); // further conditions on initial states (attractive)
     let mut failed_goal: Option<String> = None;
@@ -571,22 +736,22 @@ pub fn synthesize<E: Engine>(
 
     let mut stats = cx.stats;
     stats.winning_nodes = e.node_count(&w);
-    stats.controller_nodes = e.node_count(&k);
+    stats.controller_nodes = match &pieces {
+        Some(p) => p.node_count(e),
+        None => e.node_count(&k),
+    };
+    let permissive = match pieces {
+        Some(p) => Permissive::pieces(p),
+        None => Permissive::built(k),
+    };
     stats.winning_states = game.count_states(&w);
     stats.peak_nodes = e.peak_nodes();
-    Ok(Solution {
-        verdict: if realizable {
-            Verdict::Realizable
-        } else {
-            Verdict::Unrealizable
-        },
-        realizable,
-        winning: w,
-        permissive: k,
-        stats,
-        counter,
-        parts: None,
-    })
+    let verdict = if realizable {
+        Verdict::Realizable
+    } else {
+        Verdict::Unrealizable
+    };
+    Ok(Solution::new(verdict, w, permissive, stats, counter))
 }
 
 /// Cooperative attractor: `E_0 = base`, `E_{k+1} = E_k ∪ {s ∈ within | ∃u ∃c. K ∧ next ∈ E_k}`.

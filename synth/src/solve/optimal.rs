@@ -239,7 +239,7 @@ impl<E: Engine> Optimal<E> {
     /// ready for [`crate::triangulate`].
     pub fn restrict(&self, sol: &Solution<E>) -> Solution<E> {
         let mut s = sol.clone();
-        s.permissive = self.permissive.clone();
+        s.set_permissive(self.permissive.clone());
         s
     }
 }
@@ -354,7 +354,7 @@ pub fn optimize<E: Engine>(
         if horizon == Horizon::UntilTarget && game.objectives.len() == 1 && !opts.rank_restricted {
             safety_moves(game, sol)?
         } else {
-            sol.permissive.clone()
+            sol.permissive(&game.engine)?.clone()
         };
     let domain = if opts.reachable_only {
         reachable(game, &moves, &sol.winning)?
@@ -415,7 +415,7 @@ pub fn optimize<E: Engine>(
             Horizon::Greedy => run.bounded(1),
             Horizon::Ticks(n) => run.bounded(n),
             Horizon::UntilTarget => match target(game) {
-                Some(t) => run.until_target(t, &domain, &sol.permissive),
+                Some(t) => run.until_target(t, &domain, sol.permissive(&game.engine)?),
                 None => return Err(src(model).error(
                     cost.span,
                     "no horizon is declared and the model has no attractive or reachable target",
@@ -932,7 +932,7 @@ fn safety_moves<E: Engine>(g: &Game<E>, sol: &Solution<E>) -> Result<E::Bdd> {
     let k = e.and(&k, &g.pull_back(&sol.winning)?)?;
     // `K` is inside (it is built from the same `k0` and keeps to `W`); the disjunction makes
     // that hold whatever the decomposition did.
-    Ok(e.or(&k, &sol.permissive)?)
+    Ok(e.or(&k, sol.permissive(e)?)?)
 }
 
 /// The states reachable from the initial winning states under `moves` (forward images).

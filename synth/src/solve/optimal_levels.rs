@@ -78,7 +78,7 @@ pub(crate) fn run<E: Engine>(
     let mut zeta: Vec<(i64, E::Bdd)> = Vec::new();
     for v in values {
         let b = adds.bdd_of(e, cost, |x| x == v)?;
-        let b = e.and(&b, &sol.permissive)?;
+        let b = e.and(&b, sol.permissive(e)?)?;
         if !e.is_const(&b, false) {
             zeta.push((v, b));
         }
@@ -164,8 +164,9 @@ pub(crate) fn run<E: Engine>(
     let best = e.or_all(&parts)?;
     // Pairs with every move at ∞ keep all of K.
     let covered = e.exists(&best, &controls)?;
-    let rest = e.apply(crate::bdd::Op::AndNot, &sol.permissive, &covered)?;
-    let permissive = e.or(&e.and(&best, &sol.permissive)?, &rest)?;
+    let k = sol.permissive(e)?;
+    let rest = e.apply(crate::bdd::Op::AndNot, k, &covered)?;
+    let permissive = e.or(&e.and(&best, k)?, &rest)?;
     let mut worst = None;
     let mut bestv = None;
     let mut covered_init = e.ff();

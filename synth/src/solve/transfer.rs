@@ -64,13 +64,15 @@ pub fn transfer<E: Engine, F: Engine>(
             })
         }
     };
-    Ok(Some(Solution {
-        verdict: sol.verdict,
-        realizable: sol.realizable,
-        winning: bdd(&sol.winning)?,
-        permissive: bdd(&sol.permissive)?,
-        stats: sol.stats.clone(),
-        counter: sol.counter.clone(),
-        parts,
-    }))
+    let permissive = sol.map_permissive(bdd)?;
+    Ok(Some(
+        Solution::new(
+            sol.verdict,
+            bdd(&sol.winning)?,
+            permissive,
+            sol.stats.clone(),
+            sol.counter.clone(),
+        )
+        .with_parts(parts),
+    ))
 }

@@ -21,6 +21,9 @@ pub enum Extraction {
     /// completion; everywhere else (both allowed, losing states, inadmissible inputs) it is a
     /// don't-care, and the function is the generalized cofactor (`restrict`) of the forced
     /// region. Ignores preferred values; gives the smallest circuits (SYNTCOMP's metric).
+    /// On a game with winning sinks, "forced" is taken on a narrower relation that leaves
+    /// every move free where the permissive controller does ([`crate::Solution`], docs/engines.md,
+    /// "Winning sinks"): still only allowed choices.
     Minimal,
     /// [`Extraction::Preferred`], unless that controller has more than [`MINIMIZE_ABOVE`]
     /// shared BDD nodes ([`Controller::shared_node_count`]); then [`Extraction::Minimal`].
@@ -61,7 +64,7 @@ pub fn triangulate_with<E: Engine>(
     if let Some(p) = sol
         .parts
         .as_ref()
-        .filter(|p| p.permissive == sol.permissive)
+        .filter(|p| sol.built_permissive() == Some(&p.permissive))
     {
         let mut funcs = Vec::with_capacity(game.controls.len());
         for (cs, k) in &p.parts {
@@ -72,8 +75,15 @@ pub fn triangulate_with<E: Engine>(
         funcs.sort_by_key(|(v, _)| pos(*v));
         return Ok(Controller { funcs });
     }
+    // Minimal extraction leaves every unforced bit free, so with winning sinks it may work
+    // on a narrower relation that has the same choices where they matter (docs/engines.md,
+    // "Winning sinks"); the preferred-value rule needs the permissive controller itself.
+    let moves = match sol.narrow_moves(e).filter(|_| minimal) {
+        Some(m) => m,
+        None => sol.permissive(e)?,
+    };
     Ok(Controller {
-        funcs: extract(e, &game.controls, &sol.permissive, minimal)?,
+        funcs: extract(e, &game.controls, moves, minimal)?,
     })
 }
 

@@ -1,6 +1,6 @@
 //! Result types of synthesis and verification.
 
-use crate::bdd::{Engine, Var};
+use crate::bdd::{Engine, Exhausted, Var};
 use serde::Serialize;
 
 /// A progress callback: (phase, iteration, nodes of the iterate).
@@ -204,14 +204,202 @@ pub struct Solution<E: Engine> {
     pub realizable: bool,
     /// Winning states (over current-state bits).
     pub winning: E::Bdd,
-    /// The permissive controller K(X, U, C): the allowed choices.
-    pub permissive: E::Bdd,
+    /// The permissive controller K(X, U, C), the allowed choices: [`Solution::permissive`].
+    permissive: Permissive<E>,
     /// Statistics.
     pub stats: Stats,
     /// Why not, when unrealizable.
     pub counter: Option<CounterTrace>,
     /// The per-component controllers when the game was decomposed (for triangulation).
     pub(crate) parts: Option<super::decompose::Parts<E>>,
+}
+
+/// A [`Solution`]'s permissive controller: built, or (games with winning sinks) kept as the
+/// pieces `region ∧ ite(guard, inside, outside)` until it is asked for, because multiplying
+/// the region out with the moves can take millions of nodes where the pieces take
+/// thousands (docs/engines.md, "Winning sinks").
+pub(crate) struct Permissive<E: Engine> {
+    built: std::cell::OnceCell<E::Bdd>,
+    pieces: Option<Pieces<E>>,
+}
+
+/// The pieces of a [`Permissive`] controller.
+pub(crate) struct Pieces<E: Engine> {
+    /// The winning region `W`.
+    pub(crate) region: E::Bdd,
+    /// `A'`: where no allowed move sets a sink.
+    pub(crate) guard: E::Bdd,
+    /// The moves where `A'` holds (exact there, anything elsewhere).
+    pub(crate) inside: E::Bdd,
+    /// The moves where `A'` fails (exact there).
+    pub(crate) outside: E::Bdd,
+}
+
+impl<E: Engine> Pieces<E> {
+    /// `region ∧ ite(guard, inside, outside)`.
+    pub(crate) fn build(&self, e: &E) -> Result<E::Bdd, Exhausted> {
+        e.and(
+            &self.region,
+            &e.ite(&self.guard, &self.inside, &self.outside)?,
+        )
+    }
+
+    /// Nodes of the pieces together (shared nodes once).
+    pub(crate) fn node_count(&self, e: &E) -> usize {
+        let roots = [
+            self.region.clone(),
+            self.guard.clone(),
+            self.inside.clone(),
+            self.outside.clone(),
+        ];
+        e.to_dag(&roots).nodes.len()
+    }
+}
+
+impl<E: Engine> Clone for Pieces<E> {
+    fn clone(&self) -> Self {
+        Pieces {
+            region: self.region.clone(),
+            guard: self.guard.clone(),
+            inside: self.inside.clone(),
+            outside: self.outside.clone(),
+        }
+    }
+}
+
+impl<E: Engine> Clone for Permissive<E> {
+    fn clone(&self) -> Self {
+        Permissive {
+            built: self.built.clone(),
+            pieces: self.pieces.clone(),
+        }
+    }
+}
+
+impl<E: Engine> std::fmt::Debug for Permissive<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Permissive")
+            .field("built", &self.built.get().is_some())
+            .field("in_pieces", &self.pieces.is_some())
+            .finish()
+    }
+}
+
+impl<E: Engine> Permissive<E> {
+    /// A built controller.
+    pub(crate) fn built(k: E::Bdd) -> Self {
+        Permissive {
+            built: std::cell::OnceCell::from(k),
+            pieces: None,
+        }
+    }
+
+    /// The built controller, or the pieces.
+    pub(crate) fn into_parts(self) -> Result<E::Bdd, Pieces<E>> {
+        match (self.built.into_inner(), self.pieces) {
+            (Some(k), _) => Ok(k),
+            (None, Some(p)) => Err(p),
+            (None, None) => unreachable!("a permissive controller is built or in pieces"),
+        }
+    }
+
+    /// A controller kept in pieces.
+    pub(crate) fn pieces(p: Pieces<E>) -> Self {
+        Permissive {
+            built: std::cell::OnceCell::new(),
+            pieces: Some(p),
+        }
+    }
+}
+
+impl<E: Engine> Solution<E> {
+    /// A solution whose permissive controller is `permissive` (in whatever form).
+    pub(crate) fn new(
+        verdict: Verdict,
+        winning: E::Bdd,
+        permissive: Permissive<E>,
+        stats: Stats,
+        counter: Option<CounterTrace>,
+    ) -> Self {
+        Solution {
+            realizable: verdict == Verdict::Realizable,
+            verdict,
+            winning,
+            permissive,
+            stats,
+            counter,
+            parts: None,
+        }
+    }
+
+    /// The permissive controller `K(X, U, C)`, the allowed choices (docs/semantics.md). Built
+    /// on the first call when synthesis kept it in pieces; later calls return the same
+    /// diagram.
+    pub fn permissive(&self, e: &E) -> Result<&E::Bdd, Exhausted> {
+        if let Some(k) = self.permissive.built.get() {
+            return Ok(k);
+        }
+        let p = self
+            .permissive
+            .pieces
+            .as_ref()
+            .expect("a permissive controller is built or in pieces");
+        let k = p.build(e)?;
+        Ok(self.permissive.built.get_or_init(|| k))
+    }
+
+    /// Replace the permissive controller (e.g. by a restriction of it).
+    pub fn set_permissive(&mut self, k: E::Bdd) {
+        self.permissive = Permissive::built(k);
+        self.parts = None;
+    }
+
+    /// Whether the permissive controller is kept in pieces, not built yet.
+    pub fn permissive_in_pieces(&self) -> bool {
+        self.permissive.built.get().is_none()
+    }
+
+    /// The permissive controller, in the form it has, with every diagram mapped by `f` (e.g.
+    /// into another engine).
+    pub(crate) fn map_permissive<F: Engine>(
+        &self,
+        mut f: impl FnMut(&E::Bdd) -> Result<F::Bdd, Exhausted>,
+    ) -> Result<Permissive<F>, Exhausted> {
+        if let Some(k) = self.permissive.built.get() {
+            return Ok(Permissive::built(f(k)?));
+        }
+        let p = self
+            .permissive
+            .pieces
+            .as_ref()
+            .expect("a permissive controller is built or in pieces");
+        Ok(Permissive::pieces(Pieces {
+            region: f(&p.region)?,
+            guard: f(&p.guard)?,
+            inside: f(&p.inside)?,
+            outside: f(&p.outside)?,
+        }))
+    }
+
+    /// Attach the per-component controllers of a decomposed game.
+    pub(crate) fn with_parts(mut self, parts: Option<super::decompose::Parts<E>>) -> Self {
+        self.parts = parts;
+        self
+    }
+
+    /// The permissive controller when it is built.
+    pub(crate) fn built_permissive(&self) -> Option<&E::Bdd> {
+        self.permissive.built.get()
+    }
+
+    /// A relation to triangulate from instead of the permissive controller, when synthesis
+    /// kept it in pieces and every move is allowed where `guard` fails: `inside` has a
+    /// move wherever the controller must choose (winning states, inputs with `guard`), and
+    /// every one of its moves there is allowed.
+    pub(crate) fn narrow_moves(&self, e: &E) -> Option<&E::Bdd> {
+        let p = self.permissive.pieces.as_ref()?;
+        e.is_const(&p.outside, true).then_some(&p.inside)
+    }
 }
 
 impl<E: Engine> Clone for Solution<E> {
