@@ -204,6 +204,7 @@ impl Limits {
                 PreimageChoice::Substituted => synth::Preimage::Substituted,
             },
             decompose: !self.no_decompose,
+            sinks: !self.no_sinks,
             reach_care: match self.reach_care_choice() {
                 ReachCareChoice::Off => synth::ReachCare::Off,
                 ReachCareChoice::On => synth::ReachCare::On,
@@ -250,6 +251,11 @@ pub struct Limits {
     /// each is solved and triangulated on its own; docs/semantics.md, "Decomposition").
     #[arg(long)]
     pub no_decompose: bool,
+    /// Do not use winning sinks (latches that, once set, stay set and keep every safety
+    /// conditions true, like an "assumptions violated" flag): the same results, computed
+    /// without the shortcut (docs/engines.md, "Winning sinks").
+    #[arg(long)]
+    pub no_sinks: bool,
     /// Solve the safety part inside the states reachable from the initial ones (same
     /// verdicts; the winning region is then its reachable part). Default: off.
     #[arg(long, value_enum)]

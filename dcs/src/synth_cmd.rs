@@ -243,11 +243,13 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
             "bdd": {
                 "winning_nodes": st.winning_nodes,
                 "permissive_nodes": st.controller_nodes,
+                "permissive_in_pieces": sol.permissive_in_pieces(),
                 "controller_nodes": ctl_nodes,
                 "peak_nodes": st.peak_nodes,
             },
             "winning_states": st.winning_states,
             "stopped_early": st.stopped_early,
+            "sinks": st.sinks,
             "iterations": st.iterations,
             "phase_seconds": st.seconds,
             "counter_trace": sol.counter,
@@ -281,10 +283,18 @@ fn go<E: Engine>(file: &Path, args: &SynthArgs<'_>, limits: &Limits) -> synth::R
         } else {
             say!("winning states: {}", st.winning_states);
         }
+        if !st.sinks.is_empty() {
+            say!("winning sinks: {}", st.sinks.join(", "));
+        }
         say!(
-            "BDD nodes: winning region {}, permissive controller {}, triangulated controller {}, peak {}",
+            "BDD nodes: winning region {}, permissive controller {}{}, triangulated controller {}, peak {}",
             st.winning_nodes,
             st.controller_nodes,
+            if sol.permissive_in_pieces() {
+                " (in pieces, not multiplied out)"
+            } else {
+                ""
+            },
             ctl_nodes.map(|n| n.to_string()).unwrap_or_else(|| "-".into()),
             st.peak_nodes
         );

@@ -38,7 +38,9 @@ fn reachable(o: &Oracle) -> Vec<bool> {
     seen
 }
 
-/// Compare one model; `Ok((realizable, counter-trace checked, stopped early))`, or `Err` with the first
+/// Compare one model; `Ok((realizable, counter-trace checked, stopped early, sinks))`, where
+/// `sinks` is 1 when the game has winning sinks and 2 when its permissive controller also
+/// came in pieces (docs/engines.md, "Winning sinks"), or `Err` with the first
 /// disagreements. With `early` (`SynthOptions::early_stop`) an unrealizable verdict may come
 /// from a partial safety fixpoint: its region must then contain the oracle's (it is a safety
 /// iterate), its `stopped_early` flag must be honest, and K is not compared. With a
@@ -51,7 +53,7 @@ fn compare<E: Engine>(
     preimage: Preimage,
     early: bool,
     care: ReachCare,
-) -> Result<(bool, bool, bool), String> {
+) -> Result<(bool, bool, bool, u8), String> {
     let o = Oracle::new(m);
     let want = o.solve();
     let reach = (care != ReachCare::Off).then(|| reachable(&o));
@@ -136,6 +138,11 @@ fn compare<E: Engine>(
         }
     }
 
+    let sinks = match (sol.stats.sinks.is_empty(), sol.permissive_in_pieces()) {
+        (true, _) => 0,
+        (false, false) => 1,
+        (false, true) => 2,
+    };
     // The permissive controller on every valid (s, u, c).
     let permissive = sol.permissive(eng).map_err(|x| x.to_string())?.clone();
     for s in (0..o.ns()).filter(|_| !partial) {
@@ -199,7 +206,7 @@ fn compare<E: Engine>(
     }
 
     if errs.is_empty() {
-        Ok((want.realizable, traced, partial))
+        Ok((want.realizable, traced, partial, sinks))
     } else {
         Err(errs.join("\n"))
     }
@@ -301,8 +308,60 @@ fn synthesis_agrees_with_the_oracle_on_1000_random_models_sifting() {
     run::<Sifting<16>>();
 }
 
+/// Games with a winning sink ([`gen::model_with_sink`]): the safety fixpoint's sink
+/// formula and the permissive controller in pieces, against the oracle, on every engine and
+/// both pre-images.
+#[test]
+fn synthesis_agrees_with_the_oracle_on_1000_games_with_winning_sinks() {
+    fn on<E: Engine>() {
+        let mut sinks = [0usize; 3];
+        let mut failures: Vec<(u64, String)> = vec![];
+        for seed in 0..1000u64 {
+            let m = gen::model_with_sink(seed);
+            for pre in [Preimage::Partitioned, Preimage::Substituted] {
+                match compare::<E>(&m, pre, false, ReachCare::Off) {
+                    Ok((_, _, _, k)) => sinks[usize::from(k)] += 1,
+                    Err(e) => failures.push((seed, format!("({pre:?}) {e}"))),
+                }
+            }
+            if let Err(e) = compare::<E>(&m, Preimage::Substituted, true, ReachCare::Off) {
+                failures.push((seed, format!("(early stop) {e}")));
+            }
+        }
+        println!(
+            "winning sinks ({}): {} mismatches; sinks found in {} of {} runs, permissive \
+             controller in pieces in {}",
+            E::NAME,
+            failures.len(),
+            sinks[1] + sinks[2],
+            sinks.iter().sum::<usize>(),
+            sinks[2]
+        );
+        for (seed, e) in failures.iter().take(3) {
+            eprintln!(
+                "---- seed {seed} ----\n{e}\n{}",
+                gen::dump(&gen::model_with_sink(*seed))
+            );
+        }
+        assert!(
+            failures.is_empty(),
+            "{}: {} failures",
+            E::NAME,
+            failures.len()
+        );
+        assert!(
+            sinks[1] + sinks[2] >= 180 && sinks[2] >= 50,
+            "winning sinks exercised too rarely: {sinks:?}"
+        );
+    }
+    on::<Biodivine>();
+    on::<Oxidd>();
+    on::<Sifting<16>>();
+}
+
 fn run<E: Engine>() {
     let (mut real, mut unreal, mut traces, mut early) = (0, 0, 0, 0);
+    let mut sinks = [0usize; 3]; // none, found, permissive in pieces
     let mut reach_checked = 0;
     let mut kinds = [0usize; 4]; // safety only, one liveness section, two, three
     let mut failures: Vec<(u64, String)> = vec![];
@@ -315,7 +374,8 @@ fn run<E: Engine>() {
         kinds[sections] += 1;
         // Both pre-image computations must agree with the oracle.
         match compare::<E>(&m, Preimage::Partitioned, false, ReachCare::Off) {
-            Ok((r, t, _)) => {
+            Ok((r, t, _, k)) => {
+                sinks[usize::from(k)] += 1;
                 real += usize::from(r);
                 unreal += usize::from(!r);
                 traces += usize::from(t);
@@ -326,7 +386,7 @@ fn run<E: Engine>() {
             failures.push((seed, format!("(substituted pre-image) {e}")));
         }
         match compare::<E>(&m, Preimage::Partitioned, true, ReachCare::Off) {
-            Ok((_, _, stopped)) => early += usize::from(stopped),
+            Ok((_, _, stopped, _)) => early += usize::from(stopped),
             Err(e) => failures.push((seed, format!("(early stop) {e}"))),
         }
         // Inside the reachable states, computed first or inside the fixpoint loop
@@ -349,12 +409,15 @@ fn run<E: Engine>() {
         "differential ({}): {real} realizable, {unreal} unrealizable, {} mismatches; \
          {traces} safety counter-traces checked, {early} early stops, \
          {reach_checked} within the reachable states; \
-         sections: {} safety only, {} one liveness, {} two",
+         sections: {} safety only, {} one liveness, {} two; \
+         winning sinks in {} (permissive controller in pieces: {})",
         E::NAME,
         failures.len(),
         kinds[0],
         kinds[1],
-        kinds[2] + kinds[3]
+        kinds[2] + kinds[3],
+        sinks[1] + sinks[2],
+        sinks[2]
     );
     for (seed, e) in failures.iter().take(3) {
         eprintln!(

@@ -302,11 +302,20 @@ fn run<E: Engine>() {
 /// with the default options; returns how many models ran.
 fn each_realizable<E: Engine>(
     n: usize,
+    f: impl FnMut(u64, &Oracle, &OracleSolution, &Game<E>, &Solution<E>, &Layout),
+) -> usize {
+    each_realizable_of(gen::model, n, f)
+}
+
+/// [`each_realizable`] over the models `model` generates.
+fn each_realizable_of<E: Engine>(
+    model: fn(u64) -> synth::Model,
+    n: usize,
     mut f: impl FnMut(u64, &Oracle, &OracleSolution, &Game<E>, &Solution<E>, &Layout),
 ) -> usize {
     let (mut models, mut seed) = (0usize, 0u64);
     while models < n && seed < 5000 {
-        let m = gen::model(seed);
+        let m = model(seed);
         let o = Oracle::new(&m);
         let want = o.solve();
         if want.realizable {
@@ -373,6 +382,46 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
     );
     assert!(models >= 300);
     assert!(minimal_nodes < preferred_nodes);
+}
+
+/// Minimal extraction on games with a winning sink ([`gen::model_with_sink`]): where the
+/// permissive controller came in pieces, the controller is triangulated from the narrow
+/// relation (docs/engines.md, "Winning sinks"), and must still pick only what the oracle's
+/// `K` allows and pass both closed-loop checks.
+#[test]
+fn minimal_controllers_from_narrow_relations_stay_inside_k() {
+    let mut narrow = 0;
+    let models = each_realizable_of::<Sifting<16>>(
+        gen::model_with_sink,
+        1000,
+        |seed, o, want, game, sol, lay| {
+            let in_pieces = sol.permissive_in_pieces();
+            let ctl = triangulate_with(game, sol, Extraction::Minimal).unwrap();
+            // Still in pieces: the controller came from the narrow relation.
+            narrow += usize::from(in_pieces && sol.permissive_in_pieces());
+            let ch = choices(game, lay, o, &ctl);
+            for s in 0..o.ns() {
+                for u in 0..o.nu() {
+                    if want.region[s] && o.assume[s * o.nu() + u] {
+                        let c = ch[s * o.nu() + u].0;
+                        assert!(
+                            c.is_some_and(|c| want.k[o.idx(s, u, c)]),
+                            "seed {}: minimal controller leaves K in {} / {}",
+                            seed,
+                            o.show_state(s),
+                            o.show_input(u)
+                        );
+                    }
+                }
+            }
+            assert_accepted(o, game, &ch, &ctl, seed);
+        },
+    );
+    println!("minimal extraction with winning sinks: {models} models, {narrow} from pieces");
+    assert!(models >= 1000);
+    // Rare on `.ctrln` models: it needs every control code to be allowed where a sink is
+    // set, and most random controls have invalid codes.
+    assert!(narrow >= 25, "only {narrow} controllers came from pieces");
 }
 
 /// The states the explicit closed loop of `ch` reaches from the initial winning states

@@ -58,12 +58,14 @@ pub(crate) struct Ctx<'a, E: Engine> {
 /// Latches whose value 1 is a winning sink: once set, a latch `l` stays set
 /// (`f_l|_{l=1} ≡ 1`) and no safety conjunct can fail (`safe|_{l=1} ≡ 1`), like the
 /// `AssumptionsAlreadyViolated` latch of a game translated from assumptions and guarantees.
-/// Every safety iterate contains the states with a sink set, so for such a `Y`,
-/// `Y(f) = (⋁ f_l) ∨ Y₀(f)` with `Y₀ = Y|_{l=0}`, and
-/// `CPre(Y) = ∀U. A' → ∃C. K' ∧ Y₀(f)` with `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l` (the moves
-/// that do not set a sink) and `K'` = `K` simplified against `A'` (which does not depend on
-/// `C`, so the simplification is exact where it matters). `Y₀(f)` no longer composes the
-/// sink's function (docs/engines.md, "Winning sinks").
+/// Every safety iterate contains the states with a sink set (checked before each use: the
+/// formula below is exact for any `Y` that does, whatever the latches are), so for such a
+/// `Y`, `Y(f) = (⋁ f_l) ∨ Y₀(f)` with `Y₀ = Y|_{l=0}`, and
+/// `CPre(Y) = ∀U. A' → ∃C. K' ∧ Y₀(f)` with `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l` (the inputs
+/// for which no allowed move sets a sink) and `K'` any function equal to `K` where `A'`
+/// holds (`A'` does not depend on `C`): `K` simplified against `A'` when that is much
+/// smaller, else `K`. `Y₀(f)` no longer composes the sinks' functions
+/// (docs/engines.md, "Winning sinks").
 struct Sinks<E: Engine> {
     /// The sink latches' current-state variables.
     vars: Vec<Var>,
@@ -73,12 +75,17 @@ struct Sinks<E: Engine> {
     k: std::cell::RefCell<Option<SinkMoves<E>>>,
 }
 
+/// [`SinkMoves::moves`] is `K` simplified against `A'` when that divides its nodes by
+/// at least this; otherwise `K` itself.
+const SIMPLIFY_GAIN: usize = 8;
+
 /// [`Sinks`]' pieces for one `K`.
 struct SinkMoves<E: Engine> {
     k: E::Bdd,
     /// `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l`.
     guard: E::Bdd,
-    /// `K` simplified against `A'`.
+    /// `K`, or `K` simplified against `A'` when that is much smaller ([`SIMPLIFY_GAIN`]):
+    /// exact where `A'` holds.
     moves: E::Bdd,
 }
 
@@ -90,7 +97,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
         let adm = e.exists(&g.assume, &inputs)?;
         let valid = valid_states(g)?;
         let relation = preimage::Relation::new(g)?;
-        let sinks = Sinks::find(g)?;
+        let sinks = if opts.sinks { Sinks::find(g)? } else { None };
         if let Some(t) = &opts.trace {
             t(&IterationReport {
                 phase: "relation",
@@ -174,7 +181,16 @@ impl<'a, E: Engine> Ctx<'a, E> {
         if fresh {
             let set = e.apply_exists(Op::And, k, &sinks.any_next, &self.controls)?;
             let guard = e.apply(Op::AndNot, &self.g.assume, &set)?;
-            let moves = e.simplify(k, &guard)?;
+            // `K` simplified against `A'` only when that takes most of it away (the
+            // assumption's logic, as on `factory_assembly_5x5_2_1errors`: 68,588 → 527
+            // nodes); a milder simplification made the moving-obstacle games' iterations
+            // slower (docs/engines.md, "Winning sinks").
+            let simple = e.simplify(k, &guard)?;
+            let moves = if e.node_count(&simple) * SIMPLIFY_GAIN <= e.node_count(k) {
+                simple
+            } else {
+                k.clone()
+            };
             *sinks.k.borrow_mut() = Some(SinkMoves {
                 k: k.clone(),
                 guard,
@@ -582,6 +598,13 @@ pub fn synthesize<E: Engine>(
         }
     }
     let mut cx = Ctx::new(game, opts)?;
+    if let Some(s) = &cx.sinks {
+        cx.stats.sinks = s
+            .vars
+            .iter()
+            .map(|&v| game.bit_name(v).to_string())
+            .collect();
+    }
     let e = &game.engine;
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
 

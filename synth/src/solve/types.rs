@@ -56,6 +56,9 @@ pub struct SynthOptions {
     /// (docs/semantics.md, "Decomposition"); on by default. Turn it off when the permissive
     /// controller is restricted further by a cost (`!minimize`, [`crate::optimize`]).
     pub decompose: bool,
+    /// Use winning sinks when the game has some (docs/engines.md, "Winning sinks"); on by
+    /// default. The results are the same either way; only the work differs.
+    pub sinks: bool,
     /// Whether the safety fixpoint works inside the states reachable from the initial
     /// ones (off by default: exact regions).
     pub reach_care: ReachCare,
@@ -100,6 +103,7 @@ impl Default for SynthOptions {
             trace: None,
             early_stop: false,
             decompose: true,
+            sinks: true,
             reach_care: ReachCare::Off,
         }
     }
@@ -114,6 +118,7 @@ impl std::fmt::Debug for SynthOptions {
             .field("trace", &self.trace.is_some())
             .field("early_stop", &self.early_stop)
             .field("decompose", &self.decompose)
+            .field("sinks", &self.sinks)
             .field("reach_care", &self.reach_care)
             .finish()
     }
@@ -137,8 +142,12 @@ pub struct Stats {
     pub seconds: Vec<(String, f64)>,
     /// Nodes of the winning region.
     pub winning_nodes: usize,
-    /// Nodes of the permissive controller K(X, U, C).
+    /// Nodes of the permissive controller K(X, U, C) (of its pieces together, shared nodes
+    /// once, when it is kept in pieces: [`Solution::permissive_in_pieces`]).
     pub controller_nodes: usize,
+    /// Winning-sink latches found, by name (docs/engines.md, "Winning sinks"): the safety
+    /// fixpoint used them whenever its iterate contained their states.
+    pub sinks: Vec<String>,
     /// Largest diagram the engine produced.
     pub peak_nodes: usize,
     /// Number of winning states.

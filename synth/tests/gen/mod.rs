@@ -55,6 +55,53 @@ pub fn model_with_cost(seed: u64) -> Model {
     g.m
 }
 
+/// The model of `seed` ([`model`]) turned into a game with a *winning sink*, the shape of
+/// SYNTCOMP games translated from assumptions and guarantees: a Boolean state `viol` that
+/// latches a random condition (over states and uncontrollable inputs, sometimes controls
+/// too: `viol := viol | cond`), mostly starts false, and excuses every invariant
+/// (`viol | inv`, mostly `viol | cond | inv`: the step that breaks the assumption too).
+/// Half of the models keep their liveness sections, half are safety games (docs/engines.md,
+/// "Winning sinks"). Drawn from a second stream, so `model(seed)` is unchanged.
+pub fn model_with_sink(seed: u64) -> Model {
+    let mut g = Gen {
+        rng: ChaCha8Rng::seed_from_u64(seed ^ 0x7369_6e6b_0000_0000),
+        m: model(seed),
+    };
+    if g.rng.gen_bool(0.5) {
+        g.m.reachable.clear();
+        g.m.attractive.clear();
+        g.m.recurrent.clear();
+    }
+    let roles: &[Role] = if g.rng.gen_bool(0.3) {
+        &[Role::State, Role::Input, Role::Controllable]
+    } else {
+        &[Role::State, Role::Input]
+    };
+    let cond = g.bool_expr(2, roles);
+    let viol = g.add_var("viol".into(), Role::State, Domain::Bool);
+    let v = g.var(viol);
+    let next = g.push(Expr::Or(vec![v, cond]), Ty::Bool);
+    g.m.transitions.push((viol, next));
+    if g.rng.gen_bool(0.8) {
+        let not_v = g.push(Expr::Not(v), Ty::Bool);
+        g.clause(Section::Initial, not_v);
+    }
+    // Mostly, as in the SYNTCOMP games, the step that breaks the assumption is excused too.
+    let excuse = if g.rng.gen_bool(0.7) {
+        vec![v, cond]
+    } else {
+        vec![v]
+    };
+    let invariants = std::mem::take(&mut g.m.invariants);
+    for c in invariants {
+        let mut or = excuse.clone();
+        or.push(c.expr);
+        let e = g.push(Expr::Or(or), Ty::Bool);
+        g.clause(Section::Invariant, e);
+    }
+    g.m
+}
+
 struct Gen {
     rng: ChaCha8Rng,
     m: Model,
