@@ -204,7 +204,11 @@ impl Limits {
                 PreimageChoice::Substituted => synth::Preimage::Substituted,
             },
             decompose: !self.no_decompose,
-            sinks: !self.no_sinks,
+            sinks: match self.sinks {
+                SinkChoice::Off => synth::SinkUse::Off,
+                SinkChoice::Auto => synth::SinkUse::Auto,
+                SinkChoice::Always => synth::SinkUse::Always,
+            },
             reach_care: match self.reach_care_choice() {
                 ReachCareChoice::Off => synth::ReachCare::Off,
                 ReachCareChoice::On => synth::ReachCare::On,
@@ -213,6 +217,19 @@ impl Limits {
             ..synth::SynthOptions::default()
         }
     }
+}
+
+/// `--sinks`: [`synth::SinkUse`].
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SinkChoice {
+    /// The plain pre-image and permissive controller.
+    Off,
+    /// Sinks in the safety fixpoint; the simplified moves and the permissive controller in
+    /// pieces only when the sinks are most of the moves.
+    #[default]
+    Auto,
+    /// Always the simplified moves and the pieces (measurements).
+    Always,
 }
 
 /// Options shared by every command that builds BDDs.
@@ -251,11 +268,11 @@ pub struct Limits {
     /// each is solved and triangulated on its own; docs/semantics.md, "Decomposition").
     #[arg(long)]
     pub no_decompose: bool,
-    /// Do not use winning sinks (latches that, once set, stay set and keep every safety
-    /// conditions true, like an "assumptions violated" flag): the same results, computed
-    /// without the shortcut (docs/engines.md, "Winning sinks").
-    #[arg(long)]
-    pub no_sinks: bool,
+    /// Winning sinks (latches that, once set, stay set and keep every safety condition
+    /// true, like an "assumptions violated" flag): the same results every way, computed
+    /// with or without the shortcut (docs/engines.md, "Winning sinks").
+    #[arg(long, value_enum, default_value = "auto")]
+    pub sinks: SinkChoice,
     /// Solve the safety part inside the states reachable from the initial ones (same
     /// verdicts; the winning region is then its reachable part). Default: off.
     #[arg(long, value_enum)]

@@ -81,7 +81,7 @@ pub use solve::{
     triangulate_with, verify, Bound, BoundUse, Check, Component, Confinement, Controller,
     ControllerCare, CostValue, CounterTrace, Extraction, Horizon, IterationReport, Optimal,
     OptimalOptions, OptimalStats, Preimage, Progress, ReachCare, ReachLowerEval, ReachLowerFn,
-    Representation, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction, Verdict,
-    VerifyReport, MINIMIZE_ABOVE,
+    Representation, SinkUse, Solution, Stats, SynthOptions, Trace, TraceStep, ValueFunction,
+    Verdict, VerifyReport, MINIMIZE_ABOVE,
 };
 pub use watchdog::{resident_mb, watch_memory, watch_time};

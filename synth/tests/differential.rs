@@ -10,7 +10,7 @@ use oracle::{Layout, Oracle};
 use std::time::Duration;
 use synth::{
     encode, synthesize, Biodivine, Budget, Engine, Game, Model, Oxidd, Preimage, ReachCare,
-    Sifting, SynthOptions, Verdict,
+    Sifting, SinkUse, SynthOptions, Verdict,
 };
 
 /// The states reachable from the initial ones by moves of `K₀` (all states when there is
@@ -54,6 +54,17 @@ fn compare<E: Engine>(
     early: bool,
     care: ReachCare,
 ) -> Result<(bool, bool, bool, u8), String> {
+    compare_with::<E>(m, preimage, early, care, SinkUse::Auto)
+}
+
+/// [`compare`] with winning sinks used as `sinks` says.
+fn compare_with<E: Engine>(
+    m: &Model,
+    preimage: Preimage,
+    early: bool,
+    care: ReachCare,
+    sinks: SinkUse,
+) -> Result<(bool, bool, bool, u8), String> {
     let o = Oracle::new(m);
     let want = o.solve();
     let reach = (care != ReachCare::Off).then(|| reachable(&o));
@@ -63,6 +74,7 @@ fn compare<E: Engine>(
         preimage,
         early_stop: early,
         reach_care: care,
+        sinks,
         ..SynthOptions::default()
     };
     let sol = synthesize(&game, &opts).map_err(|e| format!("synthesize failed: {e}"))?;
@@ -318,13 +330,22 @@ fn synthesis_agrees_with_the_oracle_on_1000_games_with_winning_sinks() {
         let mut failures: Vec<(u64, String)> = vec![];
         for seed in 0..1000u64 {
             let m = gen::model_with_sink(seed);
-            for pre in [Preimage::Partitioned, Preimage::Substituted] {
-                match compare::<E>(&m, pre, false, ReachCare::Off) {
+            for (pre, use_) in [
+                (Preimage::Partitioned, SinkUse::Auto),
+                (Preimage::Substituted, SinkUse::Always),
+            ] {
+                match compare_with::<E>(&m, pre, false, ReachCare::Off, use_) {
                     Ok((_, _, _, k)) => sinks[usize::from(k)] += 1,
                     Err(e) => failures.push((seed, format!("({pre:?}) {e}"))),
                 }
             }
-            if let Err(e) = compare::<E>(&m, Preimage::Substituted, true, ReachCare::Off) {
+            if let Err(e) = compare_with::<E>(
+                &m,
+                Preimage::Partitioned,
+                true,
+                ReachCare::Off,
+                SinkUse::Always,
+            ) {
                 failures.push((seed, format!("(early stop) {e}")));
             }
         }
@@ -350,7 +371,7 @@ fn synthesis_agrees_with_the_oracle_on_1000_games_with_winning_sinks() {
             failures.len()
         );
         assert!(
-            sinks[1] + sinks[2] >= 180 && sinks[2] >= 50,
+            sinks[1] + sinks[2] >= 180 && sinks[2] >= 25,
             "winning sinks exercised too rarely: {sinks:?}"
         );
     }

@@ -304,12 +304,13 @@ fn each_realizable<E: Engine>(
     n: usize,
     f: impl FnMut(u64, &Oracle, &OracleSolution, &Game<E>, &Solution<E>, &Layout),
 ) -> usize {
-    each_realizable_of(gen::model, n, f)
+    each_realizable_of(gen::model, &SynthOptions::default(), n, f)
 }
 
 /// [`each_realizable`] over the models `model` generates.
 fn each_realizable_of<E: Engine>(
     model: fn(u64) -> synth::Model,
+    opts: &SynthOptions,
     n: usize,
     mut f: impl FnMut(u64, &Oracle, &OracleSolution, &Game<E>, &Solution<E>, &Layout),
 ) -> usize {
@@ -320,7 +321,7 @@ fn each_realizable_of<E: Engine>(
         let want = o.solve();
         if want.realizable {
             let game: Game<E> = encode::<E>(&m, Budget::unlimited()).unwrap();
-            let sol = synthesize(&game, &SynthOptions::default()).unwrap();
+            let sol = synthesize(&game, opts).unwrap();
             let lay = Layout::new(&m, &game).unwrap();
             f(seed, &o, &want, &game, &sol, &lay);
             models += 1;
@@ -386,13 +387,19 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
 
 /// Minimal extraction on games with a winning sink ([`gen::model_with_sink`]): where the
 /// permissive controller came in pieces, the controller is triangulated from the narrow
-/// relation (docs/engines.md, "Winning sinks"), and must still pick only what the oracle's
-/// `K` allows and pass both closed-loop checks.
+/// relation (docs/engines.md, "Winning sinks"; `SinkUse::Always`, so that tiny games use it
+/// too), and must still pick only what the oracle's `K` allows and pass both closed-loop
+/// checks.
 #[test]
 fn minimal_controllers_from_narrow_relations_stay_inside_k() {
     let mut narrow = 0;
+    let always = SynthOptions {
+        sinks: synth::SinkUse::Always,
+        ..SynthOptions::default()
+    };
     let models = each_realizable_of::<Sifting<16>>(
         gen::model_with_sink,
+        &always,
         1000,
         |seed, o, want, game, sol, lay| {
             let in_pieces = sol.permissive_in_pieces();

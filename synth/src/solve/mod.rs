@@ -26,7 +26,7 @@ pub use transfer::transfer;
 pub use triangulate::{triangulate, triangulate_with, Extraction, MINIMIZE_ABOVE};
 pub use types::{
     Check, Component, Controller, CounterTrace, IterationReport, Preimage, Progress, ReachCare,
-    Solution, Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
+    SinkUse, Solution, Stats, SynthOptions, Trace, TraceStep, Verdict, VerifyReport,
 };
 use types::{Permissive, Pieces};
 pub use verify::verify;
@@ -87,6 +87,8 @@ struct SinkMoves<E: Engine> {
     /// `K`, or `K` simplified against `A'` when that is much smaller ([`SIMPLIFY_GAIN`]):
     /// exact where `A'` holds.
     moves: E::Bdd,
+    /// Whether `moves` is the simplified `K`: the sinks' logic was most of `K`.
+    simplified: bool,
 }
 
 impl<'a, E: Engine> Ctx<'a, E> {
@@ -97,7 +99,11 @@ impl<'a, E: Engine> Ctx<'a, E> {
         let adm = e.exists(&g.assume, &inputs)?;
         let valid = valid_states(g)?;
         let relation = preimage::Relation::new(g)?;
-        let sinks = if opts.sinks { Sinks::find(g)? } else { None };
+        let sinks = if opts.sinks == SinkUse::Off {
+            None
+        } else {
+            Sinks::find(g)?
+        };
         if let Some(t) = &opts.trace {
             t(&IterationReport {
                 phase: "relation",
@@ -186,15 +192,14 @@ impl<'a, E: Engine> Ctx<'a, E> {
             // nodes); a milder simplification made the moving-obstacle games' iterations
             // slower (docs/engines.md, "Winning sinks").
             let simple = e.simplify(k, &guard)?;
-            let moves = if e.node_count(&simple) * SIMPLIFY_GAIN <= e.node_count(k) {
-                simple
-            } else {
-                k.clone()
-            };
+            let simplified = self.opts.sinks == SinkUse::Always
+                || e.node_count(&simple) * SIMPLIFY_GAIN <= e.node_count(k);
+            let moves = if simplified { simple } else { k.clone() };
             *sinks.k.borrow_mut() = Some(SinkMoves {
                 k: k.clone(),
                 guard,
                 moves,
+                simplified,
             });
         }
         Ok(std::cell::Ref::map(sinks.k.borrow(), |c| {
@@ -216,7 +221,8 @@ impl<'a, E: Engine> Ctx<'a, E> {
     /// move of `K` sets a sink, and `K' = K`). The second branch is simplified against
     /// `¬A'`; when it becomes true (e.g. every move is allowed once the environment has broken
     /// its assumptions), `K' ∧ W₀(f)` alone is a relation any controller may follow
-    /// ([`Solution::narrow_moves`]). `None` when `W` does not contain the sink states.
+    /// ([`Solution::narrow_moves`]). `None` when `W` does not contain the sink states, or
+    /// when `K` was not simplified ([`SinkMoves::simplified`]).
     fn confine_sinks(&self, k: &E::Bdd, w: &E::Bdd) -> Result<Option<Pieces<E>>, Exhausted> {
         let Some(w0) = self.sink_free_part(w) else {
             return Ok(None);
@@ -229,6 +235,13 @@ impl<'a, E: Engine> Ctx<'a, E> {
             self.relation.exists_moves(self.g, &e.tt(), &w0, &[])?
         };
         let c = self.sink_moves(sinks, k)?;
+        if !c.simplified {
+            // The sinks are a small part of `K` (the moving-obstacle games): the plain
+            // product is cheap, and its minimal controllers are smaller than those of the
+            // narrow relation (`moving_obstacle_16x16_3glitches`: 4,873 against 9,202
+            // triangulated nodes).
+            return Ok(None);
+        }
         let inside = e.and(&c.moves, &pulled)?;
         let out = e.not(&c.guard);
         let set = e.simplify(&e.and(k, &sinks.any_next)?, &out)?;

@@ -68,7 +68,7 @@ pub fn triangulate_with<E: Engine>(
     {
         let mut funcs = Vec::with_capacity(game.controls.len());
         for (cs, k) in &p.parts {
-            funcs.extend(extract(e, cs, k, minimal)?);
+            funcs.extend(extract(e, cs, k, minimal, None)?);
         }
         // Back into the game's triangulation order.
         let pos = |v: Var| game.controls.iter().position(|c| c.var == v);
@@ -78,12 +78,12 @@ pub fn triangulate_with<E: Engine>(
     // Minimal extraction leaves every unforced bit free, so with winning sinks it may work
     // on a narrower relation that has the same choices where they matter (docs/engines.md,
     // "Winning sinks"); the preferred-value rule needs the permissive controller itself.
-    let moves = match sol.narrow_moves(e).filter(|_| minimal) {
-        Some(m) => m,
-        None => sol.permissive(e)?,
+    let (moves, region) = match sol.narrow_moves(e).filter(|_| minimal) {
+        Some((m, guard)) => (m, Some((&sol.winning, guard))),
+        None => (sol.permissive(e)?, None),
     };
     Ok(Controller {
-        funcs: extract(e, &game.controls, moves, minimal)?,
+        funcs: extract(e, &game.controls, moves, minimal, region)?,
     })
 }
 
@@ -109,6 +109,7 @@ fn extract<E: Engine>(
     cs: &[Control],
     k: &E::Bdd,
     minimal: bool,
+    region: Option<(&E::Bdd, &E::Bdd)>,
 ) -> Result<Vec<(Var, E::Bdd)>, Exhausted> {
     // proj[i] = ∃c_{>i}. K, for i = n-1 down to 0.
     let mut proj: Vec<E::Bdd> = vec![e.ff(); cs.len()];
@@ -124,7 +125,14 @@ fn extract<E: Engine>(
         let f = if minimal {
             // Forced to 1 on g1 ∧ ¬g0, to 0 on g0 ∧ ¬g1; free elsewhere.
             let forced = e.apply(Op::Xor, &g1, &g0)?;
-            restrict_care(e, &g1, &forced)?
+            let f = restrict_care(e, &g1, &forced)?;
+            // A narrow relation forces bits where every move is allowed too (outside the
+            // winning region, or where a sink is set): free them (each restrict keeps the
+            // function on its care set, so the last one agrees with `g1` on all three).
+            match region {
+                Some((w, guard)) => restrict_care(e, &restrict_care(e, &f, guard)?, w)?,
+                None => f,
+            }
         } else if c.prefer {
             e.apply(Op::Or, &g1, &e.not(&g0))?
         } else {

@@ -56,9 +56,9 @@ pub struct SynthOptions {
     /// (docs/semantics.md, "Decomposition"); on by default. Turn it off when the permissive
     /// controller is restricted further by a cost (`!minimize`, [`crate::optimize`]).
     pub decompose: bool,
-    /// Use winning sinks when the game has some (docs/engines.md, "Winning sinks"); on by
-    /// default. The results are the same either way; only the work differs.
-    pub sinks: bool,
+    /// How to use winning sinks when the game has some (docs/engines.md, "Winning sinks").
+    /// The results are the same every way; only the work differs.
+    pub sinks: SinkUse,
     /// Whether the safety fixpoint works inside the states reachable from the initial
     /// ones (off by default: exact regions).
     pub reach_care: ReachCare,
@@ -103,7 +103,7 @@ impl Default for SynthOptions {
             trace: None,
             early_stop: false,
             decompose: true,
-            sinks: true,
+            sinks: SinkUse::Auto,
             reach_care: ReachCare::Off,
         }
     }
@@ -122,6 +122,21 @@ impl std::fmt::Debug for SynthOptions {
             .field("reach_care", &self.reach_care)
             .finish()
     }
+}
+
+/// How synthesis uses winning sinks ([`SynthOptions::sinks`], `dcs synth --sinks`).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SinkUse {
+    /// Not at all: the plain pre-image and permissive controller.
+    Off,
+    /// In the safety fixpoint always; for `K` simplified against `A'` and for the
+    /// permissive controller in pieces only when the simplification divides `K`'s nodes by
+    /// 8 (the default).
+    #[default]
+    Auto,
+    /// Always with `K` simplified against `A'`, and the permissive controller always in
+    /// pieces (for tests and measurements).
+    Always,
 }
 
 /// Realizable or not.
@@ -401,13 +416,15 @@ impl<E: Engine> Solution<E> {
         self.permissive.built.get()
     }
 
-    /// A relation to triangulate from instead of the permissive controller, when synthesis
-    /// kept it in pieces and every move is allowed where `guard` fails: `inside` has a
-    /// move wherever the controller must choose (winning states, inputs with `guard`), and
-    /// every one of its moves there is allowed.
-    pub(crate) fn narrow_moves(&self, e: &E) -> Option<&E::Bdd> {
+    /// A relation to triangulate from instead of the permissive controller, with the inputs
+    /// where it matters (`guard`, within the winning region), when synthesis kept it in
+    /// pieces and every move is allowed where `guard` fails: `inside` has a move wherever
+    /// the controller must choose (winning states, inputs with `guard`), and every one of
+    /// its moves there is allowed.
+    pub(crate) fn narrow_moves(&self, e: &E) -> Option<(&E::Bdd, &E::Bdd)> {
         let p = self.permissive.pieces.as_ref()?;
-        e.is_const(&p.outside, true).then_some(&p.inside)
+        e.is_const(&p.outside, true)
+            .then_some((&p.inside, &p.guard))
     }
 }
 
