@@ -143,8 +143,29 @@ impl<'a, E: Engine> Ctx<'a, E> {
     }
 
     /// `∃C. K ∧ Y(f)` in one state (`at` fixes every current-state bit), by the configured
-    /// pre-image method.
+    /// pre-image method; exact for the inputs that satisfy `assume` (the only ones a
+    /// counter-trace looks at: with winning sinks, `K'` may allow moves elsewhere).
     pub(crate) fn exists_moves_at(
+        &self,
+        k: &E::Bdd,
+        y: &E::Bdd,
+        at: &[(Var, bool)],
+    ) -> Result<E::Bdd, Exhausted> {
+        // With winning sinks: the moves that set one, or else stay in Y₀ ([`Sinks`]).
+        if let (Some(y0), Some(sinks)) = (self.sink_free_part(y), &self.sinks) {
+            let e = self.e();
+            let c = self.sink_moves(sinks, k)?;
+            let set = e.restrict(&e.apply(Op::AndNot, &self.g.assume, &c.guard)?, at);
+            let moves = e.restrict(&c.moves, at);
+            drop(c);
+            let stay = self.plain_moves_at(&moves, &y0, at)?;
+            return e.or(&set, &stay);
+        }
+        self.plain_moves_at(k, y, at)
+    }
+
+    /// [`Ctx::exists_moves_at`] by the configured pre-image method alone.
+    fn plain_moves_at(
         &self,
         k: &E::Bdd,
         y: &E::Bdd,
