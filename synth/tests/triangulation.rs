@@ -331,6 +331,30 @@ fn each_realizable_of<E: Engine>(
     models
 }
 
+/// Inside the oracle's winning region and for admissible inputs, the choices `ch` of model
+/// `seed` are moves the oracle's `K` allows.
+fn assert_inside_k(
+    o: &Oracle,
+    want: &OracleSolution,
+    ch: &[(Option<usize>, Vec<bool>)],
+    seed: u64,
+) {
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            if want.region[s] && o.assume[s * o.nu() + u] {
+                let c = ch[s * o.nu() + u].0;
+                assert!(
+                    c.is_some_and(|c| want.k[o.idx(s, u, c)]),
+                    "seed {}: minimal controller leaves K in {} / {}",
+                    seed,
+                    o.show_state(s),
+                    o.show_input(u)
+                );
+            }
+        }
+    }
+}
+
 /// The oracle's explicit closed-loop check (on the choices `ch`) and `verify` (on `ctl`)
 /// both accept the controller of model `seed`.
 fn assert_accepted<E: Engine>(
@@ -361,20 +385,7 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
         preferred_nodes += exact.node_count(&game.engine);
         minimal_nodes += ctl.node_count(&game.engine);
         let ch = choices(game, lay, o, &ctl);
-        for s in 0..o.ns() {
-            for u in 0..o.nu() {
-                if want.region[s] && o.assume[s * o.nu() + u] {
-                    let c = ch[s * o.nu() + u].0;
-                    assert!(
-                        c.is_some_and(|c| want.k[o.idx(s, u, c)]),
-                        "seed {}: minimal controller leaves K in {} / {}",
-                        seed,
-                        o.show_state(s),
-                        o.show_input(u)
-                    );
-                }
-            }
-        }
+        assert_inside_k(o, want, &ch, seed);
         assert_accepted(o, game, &ch, &ctl, seed);
     });
     println!(
@@ -407,20 +418,7 @@ fn minimal_controllers_from_narrow_relations_stay_inside_k() {
             // Still in pieces: the controller came from the narrow relation.
             narrow += usize::from(in_pieces && sol.permissive_in_pieces());
             let ch = choices(game, lay, o, &ctl);
-            for s in 0..o.ns() {
-                for u in 0..o.nu() {
-                    if want.region[s] && o.assume[s * o.nu() + u] {
-                        let c = ch[s * o.nu() + u].0;
-                        assert!(
-                            c.is_some_and(|c| want.k[o.idx(s, u, c)]),
-                            "seed {}: minimal controller leaves K in {} / {}",
-                            seed,
-                            o.show_state(s),
-                            o.show_input(u)
-                        );
-                    }
-                }
-            }
+            assert_inside_k(o, want, &ch, seed);
             assert_accepted(o, game, &ch, &ctl, seed);
         },
     );
