@@ -82,6 +82,8 @@ const SIMPLIFY_GAIN: usize = 8;
 /// [`Sinks`]' pieces for one `K`.
 struct SinkMoves<E: Engine> {
     k: E::Bdd,
+    /// `∃C. K ∧ ⋁ f_l`: the inputs for which some allowed move sets a sink.
+    set: E::Bdd,
     /// `A' = assume ∧ ¬∃C. K ∧ ⋁ f_l`.
     guard: E::Bdd,
     /// `K`, or `K` simplified against `A'` when that is much smaller ([`SIMPLIFY_GAIN`]):
@@ -120,9 +122,16 @@ impl<'a, E: Engine> Ctx<'a, E> {
             valid,
             relation,
             care: None,
+            stats: Stats {
+                sinks: sinks
+                    .iter()
+                    .flat_map(|s| &s.vars)
+                    .map(|&v| g.bit_name(v).to_string())
+                    .collect(),
+                ..Stats::default()
+            },
             sinks,
             opts,
-            stats: Stats::default(),
         })
     }
 
@@ -132,14 +141,29 @@ impl<'a, E: Engine> Ctx<'a, E> {
 
     /// `CPre_K(Y)` given the pulled-back `Y(f(X,U,C))`.
     fn cpre_pulled(&self, k: &E::Bdd, pulled: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        let m = self.e().apply_exists(Op::And, k, pulled, &self.controls)?;
+        self.for_all_inputs(&self.g.assume, &m)
+    }
+
+    /// `∀U. guard → m`, with deadlock-freedom (`∃U. assume`) when the options ask for it:
+    /// the outer half of `CPre`.
+    fn for_all_inputs(&self, guard: &E::Bdd, m: &E::Bdd) -> Result<E::Bdd, Exhausted> {
         let e = self.e();
-        let m = e.apply_exists(Op::And, k, pulled, &self.controls)?;
-        let r = e.apply_forall(Op::Imp, &self.g.assume, &m, &self.inputs)?;
+        let r = e.apply_forall(Op::Imp, guard, m, &self.inputs)?;
         if self.opts.deadlock_free {
             e.and(&r, &self.adm)
         } else {
             Ok(r)
         }
+    }
+
+    /// `∃C. K ∧ Y(f)`, by the configured pre-image method: the inner half of `CPre`.
+    fn exists_moves(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
+        if self.opts.preimage == Preimage::Substituted {
+            let pulled = self.pull_back_in_care(y)?;
+            return self.e().apply_exists(Op::And, k, &pulled, &self.controls);
+        }
+        self.relation.exists_moves(self.g, k, y, &self.controls)
     }
 
     /// `∃C. K ∧ Y(f)` in one state (`at` fixes every current-state bit), by the configured
@@ -155,7 +179,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
         if let (Some(y0), Some(sinks)) = (self.sink_free_part(y), &self.sinks) {
             let e = self.e();
             let c = self.sink_moves(sinks, k)?;
-            let set = e.restrict(&e.apply(Op::AndNot, &self.g.assume, &c.guard)?, at);
+            let set = e.restrict(&c.set, at);
             let moves = e.restrict(&c.moves, at);
             drop(c);
             let stay = self.plain_moves_at(&moves, &y0, at)?;
@@ -180,21 +204,10 @@ impl<'a, E: Engine> Ctx<'a, E> {
 
     /// `CPre_K(Y)`, through the partitioned relation with early quantification.
     pub(crate) fn cpre(&self, k: &E::Bdd, y: &E::Bdd) -> Result<E::Bdd, Exhausted> {
-        let e = self.e();
         if let Some(r) = self.cpre_sinks(k, y)? {
             return Ok(r);
         }
-        if self.opts.preimage == Preimage::Substituted {
-            let pulled = self.pull_back_in_care(y)?;
-            return self.cpre_pulled(k, &pulled);
-        }
-        let m = self.relation.exists_moves(self.g, k, y, &self.controls)?;
-        let r = e.apply_forall(Op::Imp, &self.g.assume, &m, &self.inputs)?;
-        if self.opts.deadlock_free {
-            e.and(&r, &self.adm)
-        } else {
-            Ok(r)
-        }
+        self.for_all_inputs(&self.g.assume, &self.exists_moves(k, y)?)
     }
 
     /// [`SinkMoves`] for `k` (cached for the last `k`).
@@ -218,6 +231,7 @@ impl<'a, E: Engine> Ctx<'a, E> {
             let moves = if simplified { simple } else { k.clone() };
             *sinks.k.borrow_mut() = Some(SinkMoves {
                 k: k.clone(),
+                set,
                 guard,
                 moves,
                 simplified,
@@ -298,21 +312,9 @@ impl<'a, E: Engine> Ctx<'a, E> {
             return Ok(None);
         };
         let sinks = self.sinks.as_ref().expect("sink_free_part");
-        let e = self.e();
         let c = self.sink_moves(sinks, k)?;
-        let m = if self.opts.preimage == Preimage::Substituted {
-            let pulled = self.pull_back_in_care(&y0)?;
-            e.apply_exists(Op::And, &c.moves, &pulled, &self.controls)?
-        } else {
-            self.relation
-                .exists_moves(self.g, &c.moves, &y0, &self.controls)?
-        };
-        let r = e.apply_forall(Op::Imp, &c.guard, &m, &self.inputs)?;
-        Ok(Some(if self.opts.deadlock_free {
-            e.and(&r, &self.adm)?
-        } else {
-            r
-        }))
+        let m = self.exists_moves(&c.moves, &y0)?;
+        Ok(Some(self.for_all_inputs(&c.guard, &m)?))
     }
 
     fn progress(&self, phase: &str, it: usize, set: &E::Bdd) {
@@ -560,7 +562,6 @@ struct Layers<E: Engine> {
     pulled: Vec<E::Bdd>,
 }
 
-/// The valid state codes of a game (codes above a signal's maximum are not states).
 impl<E: Engine> Sinks<E> {
     /// The game's winning sinks, if any.
     fn find(g: &Game<E>) -> Result<Option<Self>, Exhausted> {
@@ -585,6 +586,7 @@ impl<E: Engine> Sinks<E> {
     }
 }
 
+/// The valid state codes of a game (codes above a signal's maximum are not states).
 pub(crate) fn valid_states<E: Engine>(g: &Game<E>) -> Result<E::Bdd, Exhausted> {
     let e = &g.engine;
     let mut acc = e.tt();
@@ -632,13 +634,6 @@ pub fn synthesize<E: Engine>(
         }
     }
     let mut cx = Ctx::new(game, opts)?;
-    if let Some(s) = &cx.sinks {
-        cx.stats.sinks = s
-            .vars
-            .iter()
-            .map(|&v| game.bit_name(v).to_string())
-            .collect();
-    }
     let e = &game.engine;
     let k0 = e.and(&game.assume, &game.safe_all()?)?;
 
