@@ -2,6 +2,7 @@
 
 use std::path::Path;
 use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn hdlgen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_hdlgen"))
@@ -35,9 +36,13 @@ fn memory_budget_ends_the_run_with_exit_3() {
 }
 
 /// The mux count `hdlgen` reports for `uav_mutex`'s comb Verilog with these extra options.
+/// Each call writes into a folder of its own: the tests run in parallel threads of one
+/// process, and a shared folder removed by one call under another made CI fail once.
 fn mutex_muxes(extra: &[&str]) -> u64 {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
     let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_mutex.ctrln");
-    let out = std::env::temp_dir().join(format!("hdlgen-care-{}", std::process::id()));
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    let out = std::env::temp_dir().join(format!("hdlgen-care-{}-{call}", std::process::id()));
     let mut args = vec!["--target", "verilog", model, "-o", out.to_str().unwrap()];
     args.extend(extra);
     let o = hdlgen(&args);

@@ -37,8 +37,12 @@ fn games() -> Vec<String> {
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let mut out: Vec<String> = GAMES.iter().map(|g| g.to_string()).collect();
     for (name, text) in [("counter.aag", COUNTER), ("copy.aag", COPY)] {
+        // Both tests call this at once: write under a name of its own, then rename, so
+        // neither reads the other's half-written file.
         let p = dir.join(name);
-        std::fs::write(&p, text).expect("writes a game");
+        let part = dir.join(format!("{name}.{:?}", std::thread::current().id()));
+        std::fs::write(&part, text).expect("writes a game");
+        std::fs::rename(&part, &p).expect("renames the game");
         out.push(p.display().to_string());
     }
     out

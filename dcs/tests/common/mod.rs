@@ -37,11 +37,22 @@ pub fn tmp(tag: &str, name: &str) -> PathBuf {
     d.join(name)
 }
 
-/// A scratch file with the given contents (see [`tmp`]).
+/// A scratch file with the given contents (see [`tmp`]). The file is written under a
+/// name of its own and renamed into place, so a test reading it never sees the half-written
+/// file another test thread is writing with the same contents.
 pub fn scratch(tag: &str, name: &str, contents: &[u8]) -> PathBuf {
     let p = tmp(tag, name);
-    std::fs::write(&p, contents).expect("write scratch file");
+    write_atomically(&p, contents);
     p
+}
+
+/// Writes `contents` to `path` through a temporary file and a rename.
+pub fn write_atomically(path: &std::path::Path, contents: &[u8]) {
+    static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let part = path.with_extension(format!("part{n}"));
+    std::fs::write(&part, contents).expect("write scratch file");
+    std::fs::rename(&part, path).expect("rename scratch file");
 }
 
 /// A fresh, empty scratch directory `dcs-TAG-PID-NAME` (removed first if it exists).
