@@ -41,7 +41,8 @@ const FIRST_REORDER: usize = 1 << 12;
 /// Nodes before the first garbage collection between operations.
 const FIRST_GC: usize = 1 << 16;
 /// Sifting stops moving a variable once the diagrams grew by this factor over the best.
-const MAX_GROWTH: f64 = 1.2;
+/// CUDD uses 1.2; here 1.05 solved the SYNTCOMP suite faster (docs/engines.md, "Round 8").
+const MAX_GROWTH: f64 = 1.05;
 /// Computed-table entries (a power of two): at least `CACHE_MIN` once the store has
 /// `CACHE_MIN / 4` nodes, at most `CACHE_MAX`. A fresh store starts at `CACHE_START` and the
 /// table grows with the store (before an operation), so that a small game does not pay for
