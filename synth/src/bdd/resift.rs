@@ -39,8 +39,10 @@ impl Dag {
         }
         let num_vars = self.nodes.iter().map(|n| n.var.0 + 1).max().unwrap_or(0);
         let e = <Sifting as Engine>::new(num_vars, budget);
-        // Reordering only when asked: the import itself keeps the index order.
+        // Reordering only when asked: the import itself keeps the index order; each sift
+        // looks as far as CUDD's (the smallest circuit is the goal here, not speed).
         e.set_reordering(false);
+        e.set_max_growth(super::sifting::THOROUGH_GROWTH);
         let roots = self
             .roots
             .iter()

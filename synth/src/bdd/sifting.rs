@@ -40,9 +40,14 @@ const FREE: u32 = u32::MAX - 1;
 const FIRST_REORDER: usize = 1 << 12;
 /// Nodes before the first garbage collection between operations.
 const FIRST_GC: usize = 1 << 16;
-/// Sifting stops moving a variable once the diagrams grew by this factor over the best.
-/// CUDD uses 1.2; here 1.05 solved the SYNTCOMP suite faster (docs/engines.md, "Round 8").
+/// Sifting stops moving a variable once the diagrams grew by this factor over the best,
+/// in the dynamic reordering of a synthesis run: CUDD uses 1.2; here 1.05 solved the
+/// SYNTCOMP suite faster (docs/engines.md, "Round 8").
 const MAX_GROWTH: f64 = 1.05;
+/// The same bound when sifting is the goal rather than a means ([`Sifting::reorder`] for
+/// the smallest circuit, `Dag::sifted`): a sift that looks further finds smaller diagrams
+/// (`collab3`'s mission controller: 16,531 nodes at 1.2, 20,380 at 1.05).
+pub(crate) const THOROUGH_GROWTH: f64 = 1.2;
 /// Computed-table entries (a power of two): at least `CACHE_MIN` once the store has
 /// `CACHE_MIN / 4` nodes, at most `CACHE_MAX`. A fresh store starts at `CACHE_START` and the
 /// table grows with the store (before an operation), so that a small game does not pay for
@@ -198,6 +203,8 @@ struct Store {
     reorder: bool,
     /// The smallest reordering threshold.
     first_reorder: usize,
+    /// Sifting's growth bound ([`MAX_GROWTH`] or [`THOROUGH_GROWTH`]).
+    max_growth: f64,
     peak: usize,
     stats: SiftStats,
     /// Reused buffers of [`Store::swap`] and [`Store::dec`].
@@ -246,6 +253,7 @@ impl Store {
             gc_at: FIRST_GC,
             reorder_at: first_reorder,
             first_reorder,
+            max_growth: MAX_GROWTH,
             reorder: true,
             peak: 0,
             stats: SiftStats::default(),
@@ -1137,7 +1145,8 @@ impl Store {
             let start = self.level[v as usize] as usize;
             let mut best = self.live;
             let mut best_at = start;
-            let limit = |best: usize| (best as f64 * MAX_GROWTH) as usize + 1;
+            let growth = self.max_growth;
+            let limit = |best: usize| (best as f64 * growth) as usize + 1;
             // The variables interacting with `v` (for the bound of `sift_bound`).
             let partners: Vec<u32> = (0..self.num_vars)
                 .filter(|&y| self.interact(v, y))
@@ -1248,6 +1257,13 @@ impl<const FIRST: usize> Sifting<FIRST> {
     /// Turn dynamic reordering on or off (on by default).
     pub fn set_reordering(&self, on: bool) {
         self.store.borrow_mut().reorder = on;
+    }
+
+    /// Sifting's growth bound: a variable stops moving once the diagrams grew by this
+    /// factor over the best size seen (default 1.05, for speed during synthesis; 1.2, as
+    /// in CUDD, where the smallest diagrams are the goal, as in `Dag::sifted`).
+    pub fn set_max_growth(&self, growth: f64) {
+        self.store.borrow_mut().max_growth = growth.max(1.0);
     }
 
     /// Sift now (between operations): collect garbage, then move every variable to the
