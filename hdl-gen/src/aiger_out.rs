@@ -644,12 +644,15 @@ fn rebuild(
     leaf: &[u32],
     roots: &[u32],
     b: &mut Builder,
+    known: &HashMap<u32, u32>,
 ) -> Result<Vec<u32>, GenError> {
-    // var -> its positive literal in b; variable 0 is the constant false.
+    // var -> its literal in b; variable 0 is the constant false; `known` gates are not
+    // rebuilt (their literals stand for them).
     let mut val: HashMap<u32, u32> = HashMap::from([(0, 0)]);
     for (k, x) in circuit.inputs().iter().enumerate() {
         val.insert(x.lit / 2, *leaf.get(k).ok_or(GenError::Dag)?);
     }
+    val.extend(known.iter().map(|(&v, &l)| (v, l)));
     let gates = gates_of(circuit);
     let mut and = |(r0, a): (u32, u32), (r1, c): (u32, u32)| b.and(a ^ (r0 & 1), c ^ (r1 & 1));
     roots
@@ -678,6 +681,222 @@ fn reads_control(aig: &Aig) -> Result<std::collections::HashSet<u32>, GenError> 
         .filter(|(_, d)| *d)
         .map(|(v, _)| v)
         .collect())
+}
+
+/// Words of the simulation signatures in [`spec_matches`] (64 patterns each).
+const SIG_WORDS: usize = 64;
+/// Up to this many leaves the signatures enumerate every assignment (2¹² = 64 × 64
+/// patterns), so equal signatures are equal functions; beyond it they are seeded random
+/// patterns and every match is confirmed with BDDs.
+const EXHAUSTIVE_LEAVES: usize = 12;
+/// Node budget of the BDDs that confirm the matches of one splice; when it runs out, the
+/// remaining controller gates are kept as they are.
+const MATCH_NODES: usize = 200_000;
+
+/// A simulation signature: one bit per input pattern.
+type Sig = [u64; SIG_WORDS];
+
+/// Controller gates that compute a function some gate of the specification already
+/// computes: variable of `circuit` → literal of the specification (a gate that reads no
+/// controllable input, a leaf, or the constant), to be used in its place. Structural hashing
+/// in [`splice`] reuses only identically built gates; this finds the same function (or its
+/// complement) built differently, e.g. `mv4n`'s controller is one of its specification's
+/// gates. Candidates come from simulation signatures over the leaves (the uncontrollable
+/// inputs and the latches, `leaf` in the order of `circuit`'s inputs); above
+/// `exhaustive_leaves` leaves each is confirmed with BDDs before it is used.
+fn spec_matches(
+    aig: &Aig,
+    control: &std::collections::HashSet<u32>,
+    circuit: &Aig,
+    leaf: &[u32],
+    exhaustive_leaves: usize,
+) -> Result<HashMap<u32, u32>, GenError> {
+    let exhaustive = leaf.len() <= exhaustive_leaves;
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut leaf_sig = |k: usize| -> Sig {
+        let mut s = [0u64; SIG_WORDS];
+        for (w, word) in s.iter_mut().enumerate() {
+            *word = if exhaustive {
+                // Pattern p = 64 w + b sets leaf k to bit k of p.
+                (0..64).fold(0u64, |acc, b| acc | ((((64 * w + b) >> k) & 1) as u64) << b)
+            } else {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                rng
+            };
+        }
+        s
+    };
+    // Signatures in one arena; `T = usize` indexes it (fold_gates needs `Copy` values).
+    let mut arena: Vec<Sig> = vec![[0; SIG_WORDS]];
+    let mut spec_val: HashMap<u32, usize> = HashMap::from([(0, 0)]);
+    let mut circ_val: HashMap<u32, usize> = HashMap::from([(0, 0)]);
+    for (k, &l) in leaf.iter().enumerate() {
+        arena.push(leaf_sig(k));
+        spec_val.insert(l / 2, arena.len() - 1);
+        let x = circuit.inputs().get(k).ok_or(GenError::Dag)?;
+        circ_val.insert(x.lit / 2, arena.len() - 1);
+    }
+    let gate = |arena: &mut Vec<Sig>, (r0, a): (u32, usize), (r1, c): (u32, usize)| {
+        let (m0, m1) = (
+            0u64.wrapping_sub((r0 & 1) as u64),
+            0u64.wrapping_sub((r1 & 1) as u64),
+        );
+        let mut s = [0u64; SIG_WORDS];
+        for (w, word) in s.iter_mut().enumerate() {
+            *word = (arena[a][w] ^ m0) & (arena[c][w] ^ m1);
+        }
+        arena.push(s);
+        arena.len() - 1
+    };
+    // The specification's signals that read no controllable input, first definition kept.
+    let spec_gates = gates_of(aig);
+    let mut by_sig: HashMap<Sig, u32> = HashMap::new();
+    let normal = |s: &Sig| -> (Sig, u32) {
+        if s[0] & 1 == 1 {
+            let mut n = *s;
+            n.iter_mut().for_each(|w| *w = !*w);
+            (n, 1)
+        } else {
+            (*s, 0)
+        }
+    };
+    by_sig.insert([0; SIG_WORDS], 0);
+    for &l in leaf {
+        let (n, f) = normal(&arena[spec_val[&(l / 2)]]);
+        by_sig.entry(n).or_insert((l & !1) ^ f);
+    }
+    for g in aig.ands() {
+        let v = g.lhs / 2;
+        if control.contains(&v) {
+            continue;
+        }
+        let i = fold_gates(&spec_gates, &mut spec_val, v, &mut |a, c| {
+            gate(&mut arena, a, c)
+        })?;
+        let (n, f) = normal(&arena[i]);
+        by_sig.entry(n).or_insert(2 * v ^ f);
+    }
+    // The controller's gates, each looked up.
+    let circ_gates = gates_of(circuit);
+    let mut out = HashMap::new();
+    let mut check = if exhaustive {
+        None
+    } else {
+        Some(Confirm::new(&spec_gates, circuit, &circ_gates, leaf))
+    };
+    for g in circuit.ands() {
+        let v = g.lhs / 2;
+        let i = fold_gates(&circ_gates, &mut circ_val, v, &mut |a, c| {
+            gate(&mut arena, a, c)
+        })?;
+        let (n, f) = normal(&arena[i]);
+        let Some(&spec) = by_sig.get(&n) else {
+            continue;
+        };
+        let lit = spec ^ f;
+        let confirmed = match check.as_mut() {
+            None => true,
+            Some(c) => match c.equal(2 * v, lit) {
+                Some(eq) => eq,
+                // Out of BDD nodes: the rest is kept as built.
+                None => break,
+            },
+        };
+        if confirmed {
+            out.insert(v, lit);
+        }
+    }
+    Ok(out)
+}
+
+/// BDD checks of [`spec_matches`]' candidates: each side's cone over the leaves, memoized
+/// across checks, within [`MATCH_NODES`] nodes.
+struct Confirm<'a> {
+    e: Biodivine,
+    spec_gates: &'a HashMap<u32, (u32, u32)>,
+    circ_gates: &'a HashMap<u32, (u32, u32)>,
+    bdds: Vec<<Biodivine as Engine>::Bdd>,
+    spec_val: HashMap<u32, usize>,
+    circ_val: HashMap<u32, usize>,
+}
+
+impl<'a> Confirm<'a> {
+    fn new(
+        spec_gates: &'a HashMap<u32, (u32, u32)>,
+        circuit: &Aig,
+        circ_gates: &'a HashMap<u32, (u32, u32)>,
+        leaf: &[u32],
+    ) -> Self {
+        let e = <Biodivine as Engine>::new(
+            leaf.len() as u32,
+            synth::Budget::new(Some(MATCH_NODES), None),
+        );
+        let mut bdds = vec![e.ff()];
+        let mut spec_val = HashMap::from([(0, 0)]);
+        let mut circ_val = HashMap::from([(0, 0)]);
+        for (k, &l) in leaf.iter().enumerate() {
+            bdds.push(e.var(synth::Var(k as u32)));
+            spec_val.insert(l / 2, bdds.len() - 1);
+            if let Some(x) = circuit.inputs().get(k) {
+                circ_val.insert(x.lit / 2, bdds.len() - 1);
+            }
+        }
+        Confirm {
+            e,
+            spec_gates,
+            circ_gates,
+            bdds,
+            spec_val,
+            circ_val,
+        }
+    }
+
+    /// Whether circuit literal `c` and specification literal `s` are the same function;
+    /// `None` when the BDDs ran out of nodes.
+    fn equal(&mut self, c: u32, s: u32) -> Option<bool> {
+        let a = self.bdd(c, false)?;
+        let b = self.bdd(s, true)?;
+        let d = self.e.xor(&a, &b).ok()?;
+        Some(self.e.is_const(&d, false))
+    }
+
+    fn bdd(&mut self, lit: u32, spec: bool) -> Option<<Biodivine as Engine>::Bdd> {
+        let (gates, val) = if spec {
+            (self.spec_gates, &mut self.spec_val)
+        } else {
+            (self.circ_gates, &mut self.circ_val)
+        };
+        let (e, bdds) = (&self.e, &mut self.bdds);
+        let mut failed = false;
+        let i = fold_gates(gates, val, lit / 2, &mut |(r0, a), (r1, c)| {
+            let x = if r0 & 1 == 1 {
+                e.not(&bdds[a])
+            } else {
+                bdds[a].clone()
+            };
+            let y = if r1 & 1 == 1 {
+                e.not(&bdds[c])
+            } else {
+                bdds[c].clone()
+            };
+            match e.and(&x, &y) {
+                Ok(z) => bdds.push(z),
+                Err(_) => {
+                    failed = true;
+                    bdds.push(e.ff());
+                }
+            }
+            bdds.len() - 1
+        })
+        .ok()?;
+        if failed {
+            return None;
+        }
+        let r = self.bdds[i].clone();
+        Some(if lit & 1 == 1 { self.e.not(&r) } else { r })
+    }
 }
 
 /// The SYNTCOMP-format solution of an AIGER game ([`AigerForm::Syntcomp`]). With
@@ -790,7 +1009,8 @@ fn splice(
         }
     }
     let roots: Vec<u32> = circuit.outputs().iter().map(|o| o.lit).collect();
-    let outs = rebuild(&circuit, leaf, &roots, &mut b)?;
+    let known = spec_matches(aig, &control, &circuit, leaf, EXHAUSTIVE_LEAVES)?;
+    let outs = rebuild(&circuit, leaf, &roots, &mut b, &known)?;
     if outs.len() != ctl_lits.len() {
         return Err(GenError::Layout(
             "the controller circuit does not have one output per controllable input".into(),
@@ -1012,4 +1232,49 @@ fn dag_circuit(
         let _ = writeln!(text, "{a} {b0} {b1}");
     }
     Ok((b.ands.len(), text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `err = e`, `e' = c ≠ (u0 ⊕ u1)`, with the xor built as `¬(¬u0 ∧ ¬u1) ∧ ¬(u0 ∧ u1)`:
+    /// the controller must copy the xor, which it builds another way.
+    const XOR_GAME: &str = "aag 10 3 1 1 6\n2\n4\n6\n8 21\n8\n10 3 5\n12 4 2\n14 13 11\n\
+16 15 6\n18 14 7\n20 19 17\ni0 u0\ni1 u1\ni2 controllable_c\nl0 e\no0 err\n";
+    /// A controller circuit over the leaves `u0, u1, e`: output `¬(u0 ∧ ¬u1) ∧ ¬(¬u0 ∧ u1)`,
+    /// the xor's complement, as a mux lowering builds it.
+    const XOR_CONTROLLER: &str = "aag 6 3 0 1 3\n2\n4\n6\n12\n8 2 5\n10 3 4\n12 9 11\n";
+
+    fn parts() -> (Aig, std::collections::HashSet<u32>, Aig, Vec<u32>) {
+        let spec = synth::parse_aiger("xor.aag", XOR_GAME.as_bytes()).expect("spec");
+        let circuit = synth::parse_aiger("c.aag", XOR_CONTROLLER.as_bytes()).expect("circuit");
+        let control = reads_control(&spec).expect("control");
+        (spec, control, circuit, vec![2, 4, 8])
+    }
+
+    /// The controller's output gate is the specification's xor gate, complemented (found
+    /// exhaustively and, forced onto random patterns, confirmed by BDDs); its two inner
+    /// gates compute functions the specification does not have.
+    #[test]
+    fn controller_gates_are_matched_to_the_specification_by_function() {
+        let (spec, control, circuit, leaf) = parts();
+        let want = HashMap::from([(6, 15)]);
+        for exhaustive in [EXHAUSTIVE_LEAVES, 0] {
+            let m = spec_matches(&spec, &control, &circuit, &leaf, exhaustive).expect("matches");
+            assert_eq!(m, want, "exhaustive up to {exhaustive} leaves");
+        }
+    }
+
+    /// The BDD check that confirms a candidate rejects different functions.
+    #[test]
+    fn the_bdd_confirmation_rejects_different_functions() {
+        let (spec, _, circuit, leaf) = parts();
+        let (sg, cg) = (gates_of(&spec), gates_of(&circuit));
+        let mut c = Confirm::new(&sg, &circuit, &cg, &leaf);
+        assert_eq!(c.equal(13, 14), Some(true));
+        assert_eq!(c.equal(12, 14), Some(false));
+        assert_eq!(c.equal(8, 14), Some(false));
+        assert_eq!(c.equal(8, 10), Some(false));
+    }
 }

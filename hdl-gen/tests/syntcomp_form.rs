@@ -31,12 +31,21 @@ const COPY: &str = "aag 11 3 1 1 7\n2\n4\n6\n8 22\n8\n10 4 2\n12 5 3\n14 11 13\n
 16 6 2\n18 7 3\n20 17 19\n22 14 20\ni0 u\ni1 controllable_a\ni2 controllable_b\n\
 l0 q\no0 err\n";
 
-/// The games: the shared test games and the two above (written to a scratch folder).
+/// `err = e`, `e' = c ≠ (u0 ⊕ u1)`, the xor built as `¬(¬u0 ∧ ¬u1) ∧ ¬(u0 ∧ u1)`: the
+/// controller copies the xor, a function the specification already computes.
+const XOR: &str = "aag 10 3 1 1 6\n2\n4\n6\n8 21\n8\n10 3 5\n12 4 2\n14 13 11\n\
+16 15 6\n18 14 7\n20 19 17\ni0 u0\ni1 u1\ni2 controllable_c\nl0 e\no0 err\n";
+
+/// The games: the shared test games and the three above (written to a scratch folder).
 fn games() -> Vec<String> {
     let dir = std::env::temp_dir().join(format!("hdlgen-syntcomp-form-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let mut out: Vec<String> = GAMES.iter().map(|g| g.to_string()).collect();
-    for (name, text) in [("counter.aag", COUNTER), ("copy.aag", COPY)] {
+    for (name, text) in [
+        ("counter.aag", COUNTER),
+        ("copy.aag", COPY),
+        ("xor.aag", XOR),
+    ] {
         // Both tests call this at once: write under a name of its own, then rename, so
         // neither reads the other's half-written file.
         let p = dir.join(name);
@@ -195,5 +204,27 @@ fn syntcomp_form_with_the_controller_minimized_by_abc() {
     }
     for g in games() {
         check_game(&g, true);
+    }
+}
+
+/// A controller gate computing a function of the specification reuses its gate: the xor
+/// game's solution is its 6 gates plus the controllable input's line, no controller gate of
+/// its own, with and without ABC (the mux lowering builds the xor another way, so
+/// structural hashing alone would add 3).
+#[test]
+fn controller_functions_of_the_specification_cost_no_gates() {
+    let path = games()
+        .into_iter()
+        .find(|g| g.ends_with("xor.aag"))
+        .expect("xor game");
+    for minimize in [false, true] {
+        if minimize && !have_abc() {
+            continue;
+        }
+        let text = aiger(&path, AigerForm::Syntcomp, minimize);
+        assert!(
+            text.starts_with("aag 10 2 1 1 7\n"),
+            "minimize {minimize}:\n{text}"
+        );
     }
 }
