@@ -776,7 +776,7 @@ fn spec_matches(
             gate(&mut arena, a, c)
         })?;
         let (n, f) = normal(&arena[i]);
-        by_sig.entry(n).or_insert(2 * v ^ f);
+        by_sig.entry(n).or_insert((2 * v) ^ f);
     }
     // The controller's gates, each looked up.
     let circ_gates = gates_of(circuit);
