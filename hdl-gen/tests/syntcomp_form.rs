@@ -228,3 +228,76 @@ fn controller_functions_of_the_specification_cost_no_gates() {
         );
     }
 }
+
+/// A corrupting stand-in for `hdlgen`: runs the real one, then complements the first input
+/// of the line that redefines the counter game's controllable input (so the controller
+/// resets exactly when it should not).
+const CORRUPT: &str = r#"#!/bin/sh
+"$DCS_REAL_HDLGEN" "$@" || exit $?
+out=""; prev=""
+for a in "$@"; do [ "$prev" = "-o" ] && out=$a; prev=$a; done
+case "$out" in
+  *counter*) awk 'NR == 1 { i = $3; l = $4; o = $5 }
+    NR > 1 + i + l + o && $1 == 4 && NF == 3 && !done { $2 = ($2 % 2 == 0) ? $2 + 1 : $2 - 1; done = 1 }
+    { print }' "$out" > "$out.x" && mv "$out.x" "$out" ;;
+esac
+"#;
+
+/// `scripts/abc-check.sh` (`make abc-check`, run by CI over the shared suite) on a suite of
+/// the games above: every solution is proved safe and the script exits 0; with a corrupted
+/// controller it reports the game UNSAFE and exits 1.
+#[test]
+fn abc_check_proves_the_solutions_and_catches_a_corrupted_controller() {
+    if !have_abc() || !aig_sim::have("yosys") || !aig_sim::have("python3") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("hdlgen-abc-check-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let suite = dir.join("suite");
+    std::fs::create_dir_all(&suite).expect("scratch folder");
+    let mut index = String::from("file\tlatches\tands\tstatus\tsolved_by\tref_size\n");
+    for (name, text) in [("counter", COUNTER), ("copy", COPY), ("xor", XOR)] {
+        std::fs::write(suite.join(format!("{name}.aag")), text).expect("writes a game");
+        index.push_str(&format!("{name}.aag\t1\t1\trealizable\t-\t\n"));
+    }
+    std::fs::write(suite.join("INDEX.tsv"), index).expect("writes the index");
+    let real = env!("CARGO_BIN_EXE_hdlgen");
+    let corrupt = dir.join("corrupt.sh");
+    std::fs::write(&corrupt, CORRUPT).expect("writes the wrapper");
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&corrupt, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/abc-check.sh");
+    let run = |hdlgen: &Path, out: &str| {
+        let o = std::process::Command::new("bash")
+            .arg(script)
+            .arg(hdlgen)
+            .arg(&suite)
+            .arg(dir.join(out))
+            .env("DCS_REAL_HDLGEN", real)
+            .output()
+            .expect("runs abc-check.sh");
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    let (code, rows) = run(Path::new(real), "good");
+    assert_eq!(code, Some(0), "{rows}");
+    for name in ["counter", "copy", "xor"] {
+        let row = rows.lines().find(|l| l.starts_with(name)).unwrap_or("");
+        assert!(row.ends_with(" safe"), "{name}: {rows}");
+    }
+    let (code, rows) = run(&corrupt, "bad");
+    assert_eq!(code, Some(1), "{rows}");
+    let row = rows
+        .lines()
+        .find(|l| l.starts_with("counter"))
+        .unwrap_or("");
+    assert!(row.contains("UNSAFE"), "{rows}");
+    assert!(
+        rows.lines()
+            .any(|l| l.starts_with("xor") && l.ends_with(" safe")),
+        "{rows}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -71,17 +71,23 @@ pub fn same_runs(a: &Aig, b: &Aig, seed: u64, steps: usize, with_latches: bool) 
 
 /// Whether berkeley-abc is on the PATH; a missing ABC fails under `DCS_REQUIRE_TOOLS`.
 pub fn have_abc() -> bool {
+    have("berkeley-abc")
+}
+
+/// Whether `tool` is on the PATH; with `DCS_REQUIRE_TOOLS` set (as `make test` does) a
+/// missing tool fails the test instead of skipping it.
+pub fn have(tool: &str) -> bool {
     let ok = Command::new("sh")
         .arg("-c")
-        .arg("command -v berkeley-abc")
+        .arg(format!("command -v {tool}"))
         .output()
         .is_ok_and(|o| o.status.success());
     if !ok {
         assert!(
             std::env::var_os("DCS_REQUIRE_TOOLS").is_none(),
-            "berkeley-abc is required (DCS_REQUIRE_TOOLS is set)"
+            "{tool} is required (DCS_REQUIRE_TOOLS is set)"
         );
-        eprintln!("note: berkeley-abc not found, skipping what needs it");
+        eprintln!("note: {tool} not found, skipping what needs it");
     }
     ok
 }
