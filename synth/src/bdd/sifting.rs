@@ -44,8 +44,9 @@ const FIRST_GC: usize = 1 << 16;
 /// in the dynamic reordering of a synthesis run: CUDD uses 1.2; here 1.05 solved the
 /// SYNTCOMP suite faster (docs/engines.md, "Round 8").
 const MAX_GROWTH: f64 = 1.05;
-/// The same bound when sifting is the goal rather than a means ([`Sifting::reorder`] for
-/// the smallest circuit, `Dag::sifted`): a sift that looks further finds smaller diagrams
+/// The same bound where sifting is the goal rather than a means (`Dag::sifted`, which
+/// sifts a finished controller for the smallest circuit, sets it with
+/// [`Sifting::set_max_growth`]): a sift that looks further finds smaller diagrams
 /// (`collab3`'s mission controller: 16,531 nodes at 1.2, 20,380 at 1.05).
 pub(crate) const THOROUGH_GROWTH: f64 = 1.2;
 /// Computed-table entries (a power of two): at least `CACHE_MIN` once the store has
