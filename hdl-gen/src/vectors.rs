@@ -72,7 +72,7 @@ impl Vectors {
     }
 }
 
-/// Testbench vectors for a lowered design (the public name of [`compute`]).
+/// Testbench vectors for a lowered design (the public name of `compute`).
 pub fn testbench(design: &Design, nl: &Netlist) -> Result<Vectors, GenError> {
     compute(design, nl)
 }

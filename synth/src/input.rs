@@ -27,7 +27,7 @@ pub enum Origin {
 
 impl Origin {
     /// How controllers of this input are extracted: AIGER games declare no preferred values,
-    /// so their controllers are care-set minimized ([`Extraction::Minimal`], SYNTCOMP's size
+    /// so their controllers are care-set minimized ([`crate::Extraction::Minimal`], SYNTCOMP's size
     /// metric); models keep the preferred-value rule.
     pub fn extraction(&self) -> crate::Extraction {
         match self {

@@ -41,7 +41,7 @@ enum Slot {
 }
 
 impl VectorTable {
-    /// The table of every root of `dag` (at most [`VECTOR_ROOTS`]) with `k` variables per
+    /// The table of every root of `dag` (at most `VECTOR_ROOTS`) with `k` variables per
     /// step (clamped to 1..=[`MAX_BLOCK_VARS`](super::MAX_BLOCK_VARS)), or None when it
     /// would take more than `max_links` child links (`entries × 2^k`) or `dag` has more
     /// roots. Links
