@@ -191,9 +191,9 @@ impl Limits {
         game: &synth::Game<E>,
         sol: &synth::Solution<E>,
         extraction: synth::Extraction,
-    ) -> Result<synth::Controller<E>, synth::Exhausted> {
+    ) -> Result<synth::Controller<E>, synth::Error> {
         let ctl = synth::triangulate_with(game, sol, extraction)?;
-        self.controller_care().apply(game, ctl, &sol.winning)
+        Ok(self.controller_care().apply(game, ctl, &sol.winning)?)
     }
 
     /// Synthesis options for these command-line settings.

@@ -247,3 +247,67 @@ fn both_engines_agree_and_exchange_controllers() {
         }
     }
 }
+
+/// `--extraction lookahead`: a latched model gets a controller that verifies; a model whose
+/// state reads a control, and one whose predictions leave no common move, get exit status 1
+/// and a message naming the bit or the prediction.
+#[test]
+fn lookahead_extraction_contract() {
+    let ok = scratch(
+        "latched.ctrln",
+        b"!state x : int[0..3]; q : int[0..1];\n!input e : bool;\n\
+          !controllable k : int[0..1] = 0;\n\
+          !transition x := min(max(x + q - (if e and x = 2 then 1 else 0), 0), 3); q := k;\n\
+          !initial x = 0; q = 0;\n!invariant x != 3;\n!attractive x = 2;\n",
+    );
+    let json = scratch("latched.json", b"");
+    let o = dcs(&[
+        "synth",
+        ok.to_str().unwrap(),
+        "--extraction",
+        "lookahead",
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = dcs(&[
+        "verify",
+        ok.to_str().unwrap(),
+        "--controller",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+
+    let counter = common::root().join("models/counter.ctrln");
+    let o = dcs(&[
+        "synth",
+        counter.to_str().unwrap(),
+        "--extraction",
+        "lookahead",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("reads controllable bit") && err.contains("`flip`"),
+        "{err}"
+    );
+
+    let stuck = scratch(
+        "stuck.ctrln",
+        b"!state x : int[0..2]; q : int[0..1];\n!input e : int[0..1];\n\
+          !controllable k : int[0..1] = 0;\n!transition x := 0; q := k;\n\
+          !initial x = 1; q = 0;\n!invariant x != 1 or k = 0; x != 2 or k = 1;\n",
+    );
+    let o = dcs(&[
+        "synth",
+        stuck.to_str().unwrap(),
+        "--extraction",
+        "lookahead",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("no move is allowed from every state predicting") && err.contains("x' ="),
+        "{err}"
+    );
+}

@@ -70,6 +70,11 @@ pub enum ExtractionChoice {
     /// Preferred, unless that controller has more than `synth::MINIMIZE_ABOVE` BDD nodes:
     /// then minimal (the controllers `dcs sim` flies and the cosimulation harness builds).
     Auto,
+    /// Preferred values on the permissive controller projected onto the predicted state:
+    /// each control bit reads the next values of the non-latch state bits and the latches
+    /// (`kq := k`), the form a block-RAM table needs (`synth::lookahead`); an error for a
+    /// model without latched controls.
+    Lookahead,
 }
 
 impl From<ExtractionChoice> for Extraction {
@@ -78,6 +83,7 @@ impl From<ExtractionChoice> for Extraction {
             ExtractionChoice::Preferred => Extraction::Preferred,
             ExtractionChoice::Minimal => Extraction::Minimal,
             ExtractionChoice::Auto => Extraction::Auto,
+            ExtractionChoice::Lookahead => Extraction::Lookahead,
         }
     }
 }

@@ -131,7 +131,7 @@ impl Synthesized {
         // A large controller (collab3's free manager: 207,894 nodes) is care-set minimized
         // instead (38,267 nodes); both make only allowed choices. `hdlgen --extraction auto`
         // lowers the same controller.
-        let ctl = triangulate_with(&game, &sol, Extraction::Auto).map_err(Error::from)?;
+        let ctl = triangulate_with(&game, &sol, Extraction::Auto)?;
         let compiled = CompiledController::new(&ctl, &game.engine);
         let winning_compiled = CompiledBdd::new(&game.engine, &sol.winning);
         let permissive = sol.permissive(&game.engine).map_err(Error::from)?.clone();

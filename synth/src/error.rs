@@ -96,6 +96,20 @@ pub enum Error {
     #[error("resource limit reached: {0}")]
     #[diagnostic(help("raise --max-nodes / --timeout, or simplify the model"))]
     Exhausted(#[from] Exhausted),
+    /// The game has no controller of the asked lookahead form
+    /// ([`crate::Extraction::Lookahead`]).
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Lookahead(crate::LookaheadError),
+}
+
+impl From<crate::LookaheadError> for Error {
+    fn from(e: crate::LookaheadError) -> Self {
+        match e {
+            crate::LookaheadError::Exhausted(x) => Error::Exhausted(x),
+            other => Error::Lookahead(other),
+        }
+    }
 }
 
 impl Error {
@@ -110,7 +124,7 @@ impl Error {
     /// The process exit status the command-line tools use for this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Input(_) | Error::Io { .. } => 1,
+            Error::Input(_) | Error::Io { .. } | Error::Lookahead(_) => 1,
             Error::Exhausted(_) => 3,
         }
     }

@@ -20,52 +20,6 @@ use synth::{
     SynthOptions, Var,
 };
 
-/// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
-/// (`None` when outside the control domains) and the raw control bits in triangulation order.
-fn choices<E: Engine>(
-    game: &Game<E>,
-    lay: &Layout,
-    o: &Oracle,
-    ctl: &Controller<E>,
-) -> Vec<(Option<usize>, Vec<bool>)> {
-    let mut out = Vec::with_capacity(o.ns() * o.nu());
-    for s in 0..o.ns() {
-        for u in 0..o.nu() {
-            let mut a = lay.assignment(game, o, s, Some(u), None);
-            for (v, f) in &ctl.funcs {
-                a[v.index()] = game.engine.eval(f, &a);
-            }
-            let bits = game.controls.iter().map(|c| a[c.var.index()]).collect();
-            out.push((lay.read_controls(game, o, &a), bits));
-        }
-    }
-    out
-}
-
-/// The bits (in triangulation order) of control valuation `c`.
-fn control_bits<E: Engine>(game: &Game<E>, lay: &Layout, o: &Oracle, c: usize) -> Vec<bool> {
-    let mut a = vec![false; lay.nvars];
-    lay.write(game, &o.cvars, &o.controls[c], &mut a);
-    game.controls.iter().map(|x| a[x.var.index()]).collect()
-}
-
-/// The greedy choice of `docs/semantics.md` among the allowed bit vectors.
-fn greedy(allowed: &[Vec<bool>], prefer: &[bool]) -> Vec<bool> {
-    let mut chosen: Vec<bool> = vec![];
-    for (i, p) in prefer.iter().enumerate() {
-        let fits = |b: bool| allowed.iter().any(|v| v[..i] == chosen[..] && v[i] == b);
-        let bit = if fits(*p) {
-            *p
-        } else if fits(!*p) {
-            !*p
-        } else {
-            *p
-        };
-        chosen.push(bit);
-    }
-    chosen
-}
-
 /// Static facts about the control bits: triangulation order and preferred values.
 fn check_control_order<E: Engine>(m: &Model, game: &Game<E>, lay: &Layout) -> Result<(), String> {
     let mut expected: Vec<(Var, Option<bool>)> = vec![];
@@ -141,10 +95,10 @@ fn check_model<E: Engine>(
     }
     let prefer: Vec<bool> = game.controls.iter().map(|c| c.prefer).collect();
     let bits_of: Vec<Vec<bool>> = (0..o.nc())
-        .map(|c| control_bits(&game, &lay, o, c))
+        .map(|c| oracle::control_bits(&game, &lay, o, c))
         .collect();
 
-    let ch = choices(&game, &lay, o, &ctl);
+    let ch = oracle::choices(&game, &lay, o, &ctl);
     for s in 0..o.ns() {
         for u in 0..o.nu() {
             let (c, bits) = &ch[s * o.nu() + u];
@@ -164,7 +118,7 @@ fn check_model<E: Engine>(
                     .filter(|c| want.k[o.idx(s, u, *c)])
                     .map(|c| bits_of[c].clone())
                     .collect();
-                let g = greedy(&allowed, &prefer);
+                let g = oracle::greedy(&allowed, &prefer);
                 if *bits != g {
                     return Err(format!(
                         "controller bits {bits:?} in {} differ from the preferred-value rule {g:?}",
@@ -213,7 +167,7 @@ fn check_model<E: Engine>(
                 })
                 .collect(),
         };
-        let ch = choices(&game, &lay, o, &mu);
+        let ch = oracle::choices(&game, &lay, o, &mu);
         let oracle_ok = o.closed_loop(&|s, u| ch[s * o.nu() + u].0).is_empty();
         let rep = verify(&game, &mu).map_err(|e| format!("verify failed: {e}"))?;
         t.mutants += 1;
@@ -384,7 +338,7 @@ fn minimal_controllers_stay_inside_k_on_300_realizable_models() {
         let exact = triangulate(game, sol).unwrap();
         preferred_nodes += exact.node_count(&game.engine);
         minimal_nodes += ctl.node_count(&game.engine);
-        let ch = choices(game, lay, o, &ctl);
+        let ch = oracle::choices(game, lay, o, &ctl);
         assert_inside_k(o, want, &ch, seed);
         assert_accepted(o, game, &ch, &ctl, seed);
     });
@@ -417,7 +371,7 @@ fn minimal_controllers_from_narrow_relations_stay_inside_k() {
             let ctl = triangulate_with(game, sol, Extraction::Minimal).unwrap();
             // Still in pieces: the controller came from the narrow relation.
             narrow += usize::from(in_pieces && sol.permissive_in_pieces());
-            let ch = choices(game, lay, o, &ctl);
+            let ch = oracle::choices(game, lay, o, &ctl);
             assert_inside_k(o, want, &ch, seed);
             assert_accepted(o, game, &ch, &ctl, seed);
         },
@@ -489,7 +443,7 @@ fn confined_controllers<E: Engine>() {
         );
         total_nodes += how.nodes_before;
         confined_nodes += how.nodes_after;
-        let ch = choices(game, lay, o, &total);
+        let ch = oracle::choices(game, lay, o, &total);
         let reach = closed_loop_reach(o, want, &ch);
         let n_reach = reach.iter().filter(|&&r| r).count();
         assert_eq!(
@@ -497,7 +451,7 @@ fn confined_controllers<E: Engine>() {
             "seed {}: reachable states",
             seed
         );
-        let cs = choices(game, lay, o, &small);
+        let cs = oracle::choices(game, lay, o, &small);
         if let Some((s, u)) = first_difference(o, &reach, &ch, &cs) {
             panic!(
                 "seed {}: the confined controller differs in {} / {}",
@@ -518,7 +472,7 @@ fn confined_controllers<E: Engine>() {
             let cube = e.cube(&lits).unwrap();
             let mut mutant = small.clone();
             mutant.funcs[0].1 = e.xor(&mutant.funcs[0].1, &cube).unwrap();
-            choices(game, lay, o, &mutant)
+            oracle::choices(game, lay, o, &mutant)
         };
         let tick = (0..o.ns())
             .filter(|&s| reach[s])

@@ -7,6 +7,7 @@ mod care;
 mod confine;
 mod decompose;
 mod explain;
+mod lookahead;
 mod optimal;
 mod optimal_add;
 mod optimal_levels;
@@ -18,6 +19,7 @@ mod verify;
 
 pub use confine::{confine_to_reachable, Confinement, ControllerCare};
 pub use decompose::components;
+pub use lookahead::{lookahead, Lookahead, LookaheadError};
 pub use optimal::{
     optimize, resolve_horizon, Bound, BoundUse, CostValue, Horizon, Optimal, OptimalOptions,
     OptimalStats, ReachLowerEval, ReachLowerFn, Representation, ValueFunction,

@@ -5,8 +5,10 @@
 //! [`Extraction::Auto`], the first unless it is larger than [`MINIMIZE_ABOVE`] nodes.
 
 use super::care::restrict_care;
+use super::lookahead::lookahead;
 use super::{Controller, Solution};
 use crate::bdd::{Engine, Exhausted, Op, Var};
+use crate::error::Error;
 use crate::game::{Control, Game};
 
 /// How [`triangulate_with`] picks each controllable bit where the permissive controller
@@ -30,6 +32,11 @@ pub enum Extraction {
     /// The rule of `dcs sim` and of the cosimulation harness (collab3's mission manager:
     /// 207,894 preferred nodes, 38,267 minimized).
     Auto,
+    /// Preferred values on the permissive controller projected onto the predicted state
+    /// ([`crate::lookahead`]): every bit is a function of the next values of the state bits
+    /// that are not latches and of the latches (`kq := k`), the form a block-RAM table
+    /// needs. Fails ([`crate::LookaheadError`]) on a game without that structure.
+    Lookahead,
 }
 
 /// [`Extraction::Auto`] minimizes controllers whose preferred extraction has more shared
@@ -42,22 +49,32 @@ pub fn triangulate<E: Engine>(
     game: &Game<E>,
     sol: &Solution<E>,
 ) -> Result<Controller<E>, Exhausted> {
-    triangulate_with(game, sol, Extraction::Preferred)
+    triangulate_rule(game, sol, false)
 }
 
 /// Turn the permissive controller into one deterministic function per controllable bit,
 /// choosing free bits as `how` says. Every way makes only choices the permissive controller
-/// allows.
+/// allows. Only [`Extraction::Lookahead`] can fail on a solvable game (a resource limit
+/// aside): [`crate::LookaheadError`] inside [`Error::Lookahead`].
 pub fn triangulate_with<E: Engine>(
     game: &Game<E>,
     sol: &Solution<E>,
     how: Extraction,
+) -> Result<Controller<E>, Error> {
+    match how {
+        Extraction::Lookahead => Ok(lookahead(game, sol)?.controller),
+        Extraction::Auto => Ok(triangulate_auto(game, sol, MINIMIZE_ABOVE)?),
+        Extraction::Preferred => Ok(triangulate_rule(game, sol, false)?),
+        Extraction::Minimal => Ok(triangulate_rule(game, sol, true)?),
+    }
+}
+
+/// [`Extraction::Preferred`] or, when `minimal`, [`Extraction::Minimal`].
+fn triangulate_rule<E: Engine>(
+    game: &Game<E>,
+    sol: &Solution<E>,
+    minimal: bool,
 ) -> Result<Controller<E>, Exhausted> {
-    let minimal = match how {
-        Extraction::Preferred => false,
-        Extraction::Minimal => true,
-        Extraction::Auto => return triangulate_auto(game, sol, MINIMIZE_ABOVE),
-    };
     let e = &game.engine;
     // A decomposed solution: each component's bits from its own permissive controller, so
     // every function reads only its component's bits (unless K was restricted since).
@@ -94,17 +111,17 @@ pub(crate) fn triangulate_auto<E: Engine>(
     sol: &Solution<E>,
     above: usize,
 ) -> Result<Controller<E>, Exhausted> {
-    let preferred = triangulate_with(game, sol, Extraction::Preferred)?;
+    let preferred = triangulate_rule(game, sol, false)?;
     if preferred.shared_node_count(&game.engine) <= above {
         return Ok(preferred);
     }
     drop(preferred);
-    triangulate_with(game, sol, Extraction::Minimal)
+    triangulate_rule(game, sol, true)
 }
 
 /// One function per bit of `cs` (in order) from the permissive relation `k`: care-set
 /// minimized when `minimal`, else by the preferred values.
-fn extract<E: Engine>(
+pub(crate) fn extract<E: Engine>(
     e: &E,
     cs: &[Control],
     k: &E::Bdd,

@@ -701,3 +701,54 @@ impl Layout {
         o.control_index(&vals)
     }
 }
+
+/// The controller's choice for every valid (s, u), index `s * nu + u`: the control valuation
+/// (`None` when outside the control domains) and the raw control bits in triangulation order.
+pub fn choices<E: synth::Engine>(
+    game: &synth::Game<E>,
+    lay: &Layout,
+    o: &Oracle,
+    ctl: &synth::Controller<E>,
+) -> Vec<(Option<usize>, Vec<bool>)> {
+    let mut out = Vec::with_capacity(o.ns() * o.nu());
+    for s in 0..o.ns() {
+        for u in 0..o.nu() {
+            let mut a = lay.assignment(game, o, s, Some(u), None);
+            for (v, f) in &ctl.funcs {
+                a[v.index()] = game.engine.eval(f, &a);
+            }
+            let bits = game.controls.iter().map(|c| a[c.var.index()]).collect();
+            out.push((lay.read_controls(game, o, &a), bits));
+        }
+    }
+    out
+}
+
+/// The bits (in triangulation order) of control valuation `c`.
+pub fn control_bits<E: synth::Engine>(
+    game: &synth::Game<E>,
+    lay: &Layout,
+    o: &Oracle,
+    c: usize,
+) -> Vec<bool> {
+    let mut a = vec![false; lay.nvars];
+    lay.write(game, &o.cvars, &o.controls[c], &mut a);
+    game.controls.iter().map(|x| a[x.var.index()]).collect()
+}
+
+/// The greedy choice of `docs/semantics.md` among the allowed bit vectors.
+pub fn greedy(allowed: &[Vec<bool>], prefer: &[bool]) -> Vec<bool> {
+    let mut chosen: Vec<bool> = vec![];
+    for (i, p) in prefer.iter().enumerate() {
+        let fits = |b: bool| allowed.iter().any(|v| v[..i] == chosen[..] && v[i] == b);
+        let bit = if fits(*p) {
+            *p
+        } else if fits(!*p) {
+            !*p
+        } else {
+            *p
+        };
+        chosen.push(bit);
+    }
+    chosen
+}
