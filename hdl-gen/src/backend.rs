@@ -153,8 +153,9 @@ impl CLowering {
     }
 }
 
-/// How the Verilog target evaluates the lowered netlist (`hdlgen --verilog-lowering`). Both
-/// keep the same ports, port map, registers and testbench.
+/// How the Verilog target evaluates the lowered netlist (`hdlgen --verilog-lowering`).
+/// `muxes` and `composed` keep the same ports, port map, registers and testbench; `table`
+/// (sequential designs of models with latched controls) has no controllable outputs.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum VerilogLowering {
     /// One 2:1 mux per BDD node, shared by every output (the default, what rtl/ holds).
@@ -165,14 +166,21 @@ pub enum VerilogLowering {
     /// longest paths.
     /// The muxes for a `chained` netlist or a component over 64 tested bits.
     Composed,
+    /// `seq` only, for models whose controls act through latches (`kq := k`) and a
+    /// controller over the predicted state (`--extraction lookahead`): one ROM per
+    /// independent component, addressed by features of the state and inputs, each word
+    /// holding the move for every latch value (block RAM on an FPGA; docs/hdlgen.md, "Table
+    /// lowering"). The state ports show the latches; there are no controllable outputs.
+    Table,
 }
 
 impl VerilogLowering {
-    /// `muxes` or `composed`.
+    /// `muxes`, `composed` or `table`.
     pub fn as_str(self) -> &'static str {
         match self {
             VerilogLowering::Muxes => "muxes",
             VerilogLowering::Composed => "composed",
+            VerilogLowering::Table => "table",
         }
     }
 }
@@ -258,6 +266,15 @@ pub fn generate_opts(
         opts.mux_order,
     )?;
     nl.registered = opts.register_outputs && style == Style::Comb;
+    if target == Target::Verilog && opts.verilog_lowering == VerilogLowering::Table {
+        let mut out = crate::v_table::generate(design, &nl, testbench)?;
+        for f in out.files.iter_mut().chain(out.testbench.iter_mut()) {
+            if !f.text.ends_with('\n') {
+                f.text.push('\n');
+            }
+        }
+        return Ok(out);
+    }
     if matches!(target, Target::C | Target::Rust) {
         if let Some(p) = nl.ports.iter().find(|p| p.width > 64) {
             return Err(GenError::TooWide {

@@ -38,7 +38,9 @@ mod names;
 mod netlist;
 mod portmap;
 mod rust;
+mod table;
 mod v_composed;
+mod v_table;
 mod vectors;
 mod verilog;
 mod vhdl;
@@ -56,6 +58,7 @@ pub use netlist::{
     Net, Netlist, Port, PortRole, Step, Style,
 };
 pub use portmap::PortMap;
+pub use table::TableError;
 pub use vectors::{testbench, Vectors};
 
 /// Everything that can go wrong while generating.
@@ -106,6 +109,10 @@ pub enum GenError {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Minimize(#[from] MinimizeError),
+    /// `--verilog-lowering table` does not apply to this design.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Table(#[from] TableError),
 }
 
 impl GenError {

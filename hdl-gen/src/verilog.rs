@@ -178,6 +178,7 @@ impl Backend for Verilog {
         });
         let composed = match self.lowering {
             VerilogLowering::Composed => crate::v_composed::composed_body(nl, ports, &Spelled),
+            VerilogLowering::Table => None,
             VerilogLowering::Muxes => None,
         };
         if let Some(body) = composed {

@@ -77,11 +77,11 @@ pub use model::{
     TableId, Ty, Undefined, Value, VarId, Variable, View,
 };
 pub use solve::{
-    components, confine_to_reachable, lookahead, optimize, resolve_horizon, synthesize, transfer,
-    triangulate, triangulate_with, verify, Bound, BoundUse, Check, Component, Confinement,
-    Controller, ControllerCare, CostValue, CounterTrace, Extraction, Horizon, IterationReport,
-    Lookahead, LookaheadError, Optimal, OptimalOptions, OptimalStats, Preimage, Progress,
-    ReachCare, ReachLowerEval, ReachLowerFn, Representation, SinkUse, Solution, Stats,
+    closed_loop_reachable, components, confine_to_reachable, lookahead, optimize, resolve_horizon,
+    synthesize, transfer, triangulate, triangulate_with, verify, Bound, BoundUse, Check, Component,
+    Confinement, Controller, ControllerCare, CostValue, CounterTrace, Extraction, Horizon,
+    IterationReport, Lookahead, LookaheadError, Optimal, OptimalOptions, OptimalStats, Preimage,
+    Progress, ReachCare, ReachLowerEval, ReachLowerFn, Representation, SinkUse, Solution, Stats,
     SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport, MINIMIZE_ABOVE,
 };
 pub use watchdog::{resident_mb, watch_memory, watch_time};

@@ -99,3 +99,14 @@ pub fn confine_to_reachable<E: Engine>(
     };
     Ok((confined, how))
 }
+
+/// The states the closed loop of `ctl` reaches from `start` (over current-state bits) under
+/// admissible inputs: the set [`confine_to_reachable`] confines to, for lowerings that fill
+/// tables only where a run can look (`hdlgen --verilog-lowering table`).
+pub fn closed_loop_reachable<E: Engine>(
+    game: &Game<E>,
+    ctl: &Controller<E>,
+    start: &E::Bdd,
+) -> Result<E::Bdd, Exhausted> {
+    Ok(ClosedLoop::new(game, ctl)?.reachable(start)?.0)
+}

@@ -17,7 +17,7 @@ mod triangulate;
 mod types;
 mod verify;
 
-pub use confine::{confine_to_reachable, Confinement, ControllerCare};
+pub use confine::{closed_loop_reachable, confine_to_reachable, Confinement, ControllerCare};
 pub use decompose::components;
 pub use lookahead::{lookahead, Lookahead, LookaheadError};
 pub use optimal::{
