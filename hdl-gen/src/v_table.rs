@@ -548,25 +548,62 @@ pub(crate) fn table_body(
                 hw = hw.max(nl.ports[*q].width + 1);
             }
             let dvals: Vec<i64> = (0..comp.slots.len()).map(|s| dsum(s) - centre).collect();
-            let (decls, dsel) = const_select(comp, nl, &m, &dvals, hw, &format!("dcs_dh{p}"));
+            // D = Σ a·d(m) - centre, registered: its next value from the new latches.
+            let (decls, dnext) = const_select(
+                comp,
+                nl,
+                &format!("dcs_l{k}"),
+                &dvals,
+                hw,
+                &format!("dcs_dh{p}"),
+            );
             b.wires.extend(decls);
-            let mut h_items: Vec<(String, i64)> = vec![(dsel, 1)];
-            for (q, c) in &in_terms {
-                let qw = nl.ports[*q].width;
-                h_items.push((format!("$signed({{{}'d0, {}}})", hw - qw, code(*q)), *c));
-            }
+            b.regs.push(format!("reg signed [{}:0] dcs_d{p};", hw - 1));
+            b.reset
+                .push((format!("dcs_d{p}"), slit(dvals[comp.reset_slot], hw)));
+            b.next.push((format!("dcs_d{p}"), dnext));
+            // E = the input terms.
+            let e_items: Vec<(String, i64)> = in_terms
+                .iter()
+                .map(|(q, c)| {
+                    let qw = nl.ports[*q].width;
+                    (format!("$signed({{{}'d0, {}}})", hw - qw, code(*q)), *c)
+                })
+                .collect();
             b.wires.push(format!(
-                "wire signed [{}:0] dcs_h{p} = {};",
+                "wire signed [{}:0] dcs_e{p} = {};",
                 hw - 1,
-                lin(&h_items, hw)
+                lin(&e_items, hw)
             ));
             b.regs.push(format!("reg signed [{}:0] dcs_s{p};", vw - 1));
             b.reset
                 .push((format!("dcs_s{p}"), slit(s_reset + centre, vw)));
             let centred = format!("{} + {}", lin(&s_next, vw), slit(centre, vw));
             b.next.push((format!("dcs_s{p}"), centred));
-            let mut items: Vec<(String, i64)> = vec![(format!("dcs_s{p}"), 1)];
-            items.push((sext(&format!("dcs_h{p}"), hw), 1));
+            // g = S + D + E in one carry chain: a carry-save layer (one LUT per bit) first.
+            let (sd, se) = (format!("dcs_sd{p}"), format!("dcs_se{p}"));
+            b.wires.push(format!(
+                "wire [{}:0] {sd} = {};",
+                vw - 1,
+                sext(&format!("dcs_d{p}"), hw)
+            ));
+            b.wires.push(format!(
+                "wire [{}:0] {se} = {};",
+                vw - 1,
+                sext(&format!("dcs_e{p}"), hw)
+            ));
+            b.wires.push(format!(
+                "wire [{}:0] dcs_cx{p} = dcs_s{p} ^ {sd} ^ {se};",
+                vw - 1
+            ));
+            b.wires.push(format!(
+                "wire [{}:0] dcs_cm{p} = (dcs_s{p} & {sd}) | (dcs_s{p} & {se}) | ({sd} & {se});",
+                vw - 1
+            ));
+            let mut items: Vec<(String, i64)> = vec![
+                (format!("$signed(dcs_cx{p})"), 1),
+                (format!("$signed({{dcs_cm{p}[{}:0], 1'b0}})", vw - 2), 1),
+            ];
             for (q, c) in &other_terms {
                 let qw = nl.ports[*q].width;
                 items.push((format!("$signed({{{}'d0, {}}})", vw - qw, code(*q)), *c));
