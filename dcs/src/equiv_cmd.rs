@@ -56,8 +56,15 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
         report.registers,
         report.and_gates
     );
-    match &report.mismatch {
-        None => say!(
+    match (&report.mismatch, &report.explored) {
+        (None, Some(x)) => say!(
+            "table design: explored {} product states and {} ticked transitions from reset \
+             (every admissible input): the state outputs show the controlled model's state \
+             on every run, clock edges without tick hold, reset edges reset",
+            x.states,
+            x.transitions
+        ),
+        (None, None) => say!(
             "compared {} functions as canonical BDDs{}: all equal",
             report.compared,
             if report.style == hdl_gen::Style::Seq {
@@ -66,7 +73,7 @@ pub fn run(model: &Path, rtl: &Path, json: bool, limits: &Limits) -> Result<u8, 
                 " (controller outputs over state and inputs)"
             }
         ),
-        Some(m) => {
+        (Some(m), _) => {
             say!("differs: {}", m.reason);
             if !m.input.is_empty() {
                 let shown: Vec<String> = m

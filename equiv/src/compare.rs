@@ -112,6 +112,9 @@ pub struct Report {
     pub compared: usize,
     /// `None` when equivalent.
     pub mismatch: Option<Mismatch>,
+    /// A table design (`hdlgen --verilog-lowering table`): what the sequential check
+    /// explored (then `compared` is 0).
+    pub explored: Option<crate::sequential::Explored>,
 }
 
 impl Report {
@@ -208,7 +211,7 @@ fn expected(design: &Design, hdl: Hdl, style: Style) -> Result<Expect, EquivErro
 
 /// What an AIGER input stands for.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-enum Leaf {
+pub(crate) enum Leaf {
     Var(Var),
     Clock,
     Reset,
@@ -310,7 +313,18 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
     let clk = key(&format!("{}clk", hdl_gen::PREFIX));
     let seq = !aig.latches().is_empty() || rb.inputs.iter().any(|p| key(&p.port) == clk);
     let style = if seq { Style::Seq } else { Style::Comb };
-    let exp = expected(design, rb.hdl, style)?;
+    let mut exp = expected(design, rb.hdl, style)?;
+    // A table design: sequential, and no controllable outputs at all (the latches carry
+    // them); its registers are not the model's state, so it is checked by exploration.
+    let table = {
+        let got_out = groups(&rb.outputs, &key);
+        let mut controls = exp.ports.iter().filter(|p| p.role == BitRole::Control);
+        seq && controls.clone().next().is_some()
+            && !controls.any(|p| got_out.iter().any(|(n, _)| *n == key(&p.name)))
+    };
+    if table {
+        exp.ports.retain(|p| p.role != BitRole::Control);
+    }
     let mut report = Report {
         model: design.path.clone(),
         rtl: rb.file.clone(),
@@ -321,6 +335,7 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
         and_gates: aig.ands().len(),
         compared: 0,
         mismatch: None,
+        explored: None,
     };
     let structural = |reason: String| Mismatch {
         reason,
@@ -374,6 +389,23 @@ pub fn check(design: &Design, rb: &ReadBack) -> Result<Report, EquivError> {
         leaves.push(l);
     }
 
+    if table {
+        let outs: Vec<Option<Var>> = rb
+            .outputs
+            .iter()
+            .map(|pb| {
+                port_of
+                    .get(&key(&pb.port))
+                    .filter(|p| p.role == BitRole::State)
+                    .and_then(|p| p.vars.get(pb.bit).copied())
+            })
+            .collect();
+        match crate::sequential::explore(design, aig, &leaves, &outs)? {
+            Ok(x) => report.explored = Some(x),
+            Err(reason) => report.mismatch = Some(structural(reason)),
+        }
+        return Ok(report);
+    }
     // Registers: each state output must show one register (possibly inverted).
     let mut latch_of: Vec<Option<(Var, bool)>> = vec![None; aig.latches().len()];
     if seq {

@@ -33,9 +33,11 @@
 
 mod compare;
 mod readback;
+mod sequential;
 
 pub use compare::{check, BitDiff, DiffKind, Mismatch, PortValue, Report};
 pub use readback::{read_back, Hdl, PortBit, ReadBack, YOSYS_MEMORY_MB};
+pub use sequential::{Explored, MAX_STATES};
 
 /// What can go wrong while running the external tools.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
