@@ -703,7 +703,7 @@ pub(crate) fn generate(design: &Design, nl: &Netlist, testbench: bool) -> Result
     let plan = crate::table::plan(design, nl)?;
     let name = design_name(&nl.model, nl.style);
     let vectors = if testbench {
-        Some(crate::vectors::compute(design, nl)?)
+        Some(crate::vectors::compute_with(design, nl, true)?)
     } else {
         None
     };
@@ -728,7 +728,18 @@ pub(crate) fn generate(design: &Design, nl: &Netlist, testbench: bool) -> Result
         };
         decls.push(format!("{dir} wire [{}:0] {n}", p.width.saturating_sub(1)));
     }
-    let mut header = crate::verilog::header(&snl, &name, &ports);
+    let mut header: Vec<String> = crate::verilog::header(&snl, &name, &ports)
+        .into_iter()
+        .map(|l| match l.as_str() {
+            "registers are also outputs. Controllable outputs depend on the current state" => {
+                "outputs show the current state, decoded from the registers. Inputs must be".into()
+            }
+            "and inputs (they are the choices of the tick that the next edge completes)." => {
+                "admissible (valid codes, the model's assumption): the table holds the runs from reset.".into()
+            }
+            _ => l,
+        })
+        .collect();
     if let Some(line) = header.get_mut(1) {
         *line = "hdlgen --verilog-lowering table: the controller as a table addressed by the predicted state".into();
     }
@@ -789,7 +800,7 @@ pub(crate) fn generate(design: &Design, nl: &Netlist, testbench: bool) -> Result
             text: v.hex(),
         });
         out.report.push(format!(
-            "testbench: {} vectors (seeded random plus corner cases; states checked every cycle)",
+            "testbench: {} vectors (seeded random admissible inputs; states checked every cycle)",
             v.rows.len()
         ));
     }

@@ -79,12 +79,17 @@ pub fn testbench(design: &Design, nl: &Netlist) -> Result<Vectors, GenError> {
 
 /// A random valid code of a port (1 in 8: any bit pattern, to exercise invalid codes too).
 fn random_code(rng: &mut ChaCha8Rng, width: usize, span: i64) -> u64 {
+    random_code_in(rng, width, span, false)
+}
+
+/// [`random_code`], or always a valid code when `valid`.
+fn random_code_in(rng: &mut ChaCha8Rng, width: usize, span: i64, valid: bool) -> u64 {
     let all = if width >= 64 {
         u64::MAX
     } else {
         (1u64 << width) - 1
     };
-    if span < 0 || rng.gen_range(0..8) == 0 {
+    if span < 0 || (!valid && rng.gen_range(0..8) == 0) {
         return rng.gen::<u64>() & all;
     }
     let top = (span as u64).min(all);
@@ -101,6 +106,17 @@ fn set_code(a: &mut [bool], vars: &[Var], code: u64) {
 
 /// Compute the vectors (see the module documentation for the layout).
 pub fn compute(design: &Design, nl: &Netlist) -> Result<Vectors, GenError> {
+    compute_with(design, nl, false)
+}
+
+/// [`compute`]; with `admissible`, every input of a `seq` design has a valid code and
+/// satisfies the model's assumption (the contract of `--verilog-lowering table`, whose
+/// table is filled only where runs from reset under admissible inputs go).
+pub(crate) fn compute_with(
+    design: &Design,
+    nl: &Netlist,
+    admissible: bool,
+) -> Result<Vectors, GenError> {
     let game = &design.game;
     let e = &game.engine;
     let nvars = game.bits.len();
@@ -230,7 +246,11 @@ pub fn compute(design: &Design, nl: &Netlist) -> Result<Vectors, GenError> {
             for k in 0..RANDOM_VECTORS {
                 let rst = k % 1000 == 999 || k == 5;
                 let tick = k < 3 || rng.gen_range(0..8) != 0;
-                random_inputs(design, nl, &mut rng, &mut s);
+                if admissible {
+                    admissible_inputs(design, nl, &mut rng, &mut s)?;
+                } else {
+                    random_inputs(design, nl, &mut rng, &mut s);
+                }
                 let mut a = s.clone();
                 design.controller.apply(e, &mut a);
                 rows.push(row_of(&a, &[rst, tick]));
@@ -265,6 +285,29 @@ fn random_inputs(design: &Design, nl: &Netlist, rng: &mut ChaCha8Rng, a: &mut [b
             return;
         }
     }
+}
+
+/// Random valid input codes that satisfy the model's assumption (an error when 10,000 tries
+/// find none).
+fn admissible_inputs(
+    design: &Design,
+    nl: &Netlist,
+    rng: &mut ChaCha8Rng,
+    a: &mut [bool],
+) -> Result<(), GenError> {
+    let e = &design.game.engine;
+    for _ in 0..10_000 {
+        for (_, port) in nl.ports_of(PortRole::Input) {
+            let code = random_code_in(rng, port.width, port.max - port.offset, true);
+            set_code(a, &port.vars, code);
+        }
+        if e.eval(&design.game.assume, a) {
+            return Ok(());
+        }
+    }
+    Err(GenError::Layout(
+        "no admissible input found for a testbench vector".into(),
+    ))
 }
 
 /// A vector-file field as a testbench sees it: the port it drives or checks and its bit

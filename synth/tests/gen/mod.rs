@@ -8,6 +8,8 @@
 
 #![allow(dead_code)]
 
+pub mod latched;
+
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
