@@ -12,6 +12,11 @@
 //! (three-valued simulation), and every output and every register after the first ticked
 //! edge must be known. The product is finite, so when the exploration ends every run from
 //! reset has been checked, tick by tick.
+//!
+//! Independent parts of the model (the two axes of `uav_attitude`; no assumption couples
+//! them) are explored one at a time: the circuit's registers outside the cone of a part's
+//! state outputs stay unknown, so a part whose outputs or registers needed them would show
+//! an undefined value and fail. Their product is never built.
 
 use crate::compare::Leaf;
 use hdl_gen::{pick_reset, Design, GenError};
@@ -124,10 +129,14 @@ impl<'a> Sim<'a> {
     }
 }
 
-/// Lane `k` of three-valued signals as a key (`None` when some signal is unknown).
-fn lane(sig: &[Tri], k: usize) -> Option<Vec<u64>> {
+/// Lane `k` of the three-valued signals `sig` where `keep` holds, as a key (`None` when one
+/// of them is unknown; the others read 0).
+fn lane(sig: &[Tri], k: usize, keep: &[bool]) -> Option<Vec<u64>> {
     let mut key = vec![0u64; sig.len().div_ceil(64)];
     for (i, s) in sig.iter().enumerate() {
+        if !keep[i] {
+            continue;
+        }
         if (s.known >> k) & 1 == 0 {
             return None;
         }
@@ -154,18 +163,172 @@ pub(crate) fn explore(
     leaves: &[Leaf],
     outs: &[Option<Var>],
 ) -> Result<Result<Explored, String>, GenError> {
+    let mut total = Explored {
+        states: 0,
+        transitions: 0,
+    };
+    for comp in components(design) {
+        // The circuit's part: the registers in the cone of the component's state outputs.
+        let roots: Vec<u32> = outs
+            .iter()
+            .zip(aig.outputs())
+            .filter(|(v, _)| v.is_some_and(|v| comp.contains(&v)))
+            .map(|(_, o)| o.lit)
+            .collect();
+        let cone = latch_cone(aig, &roots);
+        match explore_component(design, aig, leaves, outs, &comp, &cone)? {
+            Ok(x) => {
+                total.states += x.states;
+                total.transitions += x.transitions;
+            }
+            Err(r) => return Ok(Err(r)),
+        }
+    }
+    Ok(Ok(total))
+}
+
+/// Independent parts of the controlled model: state and input bits joined when a next-state
+/// function or a controller function reads them together (all in one when the assumption
+/// is not the conjunction of its parts). Each part with state bits, as its variables.
+fn components(design: &Design) -> Vec<Vec<Var>> {
+    let game = &design.game;
+    let e = &game.engine;
+    let n = game.bits.len();
+    let mut up: Vec<usize> = (0..n).collect();
+    fn find(up: &mut [usize], a: usize) -> usize {
+        let mut r = a;
+        while up[r] != r {
+            r = up[r];
+        }
+        up[a] = r;
+        r
+    }
+    let join = |up: &mut Vec<usize>, a: usize, b: usize| {
+        let (x, y) = (find(up, a), find(up, b));
+        up[x] = y;
+    };
+    let whole = !e.is_const(&game.assume, true);
+    for l in &game.latches {
+        for v in e.support(&l.func) {
+            join(&mut up, l.cur.index(), v.index());
+        }
+    }
+    for (c, f) in &design.controller.funcs {
+        for v in e.support(f) {
+            join(&mut up, c.index(), v.index());
+        }
+    }
+    let vars: Vec<Var> = game
+        .latches
+        .iter()
+        .map(|l| l.cur)
+        .chain(game.inputs.iter().copied())
+        .collect();
+    let mut out: Vec<(usize, Vec<Var>)> = Vec::new();
+    for v in &vars {
+        let r = find(&mut up, v.index());
+        match out.iter_mut().find(|(x, _)| *x == r) {
+            Some((_, g)) => g.push(*v),
+            None => out.push((r, vec![*v])),
+        }
+    }
+    let parts: Vec<Vec<Var>> = out
+        .into_iter()
+        .map(|(_, g)| g)
+        .filter(|g| g.iter().any(|v| game.latches.iter().any(|l| l.cur == *v)))
+        .collect();
+    // The assumption (valid input codes at least) must be the conjunction of its
+    // projections on the parts, or the parts are not independent.
+    if whole {
+        let mut conj = e.tt();
+        for g in &parts {
+            let others: Vec<Var> = vars.iter().copied().filter(|v| !g.contains(v)).collect();
+            let Ok(p) = e.exists(&game.assume, &others) else {
+                return vec![vars];
+            };
+            let Ok(c) = e.and(&conj, &p) else {
+                return vec![vars];
+            };
+            conj = c;
+        }
+        if conj != game.assume {
+            return vec![vars];
+        }
+    }
+    parts
+}
+
+/// The latches in the transitive fan-in of `roots` (through gates and next-state functions).
+fn latch_cone(aig: &Aig, roots: &[u32]) -> Vec<bool> {
+    let max = aig
+        .ands()
+        .iter()
+        .map(|g| g.lhs / 2)
+        .chain(aig.latches().iter().map(|l| l.lit / 2))
+        .chain(aig.inputs().iter().map(|x| x.lit / 2))
+        .max()
+        .unwrap_or(0) as usize;
+    let mut gate = vec![None; max + 1];
+    for g in aig.ands() {
+        gate[(g.lhs / 2) as usize] = Some((g.rhs0 / 2, g.rhs1 / 2));
+    }
+    let mut latch = vec![None; max + 1];
+    for (i, l) in aig.latches().iter().enumerate() {
+        latch[(l.lit / 2) as usize] = Some(i);
+    }
+    let mut seen = vec![false; max + 1];
+    let mut cone = vec![false; aig.latches().len()];
+    let mut stack: Vec<u32> = roots.iter().map(|l| l / 2).collect();
+    while let Some(v) = stack.pop() {
+        let v = v as usize;
+        if seen[v] {
+            continue;
+        }
+        seen[v] = true;
+        if let Some((a, b)) = gate[v] {
+            stack.push(a);
+            stack.push(b);
+        }
+        if let Some(i) = latch[v] {
+            cone[i] = true;
+            stack.push(aig.latches()[i].next / 2);
+        }
+    }
+    cone
+}
+
+/// [`explore`] on one component: the model's bits `comp`, the circuit's registers `cone`
+/// (the others stay unknown: the component's outputs and registers must not need them).
+fn explore_component(
+    design: &Design,
+    aig: &Aig,
+    leaves: &[Leaf],
+    outs: &[Option<Var>],
+    comp: &[Var],
+    cone: &[bool],
+) -> Result<Result<Explored, String>, GenError> {
     let game = &design.game;
     let e = &game.engine;
     let nvars = game.bits.len();
     let sim = Sim::new(aig);
     let nl = aig.latches().len();
-    let state_vars: Vec<Var> = game.latches.iter().map(|l| l.cur).collect();
-    // The admissible inputs: valid codes of every input variable (the assumption is
-    // checked per state).
+    let state_vars: Vec<Var> = game
+        .latches
+        .iter()
+        .map(|l| l.cur)
+        .filter(|v| comp.contains(v))
+        .collect();
+    let outs: Vec<Option<Var>> = outs
+        .iter()
+        .map(|v| v.filter(|v| comp.contains(v)))
+        .collect();
+    let outs = outs.as_slice();
+    // The admissible inputs: valid codes of the component's input variables (the
+    // assumption, trivial when there are several components, is checked per state).
     let in_sigs: Vec<&synth::Signal> = game
         .signals
         .iter()
-        .filter(|s| s.role == synth::BitRole::Input)
+        .filter(|s| s.role == synth::BitRole::Input && s.bits.iter().all(|b| comp.contains(b)))
         .collect();
     let radix: Vec<u64> = in_sigs
         .iter()
@@ -193,6 +356,7 @@ pub(crate) fn explore(
                 Leaf::Clock => Tri::ZERO,
                 Leaf::Reset => rst,
                 Leaf::Tick => tick,
+                Leaf::Var(v) if !comp.contains(v) => Tri::X,
                 Leaf::Var(v) => {
                     let mut t = Tri::ZERO;
                     for (k, a) in lanes.iter().enumerate() {
@@ -212,7 +376,7 @@ pub(crate) fn explore(
     let show = |a: &[bool]| -> String {
         game.signals
             .iter()
-            .filter(|s| s.role == synth::BitRole::State)
+            .filter(|s| s.role == synth::BitRole::State && s.bits.iter().all(|b| comp.contains(b)))
             .map(|s| format!("{}={}", s.name, s.show(s.decode(a))))
             .collect::<Vec<_>>()
             .join(" ")
@@ -242,6 +406,13 @@ pub(crate) fn explore(
     // After reset: registers from unknown values with reset high.
     let x_latches = vec![Tri::X; nl];
     let (_, y0) = sim.eval(&drive(Tri::of(true), Tri::X, &[]), &x_latches);
+    let mask = |y: Vec<Tri>| -> Vec<Tri> {
+        y.into_iter()
+            .zip(cone)
+            .map(|(t, c)| if *c { t } else { Tri::X })
+            .collect()
+    };
+    let y0 = mask(y0);
     let reset = pick_reset(game, Some(&design.winning))
         .ok_or_else(|| GenError::NoInitialState(design.path.clone()))?;
     let mut x0 = vec![false; nvars];
@@ -253,7 +424,7 @@ pub(crate) fn explore(
         return Ok(Err(format!("after reset: {r}")));
     }
     let (_, held) = sim.eval(&drive(Tri::ZERO, Tri::ZERO, &[]), &y0);
-    if held != y0 {
+    if mask(held) != y0 {
         return Ok(Err(
             "after reset, a clock edge without tick changes a register".into(),
         ));
@@ -307,7 +478,7 @@ pub(crate) fn explore(
                 for (l, b) in game.latches.iter().zip(stepped) {
                     x2[l.cur.index()] = b;
                 }
-                let Some(y2) = lane(&next, k) else {
+                let Some(y2) = lane(&next, k, cone) else {
                     return Err(format!(
                         "in {} a ticked edge leaves a register undefined",
                         show(x)
@@ -330,8 +501,9 @@ pub(crate) fn explore(
                 "the sequential check stopped after {MAX_STATES} product states"
             )));
         }
-        let regs = broadcast(&y, nl);
+        let regs = mask(broadcast(&y, nl));
         let (o, held) = sim.eval(&drive(Tri::ZERO, Tri::ZERO, &[]), &regs);
+        let held = mask(held);
         if let Some(r) = shows(&o, 0, &x) {
             return Ok(Err(format!("in {}: {r}", show(&x))));
         }
@@ -342,6 +514,7 @@ pub(crate) fn explore(
             )));
         }
         let (_, back) = sim.eval(&drive(Tri::of(true), Tri::X, &[]), &regs);
+        let back = mask(back);
         let refines = back.iter().zip(&y0).all(|(b, r)| {
             let must = r.known;
             b.known & must == must && (b.value ^ r.value) & must == 0
