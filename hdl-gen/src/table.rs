@@ -54,11 +54,6 @@ pub enum TableError {
         /// The control it reads.
         control: String,
     },
-    /// A state variable that no control influences.
-    #[error(
-        "--verilog-lowering table: state `{0}` is in no component with a controllable variable"
-    )]
-    Uncontrolled(String),
     /// Too many valuations to enumerate.
     #[error("--verilog-lowering table: the component of `{component}` has {count} state and input valuations (at most {max} are enumerated)")]
     TooLarge {
@@ -137,6 +132,10 @@ pub(crate) struct Comp {
     pub slots: Vec<Vec<u64>>,
     /// The slot of the reset state's latch codes.
     pub reset_slot: usize,
+    /// A packed latch code no slot uses, loaded into `m` by reset: it selects the reset
+    /// latch values and the reset slot's constants (no reset flag in front of the latches).
+    /// `None` when every code is a slot.
+    pub reset_code: Option<u64>,
     /// Predicted state variables.
     pub preds: Vec<Pred>,
     /// Bits of one slot of a word (the latches' widths summed).
@@ -327,9 +326,13 @@ pub(crate) fn plan(design: &Design, nl: &Netlist) -> Result<Plan, crate::GenErro
             }
         }
     }
-    for (p, port) in nl.ports.iter().enumerate() {
-        if port.role == PortRole::State && !roots.contains(&sets.find(p)) {
-            return Err(TableError::Uncontrolled(port.name.clone()).into());
+    // A state that no control influences joins the first component: its features are
+    // computed there, and the address folding drops those the table does not need.
+    if let Some(&first) = roots.first() {
+        for (p, port) in nl.ports.iter().enumerate() {
+            if port.role == PortRole::State && !roots.contains(&sets.find(p)) {
+                sets.union(p, first);
+            }
         }
     }
     // The domain: reachable closed-loop states from the initial winning ones, admissible
@@ -720,10 +723,24 @@ fn component(
     }
     let mut words: Vec<(u64, u128)> = words.into_iter().filter(|(_, w)| *w != 0).collect();
     words.sort_unstable();
+    let packed = |codes: &[u64]| -> u64 {
+        let mut m = 0u64;
+        let mut at = 0;
+        for ((l, _), c) in latches.iter().zip(codes) {
+            m |= c << at;
+            at += nl.ports[*l].width;
+        }
+        m
+    };
+    let used: Vec<u64> = slots.iter().map(|c| packed(c)).collect();
+    let reset_code = (slot_bits < 64)
+        .then(|| (0..1u64 << slot_bits).find(|c| !used.contains(c)))
+        .flatten();
     Ok(Comp {
         latches,
         slots,
         reset_slot,
+        reset_code,
         preds: pred_forms,
         slot_bits,
         features,

@@ -65,6 +65,20 @@ fn select(comp: &Comp, nl: &Netlist, m: &str, vals: &[String]) -> String {
     if vals.iter().all(|v| *v == vals[0]) {
         return vals[0].clone();
     }
+    let s = select_slots(comp, nl, m, vals);
+    match comp.reset_code {
+        // The reset code stands for the reset slot.
+        Some(rc) if comp.reset_slot + 1 != vals.len() => format!(
+            "({m} == {}) ? {} : {s}",
+            ulit(rc, comp.slot_bits),
+            vals[comp.reset_slot]
+        ),
+        _ => s,
+    }
+}
+
+/// [`select`] over the slots only (`m` holding the reset code picks the last value).
+fn select_slots(comp: &Comp, nl: &Netlist, m: &str, vals: &[String]) -> String {
     let mut s = vals[vals.len() - 1].clone();
     for i in (0..vals.len() - 1).rev() {
         s = format!(
@@ -105,6 +119,11 @@ fn const_select(
         for (s, v) in vals.iter().enumerate() {
             if (v >> j.min(62)) & 1 == 1 {
                 mask |= 1 << slot_code(comp, nl, s);
+                if s == comp.reset_slot {
+                    if let Some(rc) = comp.reset_code {
+                        mask |= 1 << rc;
+                    }
+                }
             }
         }
         decls.push(format!("wire [{}:0] {name}_{j} = {n}'h{mask:x};", n - 1));
@@ -211,9 +230,18 @@ fn composed_classes(
                 let lits: Vec<(Var, bool)> = (0..comp.slot_bits)
                     .map(|j| (Var((m_at[k] + j) as u32), (code >> j) & 1 == 1))
                     .collect();
-                e.cube(&lits)
+                let hit = e.cube(&lits)?;
+                match comp.reset_code {
+                    Some(rc) if s == comp.reset_slot => {
+                        let lits: Vec<(Var, bool)> = (0..comp.slot_bits)
+                            .map(|j| (Var((m_at[k] + j) as u32), (rc >> j) & 1 == 1))
+                            .collect();
+                        e.or(&hit, &e.cube(&lits)?)
+                    }
+                    _ => Ok(hit),
+                }
             })
-            .collect::<Result<_, _>>()?;
+            .collect::<Result<_, synth::Exhausted>>()?;
         let pick = |vals: Vec<Bdd>| -> Result<Bdd, synth::Exhausted> {
             let mut acc = vals[vals.len() - 1].clone();
             for s in (0..vals.len() - 1).rev() {
@@ -296,14 +324,20 @@ pub(crate) fn table_body(
 ) -> Result<TableBody, GenError> {
     let mut b = TableBody {
         notes: Vec::new(),
-        regs: vec!["reg dcs_r;".into()],
+        regs: Vec::new(),
         wires: Vec::new(),
         roms: Vec::new(),
         assigns: Vec::new(),
-        reset: vec![("dcs_r".into(), "1'b1".into())],
-        next: vec![("dcs_r".into(), "1'b0".into())],
+        reset: Vec::new(),
+        next: Vec::new(),
         reads: Vec::new(),
     };
+    // A reset flag, for components whose latch codes leave no reset code free.
+    if plan.comps.iter().any(|c| c.reset_code.is_none()) {
+        b.regs.push("reg dcs_r;".into());
+        b.reset.push(("dcs_r".into(), "1'b1".into()));
+        b.next.push(("dcs_r".into(), "1'b0".into()));
+    }
     // The code of every state and input port, by port: inputs are the port itself.
     let code = |p: usize| -> String {
         match nl.ports[p].role {
@@ -345,18 +379,21 @@ pub(crate) fn table_body(
         ));
         b.regs.push(format!("reg [{}:0] {m};", sb - 1));
         b.regs.push(format!("reg [{}:0] dcs_w{k};", wb - 1));
-        b.reset
-            .push((m.clone(), ulit(slot_code(comp, nl, comp.reset_slot), sb)));
+        let l0 = ulit(slot_code(comp, nl, comp.reset_slot), sb);
+        let (m_reset, after_reset) = match comp.reset_code {
+            Some(rc) => (ulit(rc, sb), format!("({m} == {})", ulit(rc, sb))),
+            None => (l0.clone(), "dcs_r".to_string()),
+        };
+        b.reset.push((m.clone(), m_reset));
         b.next.push((m.clone(), format!("dcs_l{k}")));
         // The latches: the slot `m` selects, or the reset values right after reset.
         let slots: Vec<String> = (0..comp.slots.len())
             .map(|s| format!("dcs_w{k}[{}:{}]", (s + 1) * sb - 1, s * sb))
             .collect();
         b.wires.push(format!(
-            "wire [{}:0] dcs_l{k} = dcs_r ? {} : {};",
+            "wire [{}:0] dcs_l{k} = {after_reset} ? {l0} : {};",
             sb - 1,
-            ulit(slot_code(comp, nl, comp.reset_slot), sb),
-            select(comp, nl, &m, &slots)
+            select_slots(comp, nl, &m, &slots)
         ));
         let mut at = 0;
         for (l, _) in &comp.latches {
