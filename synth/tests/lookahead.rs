@@ -20,7 +20,7 @@
 mod gen;
 mod oracle;
 
-use gen::latched::{case, Shape};
+use gen::latched::{case, Case, Shape};
 use oracle::{Layout, Oracle, OracleSolution};
 use std::collections::BTreeMap;
 use synth::{
