@@ -131,3 +131,53 @@ fn closed_stdout_is_not_a_crash() {
     assert!(out.join("dcs_counter_comb.c").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `--verilog-lowering table`: written for a latched model with its lookahead controller;
+/// exit status 1 and a message for a comb design, for a model whose state reads a control
+/// (`counter`), and for a controller that is not a function of the prediction.
+#[test]
+fn table_lowering_contract() {
+    let models = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/");
+    let out = std::env::temp_dir().join(format!("hdlgen-cli-table-{}", std::process::id()));
+    let out = out.to_str().unwrap_or("hdlgen-cli-table");
+    let alt = format!("{models}uav_altitude.ctrln");
+    let table = ["--target", "verilog", "--verilog-lowering", "table"];
+    let run = |extra: &[&str], model: &str| {
+        let mut args: Vec<&str> = table.to_vec();
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&[model, "-o", out]);
+        let o = hdlgen(&args);
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // miette wraps long messages behind `│`: compare them as one line.
+        let flat: Vec<&str> = text
+            .split(|c: char| c.is_whitespace() || c == '│')
+            .filter(|w| !w.is_empty())
+            .collect();
+        (o.status.code(), flat.join(" "))
+    };
+    let (code, log) = run(&["--style", "seq", "--extraction", "lookahead"], &alt);
+    assert_eq!(code, Some(0), "{log}");
+    assert!(
+        log.contains("table: 1 components, 12 address bits"),
+        "{log}"
+    );
+    let (code, log) = run(&["--style", "comb", "--extraction", "lookahead"], &alt);
+    assert_eq!(code, Some(1), "{log}");
+    assert!(log.contains("needs --style seq"), "{log}");
+    let (code, log) = run(&["--style", "seq"], &format!("{models}counter.ctrln"));
+    assert_eq!(code, Some(1), "{log}");
+    assert!(log.contains("reads controllable `flip`"), "{log}");
+    // The preferred-value controller reads the current state, not only the prediction.
+    let (code, log) = run(&["--style", "seq"], &alt);
+    assert_eq!(code, Some(1), "{log}");
+    assert!(
+        log.contains("not a function of the predicted state")
+            && log.contains("--extraction lookahead"),
+        "{log}"
+    );
+    let _ = std::fs::remove_dir_all(out);
+}
