@@ -12,7 +12,7 @@ use crate::portmap::PortMap;
 use crate::table::{Comp, FeatureBit, Form, Plan, TableError};
 use crate::vectors::Vectors;
 use crate::GenError;
-use synth::{Biodivine, Dag, Engine, NodeRef, Var};
+use synth::{Biodivine, Engine, NodeRef, Var};
 
 /// Everything of a table design below its port list, as Verilog lines.
 pub(crate) struct TableBody {
@@ -132,6 +132,25 @@ fn const_select(
     (decls, format!("$signed({{{}}})", bits.join(", ")))
 }
 
+/// The position of class bit (`port`, `bit`, `class`) among a component's class bits, in
+/// feature order.
+fn class_index(comp: &Comp, port: usize, bit: usize, class: usize) -> usize {
+    let mut i = 0;
+    for pr in &comp.preds {
+        if let Form::Bits { classes, .. } = &pr.form {
+            for (j, cls) in classes.iter().enumerate() {
+                for c in 0..cls.len() {
+                    if pr.port == port && j == bit && c == class {
+                        return i;
+                    }
+                    i += 1;
+                }
+            }
+        }
+    }
+    i
+}
+
 /// The net of a DAG reference.
 fn net(r: NodeRef) -> String {
     match r {
@@ -168,7 +187,7 @@ fn composed_classes(
     nl: &Netlist,
     ports: &[String],
     game: &Biodivine,
-) -> Result<(Dag, Vec<String>), GenError> {
+) -> Result<Classes, GenError> {
     // Variables: per component m, class registers and feature bits; then every input bit.
     let mut names: Vec<String> = Vec::new();
     let mut m_at = Vec::new();
@@ -213,6 +232,30 @@ fn composed_classes(
             for (j, v) in port.vars.iter().enumerate() {
                 in_at[v.index()] = Some(names.len());
                 names.push(format!("{}[{j}]", ports[p]));
+            }
+        }
+    }
+    // What each variable is one edge later (registers only) and after reset.
+    let mut next_name: Vec<Option<String>> = vec![None; names.len()];
+    let mut reset_value: Vec<bool> = vec![false; names.len()];
+    for (k, comp) in plan.comps.iter().enumerate() {
+        for (i, pr) in comp.preds.iter().enumerate() {
+            let p = pr.port;
+            match &pr.form {
+                Form::Affine { width, reset, .. } => {
+                    for j in 0..*width {
+                        next_name[f_at[k][i] + j] = Some(format!("dcs_g{p}[{j}]"));
+                        reset_value[f_at[k][i] + j] = (reset >> j.min(62)) & 1 == 1;
+                    }
+                }
+                Form::Bits { reset, .. } => {
+                    for (j, per_class) in b_at[k][i].iter().enumerate() {
+                        for (c, v) in per_class.iter().enumerate() {
+                            next_name[*v] = Some(format!("dcs_cv{p}_{j}_{c}"));
+                            reset_value[*v] = reset[j][c];
+                        }
+                    }
+                }
             }
         }
     }
@@ -311,8 +354,31 @@ fn composed_classes(
         let lo = get(&built, n.lo);
         built.push(e.ite(&sel, &hi, &lo)?);
     }
-    let new_roots: Vec<Bdd> = dag.roots.iter().map(|x| get(&built, *x)).collect();
-    Ok((e.to_dag(&new_roots), r.names))
+    let roots: Vec<Bdd> = dag.roots.iter().map(|x| get(&built, *x)).collect();
+    Ok(Classes {
+        roots,
+        names: r.names,
+        next_name,
+        reset_value,
+        m_at,
+        e: r.e,
+    })
+}
+
+/// The class features of every component over the design's registers ([`composed_classes`]).
+struct Classes {
+    /// Per component, per class bit in feature order: its value in the current cycle.
+    roots: Vec<Bdd>,
+    /// The Verilog bit of every variable.
+    names: Vec<String>,
+    /// The wire that holds a register's value one edge later (`None`: `m` and inputs).
+    next_name: Vec<Option<String>>,
+    /// Every register's reset value.
+    reset_value: Vec<bool>,
+    /// Per component, its first `m` variable.
+    m_at: Vec<usize>,
+    /// The engine of the diagrams.
+    e: Biodivine,
 }
 
 /// Build the body. `ports` are the escaped port names (same order as `nl.ports`).
@@ -345,17 +411,85 @@ pub(crate) fn table_body(
             _ => format!("dcs_k{p}"),
         }
     };
-    // The next class features over the registers, one DAG.
-    let (dag, names) = composed_classes(plan, nl, ports, engine)?;
+    // The class features over the registers. A component whose class features read no
+    // input gets them one edge early: per slot, the value for the next features (registered
+    // as `dcs_q…`), so that in the cycle only the select by `m` stands before the address.
+    let cl = composed_classes(plan, nl, ports, engine)?;
+    let ce = &cl.e;
+    let mut at = 0;
+    let mut early: Vec<Option<Vec<Vec<Bdd>>>> = Vec::new();
+    let mut late_roots: Vec<Bdd> = Vec::new();
+    for (k, comp) in plan.comps.iter().enumerate() {
+        let n: usize = comp
+            .preds
+            .iter()
+            .map(|pr| match &pr.form {
+                Form::Bits { classes, .. } => classes.iter().map(Vec::len).sum(),
+                Form::Affine { .. } => 0,
+            })
+            .sum();
+        let mine = &cl.roots[at..at + n];
+        at += n;
+        let per_slot: Vec<Vec<Bdd>> = mine
+            .iter()
+            .map(|r| {
+                (0..comp.slots.len())
+                    .map(|s| {
+                        let code = slot_code(comp, nl, s);
+                        let asg: Vec<(Var, bool)> = (0..comp.slot_bits)
+                            .map(|j| (Var((cl.m_at[k] + j) as u32), (code >> j) & 1 == 1))
+                            .collect();
+                        ce.restrict(r, &asg)
+                    })
+                    .collect()
+            })
+            .collect();
+        let registers_only = per_slot.iter().flatten().all(|f| {
+            ce.support(f)
+                .iter()
+                .all(|v| cl.next_name[v.index()].is_some())
+        });
+        if registers_only && n > 0 {
+            early.push(Some(per_slot));
+        } else {
+            late_roots.extend(mine.iter().cloned());
+            early.push(None);
+        }
+    }
+    let dag = ce.to_dag(&late_roots);
     for (i, n) in dag.nodes.iter().enumerate() {
         b.wires.push(format!(
             "wire dcs_t{i} = {} ? {} : {};",
-            names[n.var.index()],
+            cl.names[n.var.index()],
             net(n.hi),
             net(n.lo)
         ));
     }
     let mut root = dag.roots.iter();
+    let early_roots: Vec<Bdd> = early
+        .iter()
+        .flatten()
+        .flatten()
+        .flatten()
+        .cloned()
+        .collect();
+    let edag = ce.to_dag(&early_roots);
+    let unet = |r: NodeRef| match r {
+        NodeRef::Node(i) => format!("dcs_u{i}"),
+        other => net(other),
+    };
+    for (i, n) in edag.nodes.iter().enumerate() {
+        b.wires.push(format!(
+            "wire dcs_u{i} = {} ? {} : {};",
+            cl.next_name[n.var.index()]
+                .clone()
+                .unwrap_or_else(|| "1'b0".into()),
+            unet(n.hi),
+            unet(n.lo)
+        ));
+    }
+    let mut eroot = edag.roots.iter();
+    let reset_of = |f: &Bdd| ce.eval(f, &cl.reset_value);
     for (k, comp) in plan.comps.iter().enumerate() {
         let m = format!("dcs_m{k}");
         let sb = comp.slot_bits;
@@ -474,8 +608,29 @@ pub(crate) fn table_body(
                             let r = format!("dcs_b{p}_{j}_{c}");
                             b.regs.push(format!("reg {r};"));
                             b.reset.push((r.clone(), ulit(u64::from(*r0), 1)));
-                            let n = root.next().copied().unwrap_or(NodeRef::False);
-                            b.next.push((r, net(n)));
+                            let value = match &early[k] {
+                                Some(per_class) => {
+                                    // Which class bit of the component this is.
+                                    let idx = class_index(comp, p, j, c);
+                                    let mut qs = Vec::new();
+                                    for (sl, f) in per_class[idx].iter().enumerate() {
+                                        let q = format!("dcs_q{p}_{j}_{c}_{sl}");
+                                        b.regs.push(format!("reg {q};"));
+                                        b.reset.push((q.clone(), ulit(u64::from(reset_of(f)), 1)));
+                                        let n = eroot.next().copied().unwrap_or(NodeRef::False);
+                                        b.next.push((q.clone(), unet(n)));
+                                        qs.push(q);
+                                    }
+                                    let cv = format!("dcs_cv{p}_{j}_{c}");
+                                    b.wires.push(format!(
+                                        "wire {cv} = {};",
+                                        select(comp, nl, &m, &qs)
+                                    ));
+                                    cv
+                                }
+                                None => net(root.next().copied().unwrap_or(NodeRef::False)),
+                            };
+                            b.next.push((r, value));
                         }
                         let vals: Vec<String> = class_of[j]
                             .iter()
