@@ -21,7 +21,7 @@
 use crate::compare::Leaf;
 use hdl_gen::{pick_reset, Design, GenError};
 use std::collections::{HashSet, VecDeque};
-use synth::{Aig, Engine, Var};
+use synth::{Aig, Engine, UnionFind, Var};
 
 /// Most product states explored before giving up.
 pub const MAX_STATES: usize = 4_000_000;
@@ -70,6 +70,17 @@ impl Tri {
     }
 }
 
+/// The largest variable index (literal / 2) of a gate, input or latch.
+fn max_var(aig: &Aig) -> usize {
+    aig.ands()
+        .iter()
+        .map(|g| g.lhs / 2)
+        .chain(aig.inputs().iter().map(|x| x.lit / 2))
+        .chain(aig.latches().iter().map(|l| l.lit / 2))
+        .max()
+        .unwrap_or(0) as usize
+}
+
 /// The circuit, ready to simulate.
 struct Sim<'a> {
     aig: &'a Aig,
@@ -79,15 +90,10 @@ struct Sim<'a> {
 
 impl<'a> Sim<'a> {
     fn new(aig: &'a Aig) -> Self {
-        let max_var = aig
-            .ands()
-            .iter()
-            .map(|g| g.lhs / 2)
-            .chain(aig.inputs().iter().map(|x| x.lit / 2))
-            .chain(aig.latches().iter().map(|l| l.lit / 2))
-            .max()
-            .unwrap_or(0) as usize;
-        Sim { aig, max_var }
+        Sim {
+            aig,
+            max_var: max_var(aig),
+        }
     }
 
     /// One evaluation: (outputs, latch next values) for the given inputs and latches.
@@ -194,28 +200,16 @@ fn components(design: &Design) -> Vec<Vec<Var>> {
     let game = &design.game;
     let e = &game.engine;
     let n = game.bits.len();
-    let mut up: Vec<usize> = (0..n).collect();
-    fn find(up: &mut [usize], a: usize) -> usize {
-        let mut r = a;
-        while up[r] != r {
-            r = up[r];
-        }
-        up[a] = r;
-        r
-    }
-    let join = |up: &mut Vec<usize>, a: usize, b: usize| {
-        let (x, y) = (find(up, a), find(up, b));
-        up[x] = y;
-    };
+    let mut up = UnionFind::new(n);
     let whole = !e.is_const(&game.assume, true);
     for l in &game.latches {
         for v in e.support(&l.func) {
-            join(&mut up, l.cur.index(), v.index());
+            up.union(l.cur.index(), v.index());
         }
     }
     for (c, f) in &design.controller.funcs {
         for v in e.support(f) {
-            join(&mut up, c.index(), v.index());
+            up.union(c.index(), v.index());
         }
     }
     let vars: Vec<Var> = game
@@ -226,7 +220,7 @@ fn components(design: &Design) -> Vec<Vec<Var>> {
         .collect();
     let mut out: Vec<(usize, Vec<Var>)> = Vec::new();
     for v in &vars {
-        let r = find(&mut up, v.index());
+        let r = up.find(v.index());
         match out.iter_mut().find(|(x, _)| *x == r) {
             Some((_, g)) => g.push(*v),
             None => out.push((r, vec![*v])),
@@ -260,14 +254,7 @@ fn components(design: &Design) -> Vec<Vec<Var>> {
 
 /// The latches in the transitive fan-in of `roots` (through gates and next-state functions).
 fn latch_cone(aig: &Aig, roots: &[u32]) -> Vec<bool> {
-    let max = aig
-        .ands()
-        .iter()
-        .map(|g| g.lhs / 2)
-        .chain(aig.latches().iter().map(|l| l.lit / 2))
-        .chain(aig.inputs().iter().map(|x| x.lit / 2))
-        .max()
-        .unwrap_or(0) as usize;
+    let max = max_var(aig);
     let mut gate = vec![None; max + 1];
     for g in aig.ands() {
         gate[(g.lhs / 2) as usize] = Some((g.rhs0 / 2, g.rhs1 / 2));

@@ -268,11 +268,7 @@ pub fn generate_opts(
     nl.registered = opts.register_outputs && style == Style::Comb;
     if target == Target::Verilog && opts.verilog_lowering == VerilogLowering::Table {
         let mut out = crate::v_table::generate(design, &nl, testbench)?;
-        for f in out.files.iter_mut().chain(out.testbench.iter_mut()) {
-            if !f.text.ends_with('\n') {
-                f.text.push('\n');
-            }
-        }
+        end_lines(&mut out);
         return Ok(out);
     }
     if matches!(target, Target::C | Target::Rust) {
@@ -321,10 +317,15 @@ pub fn generate_opts(
             }
         ));
     }
+    end_lines(&mut out);
+    Ok(out)
+}
+
+/// Every written file ends with a newline.
+fn end_lines(out: &mut Output) {
     for f in out.files.iter_mut().chain(out.testbench.iter_mut()) {
         if !f.text.ends_with('\n') {
             f.text.push('\n');
         }
     }
-    Ok(out)
 }

@@ -24,8 +24,9 @@
 
 use crate::load::Design;
 use crate::netlist::{Netlist, PortRole};
+use crate::vectors::set_code;
 use std::collections::HashMap;
-use synth::{closed_loop_reachable, Biodivine, Engine, Var};
+use synth::{closed_loop_reachable, Biodivine, Engine, UnionFind, Var};
 
 /// A BDD of the design's engine.
 type Bdd = <Biodivine as Engine>::Bdd;
@@ -177,6 +178,11 @@ impl Comp {
     pub fn word_bits(&self) -> usize {
         self.slots.len() * self.slot_bits
     }
+
+    /// The packed latch codes of slot `s` (the value `m` holds for it).
+    pub fn slot_code(&self, nl: &Netlist, s: usize) -> u64 {
+        pack(nl, &self.latches, &self.slots[s])
+    }
 }
 
 /// The table plan of a design.
@@ -186,29 +192,16 @@ pub(crate) struct Plan {
     pub comps: Vec<Comp>,
 }
 
-/// Union-find over port indices.
-struct Sets(Vec<usize>);
-
-impl Sets {
-    fn find(&mut self, a: usize) -> usize {
-        let mut r = a;
-        while self.0[r] != r {
-            r = self.0[r];
-        }
-        let mut x = a;
-        while self.0[x] != r {
-            let n = self.0[x];
-            self.0[x] = r;
-            x = n;
-        }
-        r
+/// Latch codes packed latch by latch from bit 0 (`latches` as in [`Comp::latches`]): the
+/// layout of the register `m`, of one slot of a word and of the reset code.
+pub(crate) fn pack(nl: &Netlist, latches: &[(usize, usize)], codes: &[u64]) -> u64 {
+    let mut m = 0u64;
+    let mut at = 0;
+    for ((l, _), c) in latches.iter().zip(codes) {
+        m |= c << at;
+        at += nl.ports[*l].width;
     }
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            self.0[ra] = rb;
-        }
-    }
+    m
 }
 
 /// Bits needed for `v` in two's complement (at least 1).
@@ -290,8 +283,8 @@ pub(crate) fn plan(design: &Design, nl: &Netlist) -> Result<Plan, crate::GenErro
     }
     // Components: controls with what their functions read, states with what their next
     // values read, latches with their controls.
-    let mut sets = Sets((0..nl.ports.len()).collect());
-    let link = |sets: &mut Sets, p: usize, f: &Bdd| {
+    let mut sets = UnionFind::new(nl.ports.len());
+    let link = |sets: &mut UnionFind, p: usize, f: &Bdd| {
         for s in e.support(f) {
             if let Some((q, _)) = port_of[s.index()] {
                 sets.union(p, q);
@@ -317,22 +310,24 @@ pub(crate) fn plan(design: &Design, nl: &Netlist) -> Result<Plan, crate::GenErro
             }
         }
     }
-    let mut roots: Vec<usize> = Vec::new();
-    for (p, port) in nl.ports.iter().enumerate() {
-        if port.role == PortRole::Control {
-            let r = sets.find(p);
-            if !roots.contains(&r) {
-                roots.push(r);
+    let controls: Vec<usize> = (0..nl.ports.len())
+        .filter(|p| nl.ports[*p].role == PortRole::Control)
+        .collect();
+    // A state that no control influences joins the first component: its features are
+    // computed there, and the address folding drops those the table does not need.
+    if let Some(&first) = controls.first() {
+        for (p, port) in nl.ports.iter().enumerate() {
+            let controlled = controls.iter().any(|c| sets.find(*c) == sets.find(p));
+            if port.role == PortRole::State && !controlled {
+                sets.union(p, first);
             }
         }
     }
-    // A state that no control influences joins the first component: its features are
-    // computed there, and the address folding drops those the table does not need.
-    if let Some(&first) = roots.first() {
-        for (p, port) in nl.ports.iter().enumerate() {
-            if port.role == PortRole::State && !roots.contains(&sets.find(p)) {
-                sets.union(p, first);
-            }
+    let mut roots: Vec<usize> = Vec::new();
+    for c in &controls {
+        let r = sets.find(*c);
+        if !roots.contains(&r) {
+            roots.push(r);
         }
     }
     // The domain: reachable closed-loop states from the initial winning ones, admissible
@@ -358,13 +353,6 @@ fn digits(mut i: u128, radix: &[u64]) -> Vec<u64> {
             d
         })
         .collect()
-}
-
-/// Write `code` into the bits of `vars`.
-fn put(a: &mut [bool], vars: &[Var], code: u64) {
-    for (j, v) in vars.iter().enumerate() {
-        a[v.index()] = (code >> j) & 1 == 1;
-    }
 }
 
 /// The code in the bits of `vars`.
@@ -496,7 +484,7 @@ fn component(
     for i in 0..count {
         let codes = digits(i, &radix);
         for (p, c) in vals_ports.iter().zip(&codes) {
-            put(&mut a, &nl.ports[*p].vars, *c);
+            set_code(&mut a, &nl.ports[*p].vars, *c);
         }
         if !e.eval(&dom_c, &a) {
             continue;
@@ -504,12 +492,12 @@ fn component(
         for (v, f) in &funcs {
             a[v.index()] = e.eval(f, &a);
         }
-        let mut word = 0u64;
-        let mut at = 0;
-        for (_, c) in &latches {
-            word |= get(&a, &nl.ports[*c].vars) << at;
-            at += nl.ports[*c].width;
-        }
+        // The move: the controls, copied into the latches (same widths).
+        let moves: Vec<u64> = latches
+            .iter()
+            .map(|(_, c)| get(&a, &nl.ports[*c].vars))
+            .collect();
+        let word = pack(nl, &latches, &moves);
         let lcodes: Vec<u64> = latches
             .iter()
             .map(|(l, _)| get(&a, &nl.ports[*l].vars))
@@ -723,16 +711,7 @@ fn component(
     }
     let mut words: Vec<(u64, u128)> = words.into_iter().filter(|(_, w)| *w != 0).collect();
     words.sort_unstable();
-    let packed = |codes: &[u64]| -> u64 {
-        let mut m = 0u64;
-        let mut at = 0;
-        for ((l, _), c) in latches.iter().zip(codes) {
-            m |= c << at;
-            at += nl.ports[*l].width;
-        }
-        m
-    };
-    let used: Vec<u64> = slots.iter().map(|c| packed(c)).collect();
+    let used: Vec<u64> = slots.iter().map(|c| pack(nl, &latches, c)).collect();
     let reset_code = (slot_bits < 64)
         .then(|| (0..1u64 << slot_bits).find(|c| !used.contains(c)))
         .flatten();

@@ -12,6 +12,7 @@ use crate::portmap::PortMap;
 use crate::table::{Comp, FeatureBit, Form, Plan, TableError};
 use crate::vectors::Vectors;
 use crate::GenError;
+use std::collections::HashMap;
 use synth::{Biodivine, Engine, NodeRef, Var};
 
 /// Everything of a table design below its port list, as Verilog lines.
@@ -48,17 +49,6 @@ fn ulit(v: u64, w: usize) -> String {
     format!("{w}'d{v}")
 }
 
-/// The packed latch codes of a slot (latch order, LSB first).
-fn slot_code(comp: &Comp, nl: &Netlist, s: usize) -> u64 {
-    let mut m = 0u64;
-    let mut at = 0;
-    for ((l, _), c) in comp.latches.iter().zip(&comp.slots[s]) {
-        m |= c << at;
-        at += nl.ports[*l].width;
-    }
-    m
-}
-
 /// `(m == code_0) ? v_0 : (m == code_1) ? v_1 : ... : v_last`, collapsing when every value is
 /// the same.
 fn select(comp: &Comp, nl: &Netlist, m: &str, vals: &[String]) -> String {
@@ -83,7 +73,7 @@ fn select_slots(comp: &Comp, nl: &Netlist, m: &str, vals: &[String]) -> String {
     for i in (0..vals.len() - 1).rev() {
         s = format!(
             "({m} == {}) ? {} : {s}",
-            ulit(slot_code(comp, nl, i), comp.slot_bits),
+            ulit(comp.slot_code(nl, i), comp.slot_bits),
             vals[i]
         );
     }
@@ -118,7 +108,7 @@ fn const_select(
         let mut mask = 0u128;
         for (s, v) in vals.iter().enumerate() {
             if (v >> j.min(62)) & 1 == 1 {
-                mask |= 1 << slot_code(comp, nl, s);
+                mask |= 1 << comp.slot_code(nl, s);
                 if s == comp.reset_slot {
                     if let Some(rc) = comp.reset_code {
                         mask |= 1 << rc;
@@ -269,7 +259,7 @@ fn composed_classes(
     for (k, comp) in plan.comps.iter().enumerate() {
         let meq: Vec<Bdd> = (0..comp.slots.len())
             .map(|s| {
-                let code = slot_code(comp, nl, s);
+                let code = comp.slot_code(nl, s);
                 let lits: Vec<(Var, bool)> = (0..comp.slot_bits)
                     .map(|j| (Var((m_at[k] + j) as u32), (code >> j) & 1 == 1))
                     .collect();
@@ -435,7 +425,7 @@ pub(crate) fn table_body(
             .map(|r| {
                 (0..comp.slots.len())
                     .map(|s| {
-                        let code = slot_code(comp, nl, s);
+                        let code = comp.slot_code(nl, s);
                         let asg: Vec<(Var, bool)> = (0..comp.slot_bits)
                             .map(|j| (Var((cl.m_at[k] + j) as u32), (code >> j) & 1 == 1))
                             .collect();
@@ -492,6 +482,8 @@ pub(crate) fn table_body(
     let reset_of = |f: &Bdd| ce.eval(f, &cl.reset_value);
     for (k, comp) in plan.comps.iter().enumerate() {
         let m = format!("dcs_m{k}");
+        // The value of every class bit (port, bit, class) in the current cycle.
+        let mut class_now: HashMap<(usize, usize, usize), String> = HashMap::new();
         let sb = comp.slot_bits;
         let wb = comp.word_bits();
         let ab = comp.address.len().max(1);
@@ -513,7 +505,7 @@ pub(crate) fn table_body(
         ));
         b.regs.push(format!("reg [{}:0] {m};", sb - 1));
         b.regs.push(format!("reg [{}:0] dcs_w{k};", wb - 1));
-        let l0 = ulit(slot_code(comp, nl, comp.reset_slot), sb);
+        let l0 = ulit(comp.slot_code(nl, comp.reset_slot), sb);
         let (m_reset, after_reset) = match comp.reset_code {
             Some(rc) => (ulit(rc, sb), format!("({m} == {})", ulit(rc, sb))),
             None => (l0.clone(), "dcs_r".to_string()),
@@ -630,6 +622,7 @@ pub(crate) fn table_body(
                                 }
                                 None => net(root.next().copied().unwrap_or(NodeRef::False)),
                             };
+                            class_now.insert((p, j, c), value.clone());
                             b.next.push((r, value));
                         }
                         let vals: Vec<String> = class_of[j]
@@ -812,14 +805,10 @@ pub(crate) fn table_body(
                 FeatureBit::Affine { pred, bit } => {
                     format!("dcs_g{}[{bit}]", comp.preds[pred].port)
                 }
-                FeatureBit::Class { pred, bit, class } => {
-                    let p = comp.preds[pred].port;
-                    b.next
-                        .iter()
-                        .find(|(t, _)| *t == format!("dcs_b{p}_{bit}_{class}"))
-                        .map(|(_, v)| v.clone())
-                        .unwrap_or_else(|| "1'b0".into())
-                }
+                FeatureBit::Class { pred, bit, class } => class_now
+                    .get(&(comp.preds[pred].port, bit, class))
+                    .cloned()
+                    .unwrap_or_else(|| "1'b0".into()),
             });
         }
         b.wires.push(format!("wire [{}:0] dcs_a{k};", ab - 1));

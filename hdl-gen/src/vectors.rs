@@ -96,7 +96,9 @@ fn random_code_in(rng: &mut ChaCha8Rng, width: usize, span: i64, valid: bool) ->
     rng.gen_range(0..=top)
 }
 
-fn set_code(a: &mut [bool], vars: &[Var], code: u64) {
+/// Write `code` into the bits of `vars` (LSB first; bits beyond the assignment or above bit
+/// 63 are left alone or cleared).
+pub(crate) fn set_code(a: &mut [bool], vars: &[Var], code: u64) {
     for (i, v) in vars.iter().enumerate() {
         if let Some(slot) = a.get_mut(v.index()) {
             *slot = i < 64 && (code >> i) & 1 == 1;
@@ -275,16 +277,8 @@ pub(crate) fn compute_with(
 
 /// Random input codes, admissible under the model's assumption when a few tries find some.
 fn random_inputs(design: &Design, nl: &Netlist, rng: &mut ChaCha8Rng, a: &mut [bool]) {
-    let e = &design.game.engine;
-    for _ in 0..8 {
-        for (_, port) in nl.ports_of(PortRole::Input) {
-            let code = random_code(rng, port.width, port.max - port.offset);
-            set_code(a, &port.vars, code);
-        }
-        if e.eval(&design.game.assume, a) {
-            return;
-        }
-    }
+    // Eight tries, and invalid codes allowed: this never fails.
+    let _ = try_inputs(design, nl, rng, a, false);
 }
 
 /// Random valid input codes that satisfy the model's assumption (an error when 10,000 tries
@@ -295,19 +289,31 @@ fn admissible_inputs(
     rng: &mut ChaCha8Rng,
     a: &mut [bool],
 ) -> Result<(), GenError> {
+    try_inputs(design, nl, rng, a, true)
+        .then_some(())
+        .ok_or_else(|| GenError::Layout("no admissible input found for a testbench vector".into()))
+}
+
+/// Draw input codes (only valid ones when `valid`) until they satisfy the model's
+/// assumption: 8 tries, or 10,000 when `valid`. Whether some draw did; the last draw stays.
+fn try_inputs(
+    design: &Design,
+    nl: &Netlist,
+    rng: &mut ChaCha8Rng,
+    a: &mut [bool],
+    valid: bool,
+) -> bool {
     let e = &design.game.engine;
-    for _ in 0..10_000 {
+    for _ in 0..if valid { 10_000 } else { 8 } {
         for (_, port) in nl.ports_of(PortRole::Input) {
-            let code = random_code_in(rng, port.width, port.max - port.offset, true);
+            let code = random_code_in(rng, port.width, port.max - port.offset, valid);
             set_code(a, &port.vars, code);
         }
         if e.eval(&design.game.assume, a) {
-            return Ok(());
+            return true;
         }
     }
-    Err(GenError::Layout(
-        "no admissible input found for a testbench vector".into(),
-    ))
+    false
 }
 
 /// A vector-file field as a testbench sees it: the port it drives or checks and its bit

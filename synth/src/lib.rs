@@ -49,6 +49,7 @@ mod input;
 mod lang;
 mod model;
 mod solve;
+mod union_find;
 mod watchdog;
 
 pub use aiger::{
@@ -84,4 +85,5 @@ pub use solve::{
     Progress, ReachCare, ReachLowerEval, ReachLowerFn, Representation, SinkUse, Solution, Stats,
     SynthOptions, Trace, TraceStep, ValueFunction, Verdict, VerifyReport, MINIMIZE_ABOVE,
 };
+pub use union_find::UnionFind;
 pub use watchdog::{resident_mb, watch_memory, watch_time};

@@ -18,6 +18,7 @@
 use super::types::{Component, Permissive, Solution, Stats, SynthOptions, Verdict};
 use crate::bdd::{Dag, Engine, Exhausted, NodeRef, Var};
 use crate::game::{BitRole, Control, Game, Goal, Guard, Latch, Objective};
+use crate::union_find::UnionFind;
 use std::time::Instant;
 
 /// The per-component permissive controllers of a decomposed solution, for triangulation.
@@ -35,36 +36,6 @@ impl<E: Engine> Clone for Parts<E> {
         Parts {
             parts: self.parts.clone(),
             permissive: self.permissive.clone(),
-        }
-    }
-}
-
-/// Union-find over variable indices.
-struct Uf(Vec<usize>);
-
-impl Uf {
-    fn find(&mut self, mut i: usize) -> usize {
-        while self.0[i] != i {
-            self.0[i] = self.0[self.0[i]];
-            i = self.0[i];
-        }
-        i
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            // The smaller index stays the root: components are named by their first bit.
-            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-            self.0[hi] = lo;
-        }
-    }
-
-    fn link(&mut self, vars: &[usize]) {
-        if let Some((first, rest)) = vars.split_first() {
-            for v in rest {
-                self.union(*first, *v);
-            }
         }
     }
 }
@@ -106,7 +77,7 @@ fn support<E: Engine>(e: &E, cur_of: &[usize], b: &E::Bdd) -> Vec<usize> {
 }
 
 /// The distinct components (roots) among `vars`, in order of first appearance.
-fn roots(uf: &mut Uf, vars: &[usize]) -> Vec<usize> {
+fn roots(uf: &mut UnionFind, vars: &[usize]) -> Vec<usize> {
     let mut out: Vec<usize> = Vec::new();
     for v in vars {
         let r = uf.find(*v);
@@ -134,7 +105,7 @@ fn project<E: Engine>(
 /// The projections of `f` onto the components it touches, when `f` is their conjunction.
 fn factor<E: Engine>(
     e: &E,
-    uf: &mut Uf,
+    uf: &mut UnionFind,
     cur_of: &[usize],
     f: &E::Bdd,
 ) -> Result<Option<Vec<E::Bdd>>, Exhausted> {
@@ -162,7 +133,7 @@ pub(crate) fn plan<E: Engine>(game: &Game<E>) -> Result<Option<Plan>, Exhausted>
             *slot = l.cur.index();
         }
     }
-    let mut uf = Uf((0..n).collect());
+    let mut uf = UnionFind::new(n);
     for l in &game.latches {
         let mut vs = support(e, &cur_of, &l.func);
         vs.push(l.cur.index());
@@ -283,7 +254,7 @@ pub(crate) fn plan<E: Engine>(game: &Game<E>) -> Result<Option<Plan>, Exhausted>
 /// Every part is a trap of the moves of its component: `T ∧ assume|comp ∧ safe|comp → T(f)`.
 fn all_traps<E: Engine>(
     game: &Game<E>,
-    uf: &mut Uf,
+    uf: &mut UnionFind,
     cur_of: &[usize],
     parts: &[E::Bdd],
 ) -> Result<bool, Exhausted> {

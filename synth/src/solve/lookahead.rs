@@ -118,12 +118,8 @@ pub fn lookahead<E: Engine>(
     // function reads only its component's predictions (as `triangulate_with` does).
     // A component reads the predictions of the state bits its relation reads; the whole game
     // reads every prediction.
-    let (pieces, whole): (Vec<Piece<E>>, bool) = match sol
-        .parts
-        .as_ref()
-        .filter(|p| sol.built_permissive() == Some(&p.permissive))
-    {
-        Some(p) => (p.parts.clone(), false),
+    let (pieces, whole): (Vec<Piece<E>>, bool) = match sol.current_parts() {
+        Some(parts) => (parts.to_vec(), false),
         None => (
             vec![(game.controls.clone(), sol.permissive(e)?.clone())],
             true,

@@ -78,13 +78,9 @@ fn triangulate_rule<E: Engine>(
     let e = &game.engine;
     // A decomposed solution: each component's bits from its own permissive controller, so
     // every function reads only its component's bits (unless K was restricted since).
-    if let Some(p) = sol
-        .parts
-        .as_ref()
-        .filter(|p| sol.built_permissive() == Some(&p.permissive))
-    {
+    if let Some(parts) = sol.current_parts() {
         let mut funcs = Vec::with_capacity(game.controls.len());
-        for (cs, k) in &p.parts {
+        for (cs, k) in parts {
             funcs.extend(extract(e, cs, k, minimal, None)?);
         }
         // Back into the game's triangulation order.

@@ -1,6 +1,7 @@
 //! Result types of synthesis and verification.
 
 use crate::bdd::{Engine, Exhausted, Var};
+use crate::game::Control;
 use serde::Serialize;
 
 /// A progress callback: (phase, iteration, nodes of the iterate).
@@ -414,6 +415,15 @@ impl<E: Engine> Solution<E> {
     /// The permissive controller when it is built.
     pub(crate) fn built_permissive(&self) -> Option<&E::Bdd> {
         self.permissive.built.get()
+    }
+
+    /// The components' own permissive controllers of a decomposed solution, while the
+    /// whole permissive controller is still their conjunction (no restriction since).
+    pub(crate) fn current_parts(&self) -> Option<&[(Vec<Control>, E::Bdd)]> {
+        self.parts
+            .as_ref()
+            .filter(|p| self.built_permissive() == Some(&p.permissive))
+            .map(|p| p.parts.as_slice())
     }
 
     /// A relation to triangulate from instead of the permissive controller, with the inputs
